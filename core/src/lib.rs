@@ -1,0 +1,49 @@
+//! # slicemask: Skala's Binary Masks
+//!
+//! For each axis and each of its slices, one bit mask over the objects: bit `i` is set iff
+//! object `i`'s box overlaps that slice. The candidates of a cell are the AND of its
+//! slice masks, 64 objects per word (V. Skala, *A new approach to space partitioning*,
+//! SIP 2012). Memory is `k·M·p` bits, against `M^k` cell lists for a uniform grid.
+//!
+//! This crate is the `no_std`, allocation-free core: boxes and grids ([`Aabb`], [`Grid`]),
+//! storage in fixed arrays or a caller's buffer ([`storage`]), the [`Kernel`] trait that
+//! SIMD backends implement (see `slicemask-simd`), the index ([`BinaryMasks`]), its
+//! queries, `validate()` and the memory report.
+//!
+//! ```
+//! use slicemask::{Aabb, BinaryMasks, Grid, storage::ArrayStorage};
+//!
+//! let grid = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), 8)?;
+//! // Up to 8 slices per axis and 64 objects, in a fixed array.
+//! let mut index = BinaryMasks::new(grid, ArrayStorage::<3, 8, 1>::new())?;
+//! let a = index.insert(&Aabb::new([0.1, 0.1, 0.1], [0.2, 0.2, 0.2]))?;
+//! let b = index.insert(&Aabb::new([0.6, 0.6, 0.6], [0.9, 0.9, 0.9]))?;
+//! assert_eq!(index.cell_candidates([0, 0, 0])?.collect::<Vec<_>>(), [a]);
+//! assert_eq!(index.count_in_box(&Aabb::new([0.0; 3], [1.0; 3]))?, 2);
+//! // 0.6..0.9 covers slices 4..=7 on each axis: 4·4·4 cells.
+//! assert_eq!(index.cells_of(b)?.cell_count(), 64);
+//! # Ok::<(), slicemask::Error>(())
+//! ```
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod cost;
+mod error;
+mod geom;
+pub mod grid;
+mod index;
+pub mod kernel;
+pub mod query;
+mod spatial;
+pub mod storage;
+mod validate;
+
+pub use cost::MemoryReport;
+pub use error::Error;
+pub use geom::Aabb;
+pub use grid::{CellRange, Grid};
+pub use index::{BinaryMasks, ObjectId};
+pub use kernel::{Kernel, Scalar};
+pub use spatial::{IdVisitor, PairVisitor, SpatialIndex};
+pub use storage::Storage;
+pub use validate::Inconsistency;

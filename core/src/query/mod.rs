@@ -1,0 +1,9 @@
+//! The queries of a [`BinaryMasks`](crate::BinaryMasks) index, all allocation-free: cells
+//! (the paper's Q2), boxes, the cells of one object (Q1) and self candidate pairs.
+
+mod cell;
+mod cells_of;
+mod pairs;
+mod region;
+
+pub use cell::CellCandidates;
