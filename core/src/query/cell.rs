@@ -48,6 +48,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         Ok(self.kernel.and_many_any(&masks))
     }
 
+    /// Writes the candidate mask of `cell` (`W` words, bit `i` = object `i`) to `dst`.
+    pub fn cell_mask_into(&self, cell: [u32; D], dst: &mut [u64]) -> Result<(), Error> {
+        let masks = self.cell_masks(cell)?;
+        self.check_out_len(dst)?;
+        self.kernel.and_many_into(dst, &masks);
+        Ok(())
+    }
+
     /// The candidates of `cell` as an iterator (word at a time, scalar).
     pub fn cell_candidates(&self, cell: [u32; D]) -> Result<CellCandidates<'_, D>, Error> {
         let masks = self.cell_masks(cell)?;

@@ -51,6 +51,28 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         Ok(found.is_break())
     }
 
+    /// Writes the candidate mask of box `query` (`W` words, bit `i` = object `i`) to `dst`.
+    pub fn box_mask_into(&self, query: &Aabb<D>, dst: &mut [u64]) -> Result<(), Error> {
+        let range = self.grid.cover(query)?;
+        self.check_out_len(dst)?;
+        let _ = self.each_chunk(&range, 0, |words, base| {
+            dst[base / 64..base / 64 + words.len()].copy_from_slice(words);
+            ControlFlow::Continue(())
+        });
+        Ok(())
+    }
+
+    pub(crate) fn check_out_len(&self, dst: &[u64]) -> Result<(), Error> {
+        if dst.len() == self.words_per_mask() {
+            Ok(())
+        } else {
+            Err(Error::BufferSize {
+                expected: self.words_per_mask(),
+                got: dst.len(),
+            })
+        }
+    }
+
     /// The exact answer when the caller holds the boxes (`boxes[id]` is object `id`'s box):
     /// the candidates of `query` whose box really overlaps it. Ids past `boxes` are skipped.
     pub fn for_each_overlapping(

@@ -1,0 +1,95 @@
+//! The two methods the paper compares BM with, as real, updatable indexes behind the same
+//! [`SpatialIndex`](slicemask::SpatialIndex) trait, the same grid and the same boundary rule:
+//! - [`UniformGrid`] (SS): a list of object ids per cell, as in POV-Ray;
+//! - [`ResidencyMasks`] (RM): a bit per cell for every object (Cychosz, Graphics Gems III);
+//!
+//! and [`BruteForce`], the oracle all of them are checked against.
+
+mod brute_force;
+mod residency;
+mod uniform_grid;
+
+pub use brute_force::BruteForce;
+pub use residency::ResidencyMasks;
+pub use uniform_grid::UniformGrid;
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Lowest-free-id allocation, the rule BM follows, so all methods hand out the same ids.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct IdAllocator {
+    /// One past the highest id ever issued.
+    end: u32,
+    free: BinaryHeap<Reverse<u32>>,
+}
+
+impl IdAllocator {
+    pub(crate) fn next(&mut self) -> u32 {
+        match self.free.pop() {
+            Some(Reverse(id)) => id,
+            None => {
+                self.end += 1;
+                self.end - 1
+            }
+        }
+    }
+
+    pub(crate) fn release(&mut self, id: u32) {
+        self.free.push(Reverse(id));
+    }
+
+    /// Every id below `n` in use, none free.
+    pub(crate) fn reset(&mut self, n: u32) {
+        self.end = n;
+        self.free.clear();
+    }
+
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.free.capacity() * 4
+    }
+}
+
+use std::ops::ControlFlow;
+
+use slicemask::{Aabb, Error, ObjectId, SpatialIndex};
+
+/// Answers of any [`SpatialIndex`] as sorted vectors, for comparing methods with `==`.
+pub trait SortedAnswers<const D: usize> {
+    /// Candidates of a cell, sorted.
+    fn cell_sorted(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error>;
+    /// Candidates of a box, sorted.
+    fn box_sorted(&self, query: &Aabb<D>) -> Result<Vec<ObjectId>, Error>;
+    /// Candidate pairs, sorted.
+    fn pairs_sorted(&self) -> Vec<(ObjectId, ObjectId)>;
+}
+
+impl<const D: usize, T: SpatialIndex<D> + ?Sized> SortedAnswers<D> for T {
+    fn cell_sorted(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error> {
+        let mut out = Vec::new();
+        let _ = self.visit_cell(cell, &mut |id| {
+            out.push(id);
+            ControlFlow::Continue(())
+        })?;
+        out.sort_unstable();
+        Ok(out)
+    }
+    fn box_sorted(&self, query: &Aabb<D>) -> Result<Vec<ObjectId>, Error> {
+        let mut out = Vec::new();
+        let _ = self.visit_box(query, &mut |id| {
+            out.push(id);
+            ControlFlow::Continue(())
+        })?;
+        out.sort_unstable();
+        Ok(out)
+    }
+    fn pairs_sorted(&self) -> Vec<(ObjectId, ObjectId)> {
+        let mut out = Vec::new();
+        let _ = self.visit_pairs(&mut |a, b| {
+            out.push((a, b));
+            ControlFlow::Continue(())
+        });
+        out.sort_unstable();
+        out
+    }
+}

@@ -1,0 +1,206 @@
+//! RM: a residency mask per object, one bit per cell.
+
+use std::ops::ControlFlow;
+
+use slicemask::{Aabb, CellRange, Error, Grid, IdVisitor, ObjectId, PairVisitor, SpatialIndex};
+
+use super::IdAllocator;
+
+/// Residency masks: object `i` keeps a row of `M^k` bits, bit `c` set iff it touches cell
+/// `c`. Q1 reads a row; Q2 tests one bit in every row, as the paper says.
+#[derive(Clone, Debug)]
+pub struct ResidencyMasks<const D: usize> {
+    grid: Grid<D>,
+    /// Words per row: `ceil(M^k / 64)`.
+    row_words: usize,
+    rows: Vec<u64>,
+    live: Vec<bool>,
+    ids: IdAllocator,
+    len: usize,
+}
+
+impl<const D: usize> ResidencyMasks<D> {
+    /// An empty index. Fails if a row would not be addressable.
+    pub fn new(grid: Grid<D>) -> Result<Self, Error> {
+        let cells = usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
+            axis: 0,
+            requested: grid.slices()[0] as usize,
+            max: 0,
+        })?;
+        Ok(Self {
+            grid,
+            row_words: cells.div_ceil(64),
+            rows: Vec::new(),
+            live: Vec::new(),
+            ids: IdAllocator::default(),
+            len: 0,
+        })
+    }
+
+    /// The row of object `id` (a live one).
+    pub fn row(&self, id: ObjectId) -> Result<&[u64], Error> {
+        self.check_live(id)?;
+        let start = id as usize * self.row_words;
+        Ok(&self.rows[start..start + self.row_words])
+    }
+
+    fn check_live(&self, id: ObjectId) -> Result<(), Error> {
+        match self.live.get(id as usize) {
+            Some(true) => Ok(()),
+            _ => Err(Error::UnknownId { id }),
+        }
+    }
+
+    fn has(&self, id: ObjectId, cell: u64) -> bool {
+        let word = self.rows[id as usize * self.row_words + (cell / 64) as usize];
+        word >> (cell % 64) & 1 == 1
+    }
+
+    fn write_row(&mut self, id: ObjectId, range: Option<&CellRange<D>>) {
+        let id = id as usize;
+        if self.live.len() <= id {
+            self.live.resize(id + 1, false);
+            self.rows.resize((id + 1) * self.row_words, 0);
+        }
+        let row = &mut self.rows[id * self.row_words..(id + 1) * self.row_words];
+        row.fill(0);
+        if let Some(range) = range {
+            for cell in range.cells() {
+                let c = self.grid.cell_index(cell);
+                row[(c / 64) as usize] |= 1 << (c % 64);
+            }
+        }
+        self.live[id] = range.is_some();
+    }
+
+    fn live_ids(&self) -> impl Iterator<Item = ObjectId> + '_ {
+        (0..self.live.len() as ObjectId).filter(|&i| self.live[i as usize])
+    }
+}
+
+impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
+    fn method(&self) -> &'static str {
+        "RM"
+    }
+    fn grid(&self) -> &Grid<D> {
+        &self.grid
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+    fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
+        let range = self.grid.cover(b)?;
+        let id = self.ids.next();
+        self.write_row(id, Some(&range));
+        self.len += 1;
+        Ok(id)
+    }
+    fn remove(&mut self, id: ObjectId) -> Result<(), Error> {
+        self.check_live(id)?;
+        self.write_row(id, None);
+        self.ids.release(id);
+        self.len -= 1;
+        Ok(())
+    }
+    fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
+        let range = self.grid.cover(b)?;
+        self.check_live(id)?;
+        self.write_row(id, Some(&range));
+        Ok(())
+    }
+    fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        let ranges = boxes
+            .iter()
+            .map(|b| self.grid.cover(b))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.clear();
+        for (id, range) in ranges.iter().enumerate() {
+            self.write_row(id as ObjectId, Some(range));
+        }
+        self.ids.reset(boxes.len() as u32);
+        self.len = boxes.len();
+        Ok(())
+    }
+    fn clear(&mut self) {
+        self.rows.clear();
+        self.live.clear();
+        self.ids.reset(0);
+        self.len = 0;
+    }
+    fn visit_cell(
+        &self,
+        cell: [u32; D],
+        visit: &mut IdVisitor<'_>,
+    ) -> Result<ControlFlow<()>, Error> {
+        self.grid.check_cell(cell)?;
+        let c = self.grid.cell_index(cell);
+        for id in self.live_ids() {
+            if self.has(id, c) && visit(id).is_break() {
+                return Ok(ControlFlow::Break(()));
+            }
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+    fn visit_box(
+        &self,
+        query: &Aabb<D>,
+        visit: &mut IdVisitor<'_>,
+    ) -> Result<ControlFlow<()>, Error> {
+        let q = self.grid.cover(query)?;
+        for id in self.live_ids() {
+            let hit = q
+                .cells()
+                .any(|cell| self.has(id, self.grid.cell_index(cell)));
+            if hit && visit(id).is_break() {
+                return Ok(ControlFlow::Break(()));
+            }
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+    fn cells_of(&self, id: ObjectId) -> Result<CellRange<D>, Error> {
+        let row = self.row(id)?;
+        // The bounding range of the set cells: the row holds exactly a box of cells.
+        let mut range = CellRange {
+            lo: [u32::MAX; D],
+            hi: [0; D],
+        };
+        let slices = self.grid.slices();
+        for (w, &word) in row.iter().enumerate() {
+            let mut word = word;
+            while word != 0 {
+                let mut c = (64 * w) as u64 + u64::from(word.trailing_zeros());
+                word &= word - 1;
+                for axis in 0..D {
+                    let s = (c % u64::from(slices[axis])) as u32;
+                    c /= u64::from(slices[axis]);
+                    range.lo[axis] = range.lo[axis].min(s);
+                    range.hi[axis] = range.hi[axis].max(s);
+                }
+            }
+        }
+        Ok(range)
+    }
+    fn visit_pairs(&self, visit: &mut PairVisitor<'_>) -> ControlFlow<()> {
+        let ids: Vec<ObjectId> = self.live_ids().collect();
+        for (i, &a) in ids.iter().enumerate() {
+            let ra = &self.rows[a as usize * self.row_words..][..self.row_words];
+            for &b in &ids[i + 1..] {
+                let rb = &self.rows[b as usize * self.row_words..][..self.row_words];
+                if ra.iter().zip(rb).any(|(x, y)| x & y != 0) {
+                    visit(a, b)?;
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    }
+    fn memory_bytes(&self) -> usize {
+        self.rows.capacity() * 8 + self.live.capacity() + self.ids.heap_bytes()
+    }
+}
+
+impl<const D: usize> ResidencyMasks<D> {
+    /// Bytes of the rows alone (what the paper's formula counts): `p · ceil(M^k/64) · 8`.
+    pub fn row_bytes(&self) -> usize {
+        self.len * self.row_words * 8
+    }
+}

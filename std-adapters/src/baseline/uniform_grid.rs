@@ -1,0 +1,206 @@
+//! SS: a uniform grid with a list of object ids per cell.
+
+use std::ops::ControlFlow;
+
+use slicemask::{Aabb, CellRange, Error, Grid, IdVisitor, ObjectId, PairVisitor, SpatialIndex};
+
+use super::IdAllocator;
+
+/// Standard space subdivision: `M^k` cells, each with the ids of the objects touching it.
+///
+/// It also keeps each object's cell range (for removal, moves, Q1 and to report a box
+/// query's candidate once, from the first cell it shares with the query).
+#[derive(Clone, Debug)]
+pub struct UniformGrid<const D: usize> {
+    grid: Grid<D>,
+    cells: Vec<Vec<ObjectId>>,
+    ranges: Vec<Option<CellRange<D>>>,
+    ids: IdAllocator,
+    len: usize,
+}
+
+impl<const D: usize> UniformGrid<D> {
+    /// An empty grid. Fails if the grid has more cells than memory can address.
+    pub fn new(grid: Grid<D>) -> Result<Self, Error> {
+        let cells = usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
+            axis: 0,
+            requested: grid.slices()[0] as usize,
+            max: 0,
+        })?;
+        Ok(Self {
+            grid,
+            cells: vec![Vec::new(); cells],
+            ranges: Vec::new(),
+            ids: IdAllocator::default(),
+            len: 0,
+        })
+    }
+
+    /// The ids in one cell, in no particular order.
+    pub fn cell(&self, cell: [u32; D]) -> Result<&[ObjectId], Error> {
+        self.grid.check_cell(cell)?;
+        Ok(&self.cells[self.grid.cell_index(cell) as usize])
+    }
+
+    fn range_of(&self, id: ObjectId) -> Result<CellRange<D>, Error> {
+        self.ranges
+            .get(id as usize)
+            .copied()
+            .flatten()
+            .ok_or(Error::UnknownId { id })
+    }
+
+    fn place(&mut self, id: ObjectId, range: CellRange<D>) {
+        for cell in range.cells() {
+            self.cells[self.grid.cell_index(cell) as usize].push(id);
+        }
+        if self.ranges.len() <= id as usize {
+            self.ranges.resize(id as usize + 1, None);
+        }
+        self.ranges[id as usize] = Some(range);
+    }
+
+    fn unplace(&mut self, id: ObjectId, range: &CellRange<D>) {
+        for cell in range.cells() {
+            let list = &mut self.cells[self.grid.cell_index(cell) as usize];
+            if let Some(at) = list.iter().position(|&x| x == id) {
+                list.swap_remove(at);
+            }
+        }
+    }
+}
+
+/// The first cell (lowest on every axis) the two ranges share, if any.
+fn first_common<const D: usize>(a: &CellRange<D>, b: &CellRange<D>) -> Option<[u32; D]> {
+    a.overlaps(b)
+        .then(|| core::array::from_fn(|axis| a.lo[axis].max(b.lo[axis])))
+}
+
+impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
+    fn method(&self) -> &'static str {
+        "SS"
+    }
+    fn grid(&self) -> &Grid<D> {
+        &self.grid
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+    fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
+        let range = self.grid.cover(b)?;
+        let id = self.ids.next();
+        self.place(id, range);
+        self.len += 1;
+        Ok(id)
+    }
+    fn remove(&mut self, id: ObjectId) -> Result<(), Error> {
+        let range = self.range_of(id)?;
+        self.unplace(id, &range);
+        self.ranges[id as usize] = None;
+        self.ids.release(id);
+        self.len -= 1;
+        Ok(())
+    }
+    fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
+        let new = self.grid.cover(b)?;
+        let old = self.range_of(id)?;
+        // Only the cells the object leaves or enters change.
+        for cell in old.cells().filter(|c| !new.contains(*c)) {
+            let list = &mut self.cells[self.grid.cell_index(cell) as usize];
+            if let Some(at) = list.iter().position(|&x| x == id) {
+                list.swap_remove(at);
+            }
+        }
+        for cell in new.cells().filter(|c| !old.contains(*c)) {
+            self.cells[self.grid.cell_index(cell) as usize].push(id);
+        }
+        self.ranges[id as usize] = Some(new);
+        Ok(())
+    }
+    fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        let ranges = boxes
+            .iter()
+            .map(|b| self.grid.cover(b))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.clear();
+        for (id, range) in ranges.into_iter().enumerate() {
+            self.place(id as ObjectId, range);
+        }
+        self.ids.reset(boxes.len() as u32);
+        self.len = boxes.len();
+        Ok(())
+    }
+    fn clear(&mut self) {
+        self.cells.iter_mut().for_each(Vec::clear);
+        self.ranges.clear();
+        self.ids.reset(0);
+        self.len = 0;
+    }
+    fn visit_cell(
+        &self,
+        cell: [u32; D],
+        visit: &mut IdVisitor<'_>,
+    ) -> Result<ControlFlow<()>, Error> {
+        for &id in self.cell(cell)? {
+            if visit(id).is_break() {
+                return Ok(ControlFlow::Break(()));
+            }
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+    fn visit_box(
+        &self,
+        query: &Aabb<D>,
+        visit: &mut IdVisitor<'_>,
+    ) -> Result<ControlFlow<()>, Error> {
+        let q = self.grid.cover(query)?;
+        for cell in q.cells() {
+            for &id in &self.cells[self.grid.cell_index(cell) as usize] {
+                // Report each object from the first cell it shares with the query only.
+                let Some(range) = self.ranges[id as usize] else {
+                    continue;
+                };
+                if first_common(&range, &q) == Some(cell) && visit(id).is_break() {
+                    return Ok(ControlFlow::Break(()));
+                }
+            }
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+    fn cells_of(&self, id: ObjectId) -> Result<CellRange<D>, Error> {
+        self.range_of(id)
+    }
+    fn visit_pairs(&self, visit: &mut PairVisitor<'_>) -> ControlFlow<()> {
+        for (index, list) in self.cells.iter().enumerate() {
+            for (i, &a) in list.iter().enumerate() {
+                for &b in &list[i + 1..] {
+                    let (ra, rb) = (self.ranges[a as usize], self.ranges[b as usize]);
+                    let (Some(ra), Some(rb)) = (ra, rb) else {
+                        continue;
+                    };
+                    // A pair is reported from the first cell the two share.
+                    let first = first_common(&ra, &rb).map(|c| self.grid.cell_index(c));
+                    if first == Some(index as u64) {
+                        visit(a.min(b), a.max(b))?;
+                    }
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    }
+    fn memory_bytes(&self) -> usize {
+        let lists: usize = self.cells.iter().map(|l| l.capacity() * 4).sum();
+        let headers = self.cells.capacity() * size_of::<Vec<ObjectId>>();
+        let ranges = self.ranges.capacity() * size_of::<Option<CellRange<D>>>();
+        lists + headers + ranges + self.ids.heap_bytes()
+    }
+}
+
+impl<const D: usize> UniformGrid<D> {
+    /// Memory split as the paper counts it: `(id entries, per-cell headers)` in bytes; the
+    /// rest of [`SpatialIndex::memory_bytes`] is the per-object ranges and free ids.
+    pub fn memory_parts(&self) -> (usize, usize) {
+        let lists: usize = self.cells.iter().map(|l| l.capacity() * 4).sum();
+        (lists, self.cells.capacity() * size_of::<Vec<ObjectId>>())
+    }
+}

@@ -1,0 +1,318 @@
+//! Wavefront OBJ: `v` and `f` statements; everything else a mesh file usually carries is skipped.
+
+use std::io::BufRead;
+
+use super::{parse_error, parse_f32, push_fan, quote, LineReader, Scene, SceneError};
+
+/// Statements that are valid OBJ but carry nothing these readers use: other vertex data,
+/// grouping and display attributes, points and lines, and free-form geometry.
+#[rustfmt::skip]
+const IGNORED: &[&str] = &[
+    "vn", "vt", "vp",
+    "o", "g", "s", "mg", "usemtl", "mtllib", "usemap", "maplib", "lod", "bevel", "c_interp",
+    "d_interp", "shadow_obj", "trace_obj", "call", "csh",
+    "p", "l",
+    "cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp",
+    "end", "con", "ctech", "stech",
+];
+
+/// Reads a Wavefront OBJ mesh.
+///
+/// Uses `v x y z [w]` vertices and `f` faces of any number (at least three) of vertex references,
+/// each `v`, `v/vt`, `v//vn` or `v/vt/vn` with `v` 1-based or negative (relative to the vertices
+/// read so far); faces are split into triangle fans. Normals, texture coordinates, groups,
+/// materials, smoothing groups, lines, free-form geometry and `#` comments are skipped; any other
+/// statement is an error. A face may only refer to vertices defined above it.
+pub fn read_obj(r: impl BufRead) -> Result<Scene, SceneError> {
+    let mut lines = LineReader::new(r);
+    let mut scene = Scene::default();
+    let mut vertices: Vec<[f32; 3]> = Vec::new();
+    let mut poly: Vec<[f32; 3]> = Vec::new();
+    while let Some((line, text)) = lines.next_line()? {
+        let text = match text.find('#') {
+            Some(at) => &text[..at],
+            None => text,
+        };
+        let mut tokens = text.split_ascii_whitespace();
+        let Some(keyword) = tokens.next() else {
+            continue;
+        };
+        match keyword {
+            "v" => {
+                let mut xyz = [0.0f32; 3];
+                let mut n = 0;
+                for t in tokens {
+                    if n < 3 {
+                        xyz[n] = parse_f32(t, line)?;
+                    } else if n < 7 {
+                        // w, or the r g b some writers append: must be numbers, otherwise unused
+                        t.parse::<f32>().map_err(|_| {
+                            parse_error(line, format!("expected a number, found {}", quote(t)))
+                        })?;
+                    } else {
+                        return Err(parse_error(line, "vertex with more than 7 numbers"));
+                    }
+                    n += 1;
+                }
+                if n < 3 {
+                    return Err(parse_error(
+                        line,
+                        format!("vertex needs 3 coordinates, found {n}"),
+                    ));
+                }
+                vertices.push(xyz);
+            }
+            "f" => {
+                poly.clear();
+                for t in tokens {
+                    let index = vertex_ref(t, line)?;
+                    let n = vertices.len();
+                    let resolved = if index > 0 {
+                        usize::try_from(index - 1).ok().filter(|&i| i < n)
+                    } else if index < 0 {
+                        usize::try_from(index.unsigned_abs())
+                            .ok()
+                            .and_then(|back| n.checked_sub(back))
+                    } else {
+                        None
+                    };
+                    match resolved {
+                        Some(i) => poly.push(vertices[i]),
+                        None => {
+                            return Err(SceneError::IndexOutOfRange {
+                                line,
+                                index,
+                                vertices: n,
+                            })
+                        }
+                    }
+                }
+                if poly.len() < 3 {
+                    return Err(parse_error(
+                        line,
+                        format!("face needs at least 3 vertices, found {}", poly.len()),
+                    ));
+                }
+                push_fan(&mut scene, &poly);
+            }
+            k if IGNORED.contains(&k) => {}
+            k => {
+                return Err(parse_error(
+                    line,
+                    format!("unknown OBJ statement {}", quote(k)),
+                ))
+            }
+        }
+    }
+    Ok(scene)
+}
+
+/// The vertex index of a face reference `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+fn vertex_ref(token: &str, line: usize) -> Result<i64, SceneError> {
+    let mut parts = token.split('/');
+    let bad = || parse_error(line, format!("bad face vertex {}", quote(token)));
+    let v = parts.next().unwrap_or("");
+    let index = v.parse::<i64>().map_err(|_| bad())?;
+    let mut extra = 0;
+    for part in parts {
+        extra += 1;
+        if extra > 2 || !(part.is_empty() || part.parse::<i64>().is_ok()) {
+            return Err(bad());
+        }
+    }
+    Ok(index)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Primitive, Triangle};
+    use super::*;
+
+    fn read(text: &str) -> Result<Scene, SceneError> {
+        read_obj(text.as_bytes())
+    }
+
+    fn tri(scene: &Scene, i: usize) -> Triangle {
+        match scene.primitives[i] {
+            Primitive::Triangle(t) => t,
+            other => panic!("primitive {i} is {other:?}"),
+        }
+    }
+
+    #[track_caller]
+    fn parse_err(text: &str, want_line: usize) -> String {
+        match read(text) {
+            Err(SceneError::Parse { line, message }) => {
+                assert_eq!(line, want_line, "{message}");
+                message
+            }
+            other => panic!("expected a parse error, got {other:?}"),
+        }
+    }
+
+    #[track_caller]
+    fn index_err(text: &str, want: (usize, i64, usize)) {
+        match read(text) {
+            Err(SceneError::IndexOutOfRange {
+                line,
+                index,
+                vertices,
+            }) => assert_eq!((line, index, vertices), want),
+            other => panic!("expected an index error, got {other:?}"),
+        }
+    }
+
+    const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+
+    #[test]
+    fn triangle_and_bounds() {
+        let s = read("v 0 0 0\nv 1 2 3\nv -1 0.5 1e1\nf 1 2 3\n").unwrap();
+        assert_eq!(s.triangle_count(), 1);
+        assert_eq!(
+            tri(&s, 0),
+            Triangle {
+                a: [0.0, 0.0, 0.0],
+                b: [1.0, 2.0, 3.0],
+                c: [-1.0, 0.5, 10.0]
+            }
+        );
+        let b = s.bounds().unwrap();
+        assert_eq!(b.lo, [-1.0, 0.0, 0.0]);
+        assert_eq!(b.hi, [1.0, 2.0, 10.0]);
+        assert!(s.camera.is_none() && s.lights.is_empty() && s.background.is_none());
+    }
+
+    #[test]
+    fn polygons_are_fans() {
+        let text = format!("{SQUARE}v 0.5 2 0\nf 1 2 3 4\nf 1 2 3 5 4\n");
+        let s = read(&text).unwrap();
+        assert_eq!(s.triangle_count(), 2 + 3);
+        assert_eq!(tri(&s, 0).a, [0.0, 0.0, 0.0]);
+        assert_eq!(tri(&s, 1).b, [1.0, 1.0, 0.0]);
+        assert_eq!(tri(&s, 1).c, [0.0, 1.0, 0.0]);
+        for i in 2..5 {
+            assert_eq!(tri(&s, i).a, [0.0, 0.0, 0.0]);
+        }
+        assert_eq!(tri(&s, 4).c, [0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn reference_forms_and_relative_indices() {
+        let text = format!(
+            "{SQUARE}vt 0 0\nvn 0 0 1\nf 1/1/1 2//1 3/1\nf -4 -3/1 -2//1 -1/1/1\nv 5 5 5\nf -1 1 2\n"
+        );
+        let s = read(&text).unwrap();
+        assert_eq!(s.triangle_count(), 1 + 2 + 1);
+        assert_eq!(
+            tri(&s, 1),
+            tri(&read(&format!("{SQUARE}f 1 2 3")).unwrap(), 0)
+        );
+        assert_eq!(tri(&s, 3).a, [5.0, 5.0, 5.0]);
+        assert_eq!(tri(&s, 3).b, [0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn ignored_statements_comments_and_crlf() {
+        let text = "# a comment\r\nmtllib a.mtl\r\no thing\r\ng group one\r\ns off\r\n\
+                    usemtl red\r\nv 0 0 0 1 # homogeneous w\r\nv 1 0 0 0.5 0.5 0.5\r\n\
+                    v 0 1 0\r\nvt 0.5 0.5\r\nvn 0 0 1\r\nvp 0.1\r\n\r\n   \r\nl 1 2\r\n\
+                    p 1\r\nf 1 2 3 # trailing\r\n#f 1 2 3\r\n\tf\t1 2  3";
+        let s = read(text).unwrap();
+        assert_eq!(s.triangle_count(), 2);
+        assert_eq!(tri(&s, 1).c, [0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn empty_input() {
+        let s = read("").unwrap();
+        assert!(s.is_empty());
+        assert!(s.bounds().is_none());
+        assert!(read("# nothing\n\n").unwrap().is_empty());
+    }
+
+    #[test]
+    fn face_errors() {
+        let m = parse_err(&format!("{SQUARE}f 1 2\n"), 5);
+        assert!(m.contains("at least 3"), "{m}");
+        parse_err(&format!("{SQUARE}f\n"), 5);
+        parse_err(&format!("{SQUARE}f 1 2 x\n"), 5);
+        parse_err(&format!("{SQUARE}f 1 2 /3\n"), 5);
+        parse_err(&format!("{SQUARE}f 1 2 3/a\n"), 5);
+        parse_err(&format!("{SQUARE}f 1 2 3/1/1/1\n"), 5);
+        parse_err(&format!("{SQUARE}f 1 2 1.5\n"), 5);
+        parse_err(&format!("{SQUARE}f 1 2 99999999999999999999\n"), 5);
+        index_err(&format!("{SQUARE}f 1 2 5\n"), (5, 5, 4));
+        index_err(&format!("{SQUARE}f 0 1 2\n"), (5, 0, 4));
+        index_err(&format!("{SQUARE}f -1 -2 -5\n"), (5, -5, 4));
+        index_err(&format!("{SQUARE}f 1 2 {}\n", i64::MIN), (5, i64::MIN, 4));
+        index_err(&format!("{SQUARE}f 1 2 {}\n", i64::MAX), (5, i64::MAX, 4));
+        // forward references are not allowed
+        index_err("v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n", (3, 3, 2));
+        index_err("f 1 2 3\n", (1, 1, 0));
+    }
+
+    #[test]
+    fn vertex_errors() {
+        parse_err("v 1 2\n", 1);
+        parse_err("v\n", 1);
+        parse_err("v 0 0 0\nv 1 two 3\n", 2);
+        parse_err("v 1 2 3 x\n", 1);
+        parse_err("v 1 2 3 4 5 6 7 8\n", 1);
+        for bad in ["nan", "inf", "-inf", "NaN", "infinity", "1e39", "-1e40"] {
+            match read(&format!("v 0 0 0\n\nv 1 {bad} 2\n")) {
+                Err(SceneError::NonFinite { line: 3 }) => {}
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn other_errors() {
+        let m = parse_err("v 0 0 0\nply\n", 2);
+        assert!(m.contains("'ply'"), "{m}");
+        parse_err("v 0 0 0\n\u{a0}v 1 1 1\n", 2);
+        match read_obj(&b"v 0 0 0\nv 1 1 \xff\n"[..]) {
+            Err(SceneError::Parse { line: 2, message }) => assert!(message.contains("UTF-8")),
+            other => panic!("{other:?}"),
+        }
+        struct Failing;
+        impl std::io::Read for Failing {
+            fn read(&mut self, _: &mut [u8]) -> std::io::Result<usize> {
+                Err(std::io::Error::other("disk on fire"))
+            }
+        }
+        match read_obj(std::io::BufReader::new(Failing)) {
+            Err(e @ SceneError::Io(_)) => {
+                assert!(e.to_string().contains("disk on fire"));
+                assert!(std::error::Error::source(&e).is_some());
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn garbage_never_panics() {
+        let mut state = 0x1234_5678_9abc_def0u64;
+        let alphabet = b"vf 0123456789-./#\n\r\tenaixyzp";
+        for round in 0..2000 {
+            let len = round % 200;
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    if state.is_multiple_of(16) {
+                        (state >> 32) as u8
+                    } else {
+                        alphabet[(state >> 40) as usize % alphabet.len()]
+                    }
+                })
+                .collect();
+            if let Ok(s) = read_obj(&bytes[..]) {
+                for b in s.aabbs() {
+                    assert!(b.check().is_ok());
+                }
+            }
+        }
+    }
+}

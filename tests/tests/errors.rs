@@ -1,0 +1,296 @@
+//! Every error case returns its typed error and leaves the index exactly as it was.
+
+use slicemask::storage::{ArrayStorage, BufferStorage};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, MemoryReport};
+
+type Fixed = BinaryMasks<3, ArrayStorage<3, 4, 1>>;
+
+fn unit() -> Aabb<3> {
+    Aabb::new([0.0; 3], [1.0; 3])
+}
+
+fn scene() -> Fixed {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    let mut bm = BinaryMasks::new(grid, ArrayStorage::new()).unwrap();
+    bm.insert(&Aabb::new([0.1; 3], [0.3; 3])).unwrap();
+    bm.insert(&Aabb::new([0.5; 3], [0.9; 3])).unwrap();
+    bm
+}
+
+fn words(bm: &Fixed) -> Vec<u64> {
+    let mut out = bm.live_mask().to_vec();
+    for axis in 0..3 {
+        for s in 0..4 {
+            out.extend_from_slice(bm.slice_mask(axis, s).unwrap());
+        }
+    }
+    out
+}
+
+/// Runs `f` on a copy of the scene, checks it fails with `want` and changes no word.
+fn rejects(want: Error, f: impl FnOnce(&mut Fixed) -> Result<(), Error>) {
+    let mut bm = scene();
+    let before = words(&bm);
+    assert_eq!(f(&mut bm), Err(want));
+    assert_eq!(words(&bm), before, "{want} changed the index");
+    assert_eq!(bm.len(), 2);
+    bm.validate().unwrap();
+    assert!(!want.to_string().is_empty());
+}
+
+#[test]
+fn bad_boxes() {
+    let nan = Aabb::new([0.1, f32::NAN, 0.1], [0.2; 3]);
+    let inf = Aabb::new([0.1; 3], [0.2, 0.2, f32::INFINITY]);
+    let inverted = Aabb::new([0.1, 0.5, 0.1], [0.2, 0.4, 0.2]);
+    let outside = Aabb::new([0.1, 0.1, 1.5], [0.2, 0.2, 2.0]);
+    for (b, e) in [
+        (nan, Error::NonFinite { axis: 1 }),
+        (inf, Error::NonFinite { axis: 2 }),
+        (inverted, Error::InvertedBox { axis: 1 }),
+        (outside, Error::OutsideDomain { axis: 2 }),
+    ] {
+        rejects(e, |bm| bm.insert(&b).map(drop));
+        rejects(e, |bm| bm.move_to(0, &b));
+        rejects(e, |bm| bm.build(&[unit(), b]));
+        rejects(e, |bm| bm.count_in_box(&b).map(drop));
+        rejects(e, |bm| bm.any_in_box(&b).map(drop));
+        rejects(e, |bm| {
+            bm.for_each_in_box(&b, |_| std::ops::ControlFlow::Continue(()))
+                .map(drop)
+        });
+    }
+}
+
+#[test]
+fn partly_outside_is_clamped() {
+    let mut bm = scene();
+    let id = bm
+        .insert(&Aabb::new([-5.0, 0.9, 0.0], [0.1, 7.0, 0.0]))
+        .unwrap();
+    let r = bm.cells_of(id).unwrap();
+    assert_eq!((r.lo, r.hi), ([0, 3, 0], [0, 3, 0]));
+}
+
+#[test]
+fn unknown_ids() {
+    for id in [2, 3, 63, 64, 1 << 31, u32::MAX] {
+        rejects(Error::UnknownId { id }, |bm| bm.remove(id));
+        rejects(Error::UnknownId { id }, |bm| bm.move_to(id, &unit()));
+        rejects(Error::UnknownId { id }, |bm| bm.cells_of(id).map(drop));
+    }
+    // Already removed.
+    let mut bm = scene();
+    bm.remove(0).unwrap();
+    let before = words(&bm);
+    assert_eq!(bm.remove(0), Err(Error::UnknownId { id: 0 }));
+    assert_eq!(words(&bm), before);
+}
+
+#[test]
+fn cells_out_of_range() {
+    let e = Error::CellOutOfRange {
+        axis: 1,
+        index: 4,
+        slices: 4,
+    };
+    rejects(e, |bm| bm.count_in_cell([0, 4, 0]).map(drop));
+    rejects(e, |bm| bm.any_in_cell([0, 4, 0]).map(drop));
+    rejects(e, |bm| bm.cell_candidates([0, 4, 0]).map(drop));
+    rejects(e, |bm| bm.cell_mask_into([0, 4, 0], &mut [0]));
+    let e = Error::CellOutOfRange {
+        axis: 2,
+        index: u32::MAX,
+        slices: 4,
+    };
+    rejects(e, |bm| {
+        bm.for_each_in_cell([0, 0, u32::MAX], |_| std::ops::ControlFlow::Continue(()))
+            .map(drop)
+    });
+}
+
+#[test]
+fn capacity_exhausted() {
+    let mut bm = scene();
+    for _ in 2..64 {
+        bm.insert(&unit()).unwrap();
+    }
+    let before = words(&bm);
+    assert_eq!(
+        bm.insert(&unit()),
+        Err(Error::CapacityExhausted { capacity: 64 })
+    );
+    assert_eq!(words(&bm), before);
+    let mut small = scene();
+    let before = words(&small);
+    assert_eq!(
+        small.build(&[unit(); 65]),
+        Err(Error::CapacityExhausted { capacity: 64 })
+    );
+    assert_eq!(words(&small), before);
+    // A freed slot is reused, lowest first.
+    bm.remove(17).unwrap();
+    bm.remove(5).unwrap();
+    assert_eq!(bm.insert(&unit()), Ok(5));
+    assert_eq!(bm.insert(&unit()), Ok(17));
+}
+
+#[test]
+fn bad_grids() {
+    let d = unit();
+    assert_eq!(
+        Grid::new(d, [4, 0, 4]),
+        Err(Error::ZeroSubdivisions { axis: 1 })
+    );
+    assert!(matches!(
+        Grid::new(d, [4, 4, 1 << 17]),
+        Err(Error::TooManySubdivisions { axis: 2, .. })
+    ));
+    assert_eq!(
+        Grid::new(Aabb::new([0.0; 3], [1.0, 0.0, 1.0]), [2; 3]),
+        Err(Error::EmptyDomain { axis: 1 })
+    );
+    assert_eq!(
+        Grid::new(Aabb::new([0.0; 3], [1.0, 1.0, f32::NAN]), [2; 3]),
+        Err(Error::EmptyDomain { axis: 2 })
+    );
+    assert_eq!(
+        Grid::new(Aabb::new([2.0; 3], [1.0; 3]), [2; 3]),
+        Err(Error::EmptyDomain { axis: 0 })
+    );
+    // More slices than the fixed storage holds.
+    let g = Grid::new(d, [4, 4, 5]).unwrap();
+    assert_eq!(
+        BinaryMasks::new(g, ArrayStorage::<3, 4, 1>::new()).err(),
+        Some(Error::TooManySubdivisions {
+            axis: 2,
+            requested: 5,
+            max: 4
+        })
+    );
+}
+
+#[test]
+fn buffers_of_the_wrong_size() {
+    let total = 12;
+    for len in [0, 1, 12, 14, 25] {
+        let mut buf = vec![0u64; len];
+        assert_eq!(
+            BufferStorage::new(&mut buf, total).err(),
+            Some(Error::BufferSize {
+                expected: 13,
+                got: len
+            })
+        );
+    }
+    let mut buf = vec![0u64; 26];
+    assert!(BufferStorage::new(&mut buf, total).is_ok());
+    let bm = scene();
+    let mut out = [0u64; 2];
+    assert_eq!(
+        bm.cell_mask_into([0; 3], &mut out),
+        Err(Error::BufferSize {
+            expected: 1,
+            got: 2
+        })
+    );
+    assert_eq!(
+        bm.box_mask_into(&unit(), &mut []),
+        Err(Error::BufferSize {
+            expected: 1,
+            got: 0
+        })
+    );
+}
+
+/// A buffer index, its words corrupted by hand, reopened: `validate()` names the fault.
+#[test]
+fn validate_catches_corruption() {
+    let grid = Grid::new(unit(), [4, 3, 2]).unwrap();
+    let total = grid.total_slices();
+    let build = || {
+        let mut buf = vec![0u64; BufferStorage::words_needed(total, 128)];
+        let mut bm = BinaryMasks::new(grid, BufferStorage::new(&mut buf, total).unwrap()).unwrap();
+        for i in 0..70 {
+            let x = i as f32 / 70.0;
+            bm.insert(&Aabb::new([x, 0.0, 0.0], [x, 0.5, 1.0])).unwrap();
+        }
+        bm.validate().unwrap();
+        buf
+    };
+    let w = 2; // words per mask
+    let mask = |axis_first: usize, s: usize| w * (1 + axis_first + s); // word offset of a mask
+    let reopen = |buf: &mut Vec<u64>| {
+        let bm = BinaryMasks::open(grid, BufferStorage::new(buf, total).unwrap()).unwrap();
+        bm.validate()
+    };
+    // Object 5 vanishes from every slice of axis 1 (axis 1 masks start after axis 0's 4).
+    let mut buf = build();
+    for s in 0..3 {
+        buf[mask(4, s)] &= !(1 << 5);
+    }
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Uncovered { object: 5, axis: 1 })
+    );
+    // A dead object 100 appears in slice 1 of axis 2.
+    let mut buf = build();
+    buf[mask(7, 1) + 1] |= 1 << (100 - 64);
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Ghost {
+            object: 100,
+            axis: 2,
+            slice: 1
+        })
+    );
+    // Object 66 spans slices 0..=1 of axis 1; give it slice 2 but drop slice 1: a gap.
+    let mut buf = build();
+    buf[mask(4, 1) + 1] &= !(1 << 2);
+    buf[mask(4, 2) + 1] |= 1 << 2;
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Gap {
+            object: 66,
+            axis: 1,
+            slice: 2
+        })
+    );
+    // The paper's check on a clean index passes; on one with a live bit set by hand it fails.
+    let mut buf = build();
+    assert_eq!(reopen(&mut buf), Ok(()));
+    buf[1] |= 1 << 20; // object 84 live, in no slice
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Uncovered {
+            object: 84,
+            axis: 0
+        })
+    );
+}
+
+#[test]
+fn memory_is_k_m_w_8_exactly() {
+    for (slices, cap) in [
+        ([4usize, 4, 4], 64usize),
+        ([7, 3, 9], 200),
+        ([1, 1, 1], 1000),
+    ] {
+        let grid = Grid::new(unit(), slices).unwrap();
+        let mut g = slicemask_std::GrowableMasks::with_capacity(grid, cap).unwrap();
+        let boxes = slicemask_std::synthetic::uniform_boxes::<3>(cap, 0.1, 1);
+        g.build(&boxes).unwrap();
+        let r = g.memory_report();
+        let w = cap.div_ceil(64);
+        assert_eq!(r.bm_mask_bytes, slices.iter().sum::<usize>() * w * 8);
+        assert_eq!(r.bm_live_bytes, w * 8);
+        let m = slices.iter().sum::<usize>() as f64;
+        assert_eq!(r.bm_formula, m * cap as f64 / 8.0);
+    }
+    // The paper's formulas and ratios, by hand: k = 3, M = 10, p = 800, pq = 2.
+    let r = MemoryReport::formulas(3, 30, 1000, 800, 2.0);
+    assert_eq!(r.ss_formula, 4.0 * 1000.0 * 4.0);
+    assert_eq!(r.rm_formula, 800.0 * 1000.0 / 8.0);
+    assert_eq!(r.bm_formula, 30.0 * 800.0 / 8.0);
+    assert!((r.nu3() - 100.0 / 3.0).abs() < 1e-9); // M^(k-1) / k
+}

@@ -1,0 +1,106 @@
+//! Insert / remove / move / build / clear sequences against the brute-force model, with
+//! every error compared and the index checked unchanged after each failed call.
+
+use proptest::prelude::*;
+use slicemask::storage::ArrayStorage;
+use slicemask::{Aabb, BinaryMasks, Error, Grid, ObjectId, SpatialIndex};
+use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
+use slicemask_std::GrowableMasks;
+use slicemask_tests::{answers, any_box, box_in_unit, cell_ids};
+
+#[derive(Clone, Debug)]
+enum Op {
+    Insert(Aabb<2>),
+    Remove(ObjectId),
+    Move(ObjectId, Aabb<2>),
+    Build(Vec<Aabb<2>>),
+    Clear,
+    Cell([u32; 2]),
+    Query(Aabb<2>),
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    let good = box_in_unit::<2>(6);
+    prop_oneof![
+        6 => good.clone().prop_map(Op::Insert),
+        2 => any_box::<2>(6).prop_map(Op::Insert),
+        3 => (0u32..80).prop_map(Op::Remove),
+        4 => (0u32..80, good.clone()).prop_map(|(i, b)| Op::Move(i, b)),
+        1 => (0u32..80, any_box::<2>(6)).prop_map(|(i, b)| Op::Move(i, b)),
+        1 => proptest::collection::vec(good.clone(), 0..40).prop_map(Op::Build),
+        1 => proptest::collection::vec(any_box::<2>(6), 1..4).prop_map(Op::Build),
+        1 => Just(Op::Clear),
+        2 => (0u32..8, 0u32..8).prop_map(|(x, y)| Op::Cell([x, y])),
+        2 => any_box::<2>(6).prop_map(Op::Query),
+    ]
+}
+
+type Fixed = BinaryMasks<2, ArrayStorage<2, 6, 2>>;
+
+/// Every word of a fixed index: live mask then all slice masks.
+fn words(bm: &Fixed) -> Vec<u64> {
+    let mut out = bm.live_mask().to_vec();
+    for axis in 0..2 {
+        for s in 0..bm.grid().slices()[axis] {
+            out.extend_from_slice(bm.slice_mask(axis, s).unwrap());
+        }
+    }
+    out
+}
+
+fn apply(ix: &mut dyn SpatialIndex<2>, op: &Op) -> Result<Vec<ObjectId>, Error> {
+    match op {
+        Op::Insert(b) => ix.insert(b).map(|id| vec![id]),
+        Op::Remove(id) => ix.remove(*id).map(|()| vec![]),
+        Op::Move(id, b) => ix.move_to(*id, b).map(|()| vec![]),
+        Op::Build(boxes) => ix.build(boxes).map(|()| vec![]),
+        Op::Clear => {
+            ix.clear();
+            Ok(vec![])
+        }
+        Op::Cell(c) => cell_ids(ix, *c),
+        Op::Query(q) => slicemask_tests::box_ids(ix, q),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn sequences_agree_with_the_model(ops in proptest::collection::vec(op(), 1..60)) {
+        let grid = Grid::new(Aabb::new([0.0; 2], [1.0; 2]), [6, 5]).unwrap();
+        let mut model = BruteForce::new(grid);
+        let mut fixed: Fixed = BinaryMasks::new(grid, ArrayStorage::new()).unwrap();
+        let mut grow = GrowableMasks::new(grid);
+        let mut ss = UniformGrid::new(grid).unwrap();
+        let mut rm = ResidencyMasks::new(grid).unwrap();
+        let queries = [Aabb::new([0.2, 0.2], [0.6, 0.9])];
+        for op in &ops {
+            let before_words = words(&fixed);
+            let before = answers(&model, &queries, 130);
+            let want = apply(&mut model, op);
+            // At most 60 inserts or 40 boxes a build: the fixed index (128 slots) never fills
+            // here; capacity has its own test.
+            let got_fixed = apply(&mut fixed, op);
+            prop_assert_eq!(&got_fixed, &want, "fixed BM on {:?}", op);
+            if want.is_err() {
+                prop_assert_eq!(words(&fixed), before_words.clone(), "fixed BM changed by failed {:?}", op);
+                prop_assert_eq!(answers(&model, &queries, 130), before.clone());
+            }
+            for ix in [&mut grow as &mut dyn SpatialIndex<2>, &mut ss, &mut rm] {
+                let got = apply(ix, op);
+                prop_assert_eq!(&got, &want, "{} on {:?}", ix.method(), op);
+                if want.is_err() {
+                    prop_assert_eq!(answers(ix, &queries, 130), before.clone(), "{} changed by failed {:?}", ix.method(), op);
+                }
+            }
+            fixed.validate().unwrap();
+            grow.validate().unwrap();
+        }
+        let want = answers(&model, &queries, 130);
+        prop_assert_eq!(answers(&fixed, &queries, 130), want.clone());
+        prop_assert_eq!(answers(&grow, &queries, 130), want.clone());
+        prop_assert_eq!(answers(&ss, &queries, 130), want.clone());
+        prop_assert_eq!(answers(&rm, &queries, 130), want);
+    }
+}

@@ -1,0 +1,145 @@
+//! BM (fixed arrays, caller buffer, growable, every backend) = SS = RM = brute force, on
+//! random scenes including the degenerate ones.
+
+use proptest::prelude::*;
+use slicemask::storage::{ArrayStorage, BufferStorage};
+use slicemask::{Aabb, BinaryMasks, Grid, SpatialIndex};
+use slicemask_simd::{AnyKernel, Backend};
+use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
+use slicemask_std::GrowableMasks;
+use slicemask_tests::{answers, box_in_unit, Answers};
+
+fn unit<const D: usize>() -> Aabb<D> {
+    Aabb::new([0.0; D], [1.0; D])
+}
+
+/// Builds `boxes` into every index and checks each against the brute-force oracle.
+fn check_all<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], queries: &[Aabb<D>]) {
+    let grid = Grid::new(unit(), slices).unwrap();
+    let probe = boxes.len() as u32 + 2;
+    let mut oracle = BruteForce::new(grid);
+    oracle.build(boxes).unwrap();
+    let want: Answers<D> = answers(&oracle, queries, probe);
+
+    let mut ss = UniformGrid::new(grid).unwrap();
+    ss.build(boxes).unwrap();
+    assert_eq!(answers(&ss, queries, probe), want, "SS");
+    let mut rm = ResidencyMasks::new(grid).unwrap();
+    rm.build(boxes).unwrap();
+    assert_eq!(answers(&rm, queries, probe), want, "RM");
+
+    let mut grow = GrowableMasks::new(grid);
+    grow.build(boxes).unwrap();
+    grow.validate().unwrap();
+    assert_eq!(answers(&grow, queries, probe), want, "BM growable");
+
+    // W chosen from the scene: W = 1 when it fits, W > 1 otherwise, plus one spare word.
+    let words = BufferStorage::words_needed(grid.total_slices(), boxes.len() + 64);
+    let mut buf = vec![0xdead_beef_u64; words];
+    let storage = BufferStorage::new(&mut buf, grid.total_slices()).unwrap();
+    let mut bm = BinaryMasks::new(grid, storage).unwrap();
+    bm.build(boxes).unwrap();
+    bm.validate().unwrap();
+    assert_eq!(answers(&bm, queries, probe), want, "BM buffer");
+
+    // Every backend this CPU runs gives the same answers.
+    let storage = bm.into_storage();
+    let mut bm = BinaryMasks::open(grid, storage)
+        .unwrap()
+        .with_kernel(AnyKernel::new(Backend::Scalar).unwrap());
+    for backend in Backend::available() {
+        let kernel = AnyKernel::new(backend).unwrap();
+        bm = bm.with_kernel(kernel);
+        assert_eq!(answers(&bm, queries, probe), want, "BM {}", backend.name());
+    }
+}
+
+/// Fixed arrays with W = 1 (64 objects) and W = 3 (192).
+fn check_arrays_3d(slices: [usize; 3], boxes: &[Aabb<3>], queries: &[Aabb<3>]) {
+    let grid = Grid::new(unit(), slices).unwrap();
+    let probe = boxes.len() as u32 + 2;
+    let mut oracle = BruteForce::new(grid);
+    oracle.build(boxes).unwrap();
+    let want = answers(&oracle, queries, probe);
+    if boxes.len() <= 64 {
+        let mut bm = BinaryMasks::new(grid, ArrayStorage::<3, 9, 1>::new()).unwrap();
+        bm.build(boxes).unwrap();
+        assert_eq!(answers(&bm, queries, probe), want, "BM W=1");
+    }
+    let mut bm = BinaryMasks::new(grid, ArrayStorage::<3, 9, 3>::new()).unwrap();
+    bm.build(boxes).unwrap();
+    assert_eq!(answers(&bm, queries, probe), want, "BM W=3");
+}
+
+fn slices3() -> impl Strategy<Value = [usize; 3]> {
+    prop_oneof![
+        Just([1, 1, 1]),
+        Just([1, 9, 4]),
+        (1usize..=9, 1usize..=9, 1usize..=9).prop_map(|(a, b, c)| [a, b, c]),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn three_d_all_methods_agree(
+        slices in slices3(),
+        boxes in proptest::collection::vec(box_in_unit::<3>(8), 0..150),
+        queries in proptest::collection::vec(box_in_unit::<3>(8), 0..12),
+    ) {
+        check_all(slices, &boxes, &queries);
+        check_arrays_3d(slices, &boxes, &queries);
+    }
+
+    #[test]
+    fn two_d_all_methods_agree(
+        mx in 1usize..=12, my in 1usize..=12,
+        boxes in proptest::collection::vec(box_in_unit::<2>(12), 0..200),
+        queries in proptest::collection::vec(box_in_unit::<2>(12), 0..12),
+    ) {
+        check_all([mx, my], &boxes, &queries);
+    }
+}
+
+#[test]
+fn empty_scene() {
+    check_all([4, 4, 4], &[], &[unit()]);
+    check_arrays_3d([4, 4, 4], &[], &[unit()]);
+}
+
+#[test]
+fn full_capacity_fixed_array() {
+    let grid = Grid::uniform(unit::<3>(), 5).unwrap();
+    let boxes = slicemask_std::synthetic::uniform_boxes::<3>(64, 0.3, 7);
+    let mut bm = BinaryMasks::new(grid, ArrayStorage::<3, 5, 1>::new()).unwrap();
+    bm.build(&boxes).unwrap();
+    assert_eq!(bm.len(), 64);
+    assert_eq!(
+        bm.insert(&boxes[0]),
+        Err(slicemask::Error::CapacityExhausted { capacity: 64 })
+    );
+    check_arrays_3d([5, 5, 5], &boxes, &[unit()]);
+    check_all([5, 5, 5], &boxes, &[unit()]);
+}
+
+#[test]
+fn boxes_covering_everything_and_on_faces() {
+    let boxes = vec![
+        unit::<3>(),
+        Aabb::new([-1.0; 3], [2.0; 3]),
+        Aabb::new([1.0; 3], [1.0; 3]),
+        Aabb::new([0.0; 3], [0.0; 3]),
+        Aabb::new([0.25, 0.5, 0.75], [0.25, 0.5, 0.75]),
+        Aabb::new([0.0, 0.25, 0.5], [0.25, 0.5, 0.75]),
+    ];
+    check_all([4, 4, 4], &boxes, &boxes);
+    check_arrays_3d([4, 4, 4], &boxes, &boxes);
+}
+
+#[test]
+fn several_words_and_a_real_sized_scene() {
+    let boxes = slicemask_std::synthetic::uniform_boxes::<3>(700, 0.08, 99);
+    let queries = slicemask_std::synthetic::uniform_boxes::<3>(50, 0.2, 100);
+    check_all([7, 5, 6], &boxes, &queries);
+}
