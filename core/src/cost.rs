@@ -18,8 +18,11 @@ pub struct MemoryReport {
     pub cells: u64,
     /// Average objects per cell, `p·q` (each object counted in every cell it touches).
     pub objects_per_cell: f64,
-    /// Slice-mask bytes this index holds: `k·M·W·8`, exactly.
+    /// Mask bytes this index holds: `k·M·W·8` exactly in the plain layout (twice that
+    /// with prefix/suffix masks).
     pub bm_mask_bytes: usize,
+    /// Summary bytes: `masks · ceil(W/64) · 8`, or 0 without summaries.
+    pub bm_summary_bytes: usize,
     /// The live mask kept beside the slice masks: `W·8`.
     pub bm_live_bytes: usize,
     /// `M_BM = k·M·p / 8`.
@@ -48,6 +51,7 @@ impl MemoryReport {
             cells,
             objects_per_cell,
             bm_mask_bytes: 0,
+            bm_summary_bytes: 0,
             bm_live_bytes: 0,
             bm_formula: slices as f64 * p / 8.0,
             ss_formula: 4.0 * cells_f * (objects_per_cell + 2.0),
@@ -84,7 +88,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             self.len,
             touched as f64 / cells as f64,
         );
-        report.bm_mask_bytes = self.grid.total_slices() * self.words_per_mask() * 8;
+        report.bm_mask_bytes = self.mask_count() * self.words_per_mask() * 8;
+        report.bm_summary_bytes = self.mask_count() * self.summary_words_per_mask() * 8;
         report.bm_live_bytes = self.words_per_mask() * 8;
         report
     }

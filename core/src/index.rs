@@ -1,67 +1,94 @@
-//! The Binary Masks index: one bit mask over the objects for every slice of every axis.
-//! This file holds its state and the updates; the queries are in [`crate::query`].
+//! The Binary Masks index: bit masks over the objects for the slices of every axis. This
+//! file holds its state and the updates; the queries are in [`crate::query`].
 
 use crate::kernel::{Kernel, Scalar};
+use crate::layout::{Layout, Options};
 use crate::storage::{Storage, MAX_WORDS};
 use crate::{Aabb, CellRange, Error, Grid};
 
 /// An object id: the bit position of the object in every mask.
 pub type ObjectId = u32;
 
+/// The one or two masks whose AND is one slice's object set (see `slice_factors`).
+pub(crate) type SliceFactors<'a> = heapless::Vec<&'a [u64], 2>;
+
+/// The most axes an index may have (a query ANDs at most `2·D` masks, kept on the stack).
+pub const MAX_DIMS: usize = 8;
+
 /// Skala's Binary Masks over `D` axes, with words in `S` and AND/popcount work done by `K`.
 ///
-/// Bit `i` of slice `s` of axis `a` is set iff object `i`'s box covers slice `s` of axis
-/// `a` (by the [boundary rule](crate::grid)). Memory is `W · total slices` words of masks
-/// plus `W` words of live mask, whatever the number of cells.
+/// In the plain [`Layout::Slices`], bit `i` of slice `s` of axis `a` is set iff object
+/// `i`'s box covers slice `s` of axis `a` (by the [boundary rule](crate::grid)). Memory is
+/// `W · total slices` words of masks plus `W` words of live mask, whatever the number of
+/// cells; see [`Options`] for the prefix/suffix layout and summaries.
 #[derive(Clone, Debug)]
 pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     pub(crate) grid: Grid<D>,
-    /// Word offset of slice 0 of each axis in the mask part of the storage.
-    pub(crate) axis_start: [usize; D],
+    pub(crate) options: Options,
+    /// Index of the first mask of each axis.
+    pub(crate) axis_base: [usize; D],
     pub(crate) len: usize,
     pub(crate) storage: S,
     pub(crate) kernel: K,
 }
 
 impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
-    /// An empty index over `grid` in `storage` (whose words are zeroed), with the scalar
-    /// kernel; see [`BinaryMasks::with_kernel`] for another.
+    /// An empty index over `grid` in `storage` (whose words are zeroed), in the plain
+    /// layout, with the scalar kernel; see [`BinaryMasks::with_kernel`] for another.
     pub fn new(grid: Grid<D>, storage: S) -> Result<Self, Error> {
-        let mut index = Self::open(grid, storage)?;
+        Self::with_options(grid, storage, Options::PLAIN)
+    }
+
+    /// An empty index with the given layout and summaries.
+    pub fn with_options(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {
+        let mut index = Self::open(grid, storage, options)?;
         index.clear();
         Ok(index)
     }
 
-    /// Re-opens `storage` that already holds an index over `grid` (say a buffer kept across
-    /// a reset), trusting its words; call [`BinaryMasks::validate`] to check them.
-    pub fn open(grid: Grid<D>, storage: S) -> Result<Self, Error> {
-        const { assert!(D >= 1, "an index needs at least one axis") };
+    /// Re-opens `storage` that already holds an index over `grid` with `options` (say a
+    /// buffer kept across a reset), trusting its words; call [`BinaryMasks::validate`].
+    pub fn open(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {
+        const { assert!(D >= 1 && D <= MAX_DIMS, "an index has 1 to MAX_DIMS axes") };
         let w = storage.words_per_mask();
-        let (live, masks) = storage.parts();
-        if w == 0 || w > MAX_WORDS || live.len() != w {
+        let parts = storage.parts();
+        if w == 0 || w > MAX_WORDS || parts.live.len() != w {
             return Err(Error::BufferSize {
                 expected: w.clamp(1, MAX_WORDS),
-                got: live.len(),
+                got: parts.live.len(),
             });
         }
-        let mut axis_start = [0usize; D];
+        let mut axis_base = [0usize; D];
         let mut used = 0usize;
+        let room = parts.masks.len() / w;
         for (axis, &m) in grid.slices().iter().enumerate() {
-            let room = (masks.len() / w).saturating_sub(used);
-            if m as usize > room {
+            let needed = options.masks_per_axis(m);
+            if needed > room - used {
                 return Err(Error::TooManySubdivisions {
                     axis,
                     requested: m as usize,
-                    max: room,
+                    max: (room - used) * m as usize / needed,
                 });
             }
-            axis_start[axis] = used * w;
-            used += m as usize;
+            axis_base[axis] = used;
+            used += needed;
         }
-        let len = live.iter().map(|x| x.count_ones() as usize).sum();
+        let summary_words = if options.summaries {
+            w.div_ceil(64) * used
+        } else {
+            0
+        };
+        if parts.summaries.len() < summary_words {
+            return Err(Error::BufferSize {
+                expected: summary_words,
+                got: parts.summaries.len(),
+            });
+        }
+        let len = parts.live.iter().map(|x| x.count_ones() as usize).sum();
         Ok(Self {
             grid,
-            axis_start,
+            options,
+            axis_base,
             len,
             storage,
             kernel: Scalar,
@@ -74,7 +101,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     pub fn with_kernel<K2: Kernel>(self, kernel: K2) -> BinaryMasks<D, S, K2> {
         BinaryMasks {
             grid: self.grid,
-            axis_start: self.axis_start,
+            options: self.options,
+            axis_base: self.axis_base,
             len: self.len,
             storage: self.storage,
             kernel,
@@ -89,6 +117,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The grid.
     pub fn grid(&self) -> &Grid<D> {
         &self.grid
+    }
+
+    /// The layout and summary options.
+    pub fn options(&self) -> Options {
+        self.options
     }
 
     /// The kernel in use.
@@ -107,6 +140,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// `W`, words per mask.
+    #[inline(always)]
     pub fn words_per_mask(&self) -> usize {
         self.storage.words_per_mask()
     }
@@ -116,10 +150,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         64 * self.words_per_mask()
     }
 
+    /// Number of masks in use (`k·M`, or `2·k·M` in the prefix/suffix layout).
+    pub fn mask_count(&self) -> usize {
+        self.options.masks(&self.grid)
+    }
+
     /// Whether `id` names a live object.
     pub fn contains(&self, id: ObjectId) -> bool {
-        let (live, _) = self.storage.parts();
-        bit(live, id as usize)
+        bit(self.live_mask(), id as usize)
     }
 
     /// The live ids, in increasing order.
@@ -138,23 +176,74 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// The live-object mask, `W` words.
     pub fn live_mask(&self) -> &[u64] {
-        self.storage.parts().0
+        self.storage.parts().live
     }
 
-    /// The mask of slice `slice` on `axis`, `W` words; `None` if either is out of range.
+    /// All mask words in use, mask after mask (for snapshots and checks).
+    pub fn mask_words(&self) -> &[u64] {
+        &self.storage.parts().masks[..self.mask_count() * self.words_per_mask()]
+    }
+
+    /// All summary words in use (empty without summaries).
+    pub fn summary_words(&self) -> &[u64] {
+        &self.storage.parts().summaries[..self.mask_count() * self.summary_words_per_mask()]
+    }
+
+    /// The mask of slice `slice` on `axis` in the plain layout; `None` if either is out of
+    /// range or the layout keeps no per-slice masks.
     pub fn slice_mask(&self, axis: usize, slice: u32) -> Option<&[u64]> {
-        if axis >= D || slice >= self.grid.slices()[axis] {
+        if axis >= D || slice >= self.grid.slices()[axis] || self.options.layout != Layout::Slices {
             return None;
         }
-        Some(self.mask(axis, slice))
+        Some(self.mask(self.axis_base[axis] + slice as usize))
     }
 
-    /// The mask words of slice `s` of `axis` (both in range).
+    /// Summary words per mask: `ceil(W/64)`, or 0 without summaries.
     #[inline(always)]
-    pub(crate) fn mask(&self, axis: usize, s: u32) -> &[u64] {
+    pub(crate) fn summary_words_per_mask(&self) -> usize {
+        if self.options.summaries {
+            self.words_per_mask().div_ceil(64)
+        } else {
+            0
+        }
+    }
+
+    /// The words of mask `m`.
+    #[inline(always)]
+    pub(crate) fn mask(&self, m: usize) -> &[u64] {
         let w = self.words_per_mask();
-        let start = self.axis_start[axis] + s as usize * w;
-        &self.storage.parts().1[start..start + w]
+        &self.storage.parts().masks[m * w..(m + 1) * w]
+    }
+
+    /// The summary words of mask `m`.
+    #[inline(always)]
+    pub(crate) fn summary(&self, m: usize) -> &[u64] {
+        let sw = self.summary_words_per_mask();
+        &self.storage.parts().summaries[m * sw..(m + 1) * sw]
+    }
+
+    /// Mask `L[s]` (prefix layout) or `S[s]` (plain) of `axis`.
+    #[inline(always)]
+    pub(crate) fn low_mask_index(&self, axis: usize, s: u32) -> usize {
+        self.axis_base[axis] + s as usize
+    }
+
+    /// Mask `H[s]` of `axis` (prefix/suffix layout only).
+    #[inline(always)]
+    pub(crate) fn high_mask_index(&self, axis: usize, s: u32) -> usize {
+        self.axis_base[axis] + (self.grid.slices()[axis] + s) as usize
+    }
+
+    /// The masks whose AND is the set of objects covering slice `s` of `axis` (both in
+    /// range): one mask in the plain layout, two (`H[s]`, `L[s]`) in the prefix/suffix one.
+    #[inline]
+    pub(crate) fn slice_factors(&self, axis: usize, s: u32) -> SliceFactors<'_> {
+        let mut out = SliceFactors::new();
+        if self.options.layout == Layout::PrefixSuffix {
+            let _ = out.push(self.mask(self.high_mask_index(axis, s)));
+        }
+        let _ = out.push(self.mask(self.low_mask_index(axis, s)));
+        out
     }
 
     fn check_live(&self, id: ObjectId) -> Result<(), Error> {
@@ -174,7 +263,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     fn first_free(&self) -> Result<ObjectId, Error> {
-        let (live, _) = self.storage.parts();
+        let live = self.live_mask();
         live.iter()
             .position(|&w| w != !0)
             .map(|i| (i * 64) as u32 + live[i].trailing_ones())
@@ -183,15 +272,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             })
     }
 
-    fn occupy(&mut self, id: ObjectId, range: &CellRange<D>) {
-        let w = self.words_per_mask();
-        let (live, masks) = self.storage.parts_mut();
-        set_bit(live, id as usize, true);
+    /// Marks free slot `id` live, covering `range`.
+    pub(crate) fn occupy(&mut self, id: ObjectId, range: &CellRange<D>) {
+        set_bit(self.storage.parts_mut().live, id as usize, true);
         for axis in 0..D {
-            for s in range.lo[axis]..=range.hi[axis] {
-                let word = self.axis_start[axis] + s as usize * w;
-                set_bit(&mut masks[word..word + w], id as usize, true);
-            }
+            self.update_axis(axis, id, None, Some((range.lo[axis], range.hi[axis])));
         }
         self.len += 1;
     }
@@ -200,41 +285,80 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     pub fn remove(&mut self, id: ObjectId) -> Result<(), Error> {
         self.check_live(id)?;
         let range = self.cells_of_live(id);
-        let w = self.words_per_mask();
-        let (live, masks) = self.storage.parts_mut();
-        set_bit(live, id as usize, false);
+        set_bit(self.storage.parts_mut().live, id as usize, false);
         for axis in 0..D {
-            for s in range.lo[axis]..=range.hi[axis] {
-                let word = self.axis_start[axis] + s as usize * w;
-                set_bit(&mut masks[word..word + w], id as usize, false);
-            }
+            self.update_axis(axis, id, Some((range.lo[axis], range.hi[axis])), None);
         }
         self.len -= 1;
         Ok(())
     }
 
-    /// Moves object `id` to box `b`, touching only the slices it leaves or enters.
+    /// Moves object `id` to box `b`, touching only the masks whose bit changes.
     pub fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
         let new = self.grid.cover(b)?;
         self.check_live(id)?;
         let old = self.cells_of_live(id);
-        let w = self.words_per_mask();
-        let (_, masks) = self.storage.parts_mut();
         for axis in 0..D {
-            let (lo, hi) = (
-                old.lo[axis].min(new.lo[axis]),
-                old.hi[axis].max(new.hi[axis]),
-            );
-            for s in lo..=hi {
-                let was = old.lo[axis] <= s && s <= old.hi[axis];
-                let is = new.lo[axis] <= s && s <= new.hi[axis];
-                if was != is {
-                    let word = self.axis_start[axis] + s as usize * w;
-                    set_bit(&mut masks[word..word + w], id as usize, is);
-                }
+            let was = (old.lo[axis], old.hi[axis]);
+            let is = (new.lo[axis], new.hi[axis]);
+            if was != is {
+                self.update_axis(axis, id, Some(was), Some(is));
             }
         }
         Ok(())
+    }
+
+    /// Sets object `id`'s bits on `axis` from covering slices `old` to covering `new`
+    /// (`None`: absent), writing only the masks whose bit changes.
+    fn update_axis(
+        &mut self,
+        axis: usize,
+        id: ObjectId,
+        old: Option<(u32, u32)>,
+        new: Option<(u32, u32)>,
+    ) {
+        let m = self.grid.slices()[axis];
+        let member = |r: Option<(u32, u32)>, keep: &dyn Fn((u32, u32)) -> bool| r.is_some_and(keep);
+        match self.options.layout {
+            Layout::Slices => {
+                let span = |r: Option<(u32, u32)>| r.unwrap_or((m, 0));
+                let (lo, hi) = (span(old).0.min(span(new).0), span(old).1.max(span(new).1));
+                for s in lo..=hi.min(m - 1) {
+                    let covers = |r: (u32, u32)| r.0 <= s && s <= r.1;
+                    let is = member(new, &covers);
+                    if member(old, &covers) != is {
+                        self.set_mask_bit(self.low_mask_index(axis, s), id, is);
+                    }
+                }
+            }
+            Layout::PrefixSuffix => {
+                for s in 0..m {
+                    let starts_by = |r: (u32, u32)| r.0 <= s;
+                    let is = member(new, &starts_by);
+                    if member(old, &starts_by) != is {
+                        self.set_mask_bit(self.low_mask_index(axis, s), id, is);
+                    }
+                    let ends_from = |r: (u32, u32)| r.1 >= s;
+                    let is = member(new, &ends_from);
+                    if member(old, &ends_from) != is {
+                        self.set_mask_bit(self.high_mask_index(axis, s), id, is);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Sets or clears bit `id` of mask `m`, keeping its summary exact.
+    fn set_mask_bit(&mut self, m: usize, id: ObjectId, on: bool) {
+        let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let parts = self.storage.parts_mut();
+        let mask = &mut parts.masks[m * w..(m + 1) * w];
+        set_bit(mask, id as usize, on);
+        if sw > 0 {
+            let word = id as usize / 64;
+            let nonzero = mask[word] != 0;
+            set_bit(&mut parts.summaries[m * sw..(m + 1) * sw], word, nonzero);
+        }
     }
 
     /// Replaces the contents with `boxes`, object `i` getting id `i`. Every box is checked
@@ -259,10 +383,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Removes every object.
     pub fn clear(&mut self) {
-        let used = self.grid.total_slices() * self.words_per_mask();
-        let (live, masks) = self.storage.parts_mut();
-        live.fill(0);
-        masks[..used].fill(0);
+        let used = self.mask_count() * self.words_per_mask();
+        let summaries = self.mask_count() * self.summary_words_per_mask();
+        let parts = self.storage.parts_mut();
+        parts.live.fill(0);
+        parts.masks[..used].fill(0);
+        parts.summaries[..summaries].fill(0);
         self.len = 0;
     }
 
@@ -273,16 +399,42 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             lo: [0; D],
             hi: [0; D],
         };
+        let id = id as usize;
         for axis in 0..D {
             let m = self.grid.slices()[axis];
-            let has = |s: u32| bit(self.mask(axis, s), id as usize);
-            if let Some(lo) = (0..m).find(|&s| has(s)) {
-                range.lo[axis] = lo;
-                range.hi[axis] = (lo..m).take_while(|&s| has(s)).last().unwrap_or(lo);
+            match self.options.layout {
+                Layout::Slices => {
+                    let has = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
+                    if let Some(lo) = (0..m).find(|&s| has(s)) {
+                        range.lo[axis] = lo;
+                        range.hi[axis] = (lo..m).take_while(|&s| has(s)).last().unwrap_or(lo);
+                    }
+                }
+                Layout::PrefixSuffix => {
+                    // L[s] holds the object iff s >= lo; H[s] iff s <= hi: binary searches.
+                    let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
+                    let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
+                    range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m - 1);
+                    range.hi[axis] = partition_point(m, in_high).saturating_sub(1);
+                }
             }
         }
         range
     }
+}
+
+/// The first `s` in `0..n` where `pred` turns false (`pred` true then false), or `n`.
+fn partition_point(n: u32, pred: impl Fn(u32) -> bool) -> u32 {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if pred(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 #[inline(always)]

@@ -104,6 +104,6 @@ impl<const D: usize, S: Storage, K: Kernel> SpatialIndex<D> for BinaryMasks<D, S
         self.for_each_pair(visit)
     }
     fn memory_bytes(&self) -> usize {
-        (self.grid.total_slices() + 1) * self.words_per_mask() * 8
+        (self.mask_words().len() + self.live_mask().len() + self.summary_words().len()) * 8
     }
 }

@@ -4,6 +4,7 @@ use core::fmt;
 
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
+use crate::layout::Layout;
 use crate::{BinaryMasks, Storage};
 
 /// What [`BinaryMasks::validate`] found wrong, naming the object and axis.
@@ -35,6 +36,14 @@ pub enum Inconsistency {
         /// The slice where the object reappears after a gap.
         slice: u32,
     },
+    /// A summary bit disagrees with its word (set for a zero word, or clear for a
+    /// non-zero one).
+    Summary {
+        /// The mask.
+        mask: usize,
+        /// The word.
+        word: usize,
+    },
     /// The live count kept does not match the live mask.
     LenMismatch {
         /// The count kept.
@@ -57,6 +66,9 @@ impl fmt::Display for Inconsistency {
                 f,
                 "object {object} has a gap in its slices on axis {axis}, reappearing at slice {slice}"
             ),
+            Inconsistency::Summary { mask, word } => {
+                write!(f, "summary of mask {mask} is wrong about word {word}")
+            }
             Inconsistency::LenMismatch { recorded, live } => {
                 write!(f, "live count {recorded} but {live} live bits")
             }
@@ -67,8 +79,9 @@ impl fmt::Display for Inconsistency {
 impl core::error::Error for Inconsistency {}
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
-    /// Checks the index: every live object covers one contiguous run of slices on every
-    /// axis, no slice holds a dead object, and the live count is right. `O(W · total slices)`.
+    /// Checks the index: every live object covers one contiguous, non-empty run of slices
+    /// on every axis, no mask holds a dead object, every summary bit says exactly whether
+    /// its word is non-zero, and the live count is right. `O(W · masks)`.
     pub fn validate(&self) -> Result<(), Inconsistency> {
         let live = self.live_mask();
         let counted = live.iter().map(|w| w.count_ones() as usize).sum();
@@ -78,41 +91,116 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 live: counted,
             });
         }
-        let first = |bits: u64, i: usize| (64 * i + bits.trailing_zeros() as usize) as ObjectId;
         for axis in 0..D {
             for (i, &live_word) in live.iter().enumerate() {
-                let (mut union, mut ended, mut prev) = (0u64, 0u64, 0u64);
-                for slice in 0..self.grid.slices()[axis] {
-                    let cur = self.mask(axis, slice)[i];
-                    let ghost = cur & !live_word;
-                    if ghost != 0 {
-                        let object = first(ghost, i);
-                        return Err(Inconsistency::Ghost {
-                            object,
-                            axis,
-                            slice,
-                        });
-                    }
-                    let gap = ended & cur;
-                    if gap != 0 {
-                        let object = first(gap, i);
-                        return Err(Inconsistency::Gap {
-                            object,
-                            axis,
-                            slice,
-                        });
-                    }
-                    ended |= prev & !cur;
-                    prev = cur;
-                    union |= cur;
-                }
-                let uncovered = live_word & !union;
-                if uncovered != 0 {
-                    let object = first(uncovered, i);
-                    return Err(Inconsistency::Uncovered { object, axis });
+                match self.options.layout {
+                    Layout::Slices => self.check_slices(axis, i, live_word)?,
+                    Layout::PrefixSuffix => self.check_prefix_suffix(axis, i, live_word)?,
                 }
             }
         }
+        self.check_summaries()
+    }
+
+    /// Word `i` of every slice of `axis`: no ghosts, no gaps, every live object covered.
+    fn check_slices(&self, axis: usize, i: usize, live: u64) -> Result<(), Inconsistency> {
+        let (mut union, mut ended, mut prev) = (0u64, 0u64, 0u64);
+        for slice in 0..self.grid.slices()[axis] {
+            let cur = self.mask(self.low_mask_index(axis, slice))[i];
+            let ghost = cur & !live;
+            if ghost != 0 {
+                let object = first(ghost, i);
+                return Err(Inconsistency::Ghost {
+                    object,
+                    axis,
+                    slice,
+                });
+            }
+            let gap = ended & cur;
+            if gap != 0 {
+                let object = first(gap, i);
+                return Err(Inconsistency::Gap {
+                    object,
+                    axis,
+                    slice,
+                });
+            }
+            ended |= prev & !cur;
+            prev = cur;
+            union |= cur;
+        }
+        uncovered(live & !union, i, axis)
+    }
+
+    /// Word `i` of the prefix masks (only growing with `s`) and suffix masks (only
+    /// shrinking): no ghosts, and every live object in some `H[s] & L[s]`.
+    fn check_prefix_suffix(&self, axis: usize, i: usize, live: u64) -> Result<(), Inconsistency> {
+        let m = self.grid.slices()[axis];
+        let (mut covered, mut prev_low, mut prev_high) = (0u64, 0u64, !0u64);
+        for slice in 0..m {
+            let low = self.mask(self.low_mask_index(axis, slice))[i];
+            let high = self.mask(self.high_mask_index(axis, slice))[i];
+            let ghost = (low | high) & !live;
+            if ghost != 0 {
+                let object = first(ghost, i);
+                return Err(Inconsistency::Ghost {
+                    object,
+                    axis,
+                    slice,
+                });
+            }
+            // An object leaving L, or entering H, after the first slice breaks its run.
+            let broken = (prev_low & !low) | (high & !prev_high);
+            if broken != 0 {
+                let object = first(broken, i);
+                return Err(Inconsistency::Gap {
+                    object,
+                    axis,
+                    slice,
+                });
+            }
+            covered |= low & high;
+            (prev_low, prev_high) = (low, high);
+        }
+        uncovered(live & !covered, i, axis)
+    }
+
+    fn check_summaries(&self) -> Result<(), Inconsistency> {
+        if !self.options.summaries {
+            return Ok(());
+        }
+        for mask in 0..self.mask_count() {
+            let words = self.mask(mask);
+            let summary = self.summary(mask);
+            for (word, &w) in words.iter().enumerate() {
+                if crate::index::bit(summary, word) != (w != 0) {
+                    return Err(Inconsistency::Summary { mask, word });
+                }
+            }
+            // No summary bit past the last word.
+            let tail = summary.len() * 64 - words.len();
+            if tail > 0 && summary[summary.len() - 1] >> (64 - tail) != 0 {
+                return Err(Inconsistency::Summary {
+                    mask,
+                    word: words.len(),
+                });
+            }
+        }
         Ok(())
+    }
+}
+
+fn first(bits: u64, i: usize) -> ObjectId {
+    (64 * i + bits.trailing_zeros() as usize) as ObjectId
+}
+
+fn uncovered(bits: u64, i: usize, axis: usize) -> Result<(), Inconsistency> {
+    if bits == 0 {
+        Ok(())
+    } else {
+        Err(Inconsistency::Uncovered {
+            object: first(bits, i),
+            axis,
+        })
     }
 }

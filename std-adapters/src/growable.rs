@@ -2,25 +2,27 @@
 
 use std::ops::Deref;
 
-use slicemask::storage::MAX_WORDS;
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Storage};
+use slicemask::storage::{Parts, PartsMut, Shape, MAX_WORDS};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage};
 
 use crate::DefaultKernel;
 
-/// Words on the heap: the live mask and the slice masks, `W` words each.
+/// Words on the heap: the live mask, the masks and the summaries.
 #[derive(Clone, Debug)]
 pub struct VecStorage {
     live: Vec<u64>,
     masks: Vec<u64>,
+    summaries: Vec<u64>,
 }
 
 impl VecStorage {
-    /// Zeroed storage for `capacity` objects (rounded up to 64) over `total_slices` slices.
-    pub fn new(total_slices: usize, capacity: usize) -> Self {
-        let w = capacity.div_ceil(64).max(1);
+    /// Zeroed storage of the given shape.
+    pub fn new(shape: Shape) -> Self {
+        let w = shape.words_per_mask.max(1);
         Self {
             live: vec![0; w],
-            masks: vec![0; w * total_slices],
+            masks: vec![0; w * shape.masks],
+            summaries: vec![0; shape.summary_words_per_mask() * shape.masks],
         }
     }
 }
@@ -29,11 +31,19 @@ impl Storage for VecStorage {
     fn words_per_mask(&self) -> usize {
         self.live.len()
     }
-    fn parts(&self) -> (&[u64], &[u64]) {
-        (&self.live, &self.masks)
+    fn parts(&self) -> Parts<'_> {
+        Parts {
+            live: &self.live,
+            masks: &self.masks,
+            summaries: &self.summaries,
+        }
     }
-    fn parts_mut(&mut self) -> (&mut [u64], &mut [u64]) {
-        (&mut self.live, &mut self.masks)
+    fn parts_mut(&mut self) -> PartsMut<'_> {
+        PartsMut {
+            live: &mut self.live,
+            masks: &mut self.masks,
+            summaries: &mut self.summaries,
+        }
     }
 }
 
@@ -54,6 +64,11 @@ impl<const D: usize> GrowableMasks<D> {
     pub fn with_capacity(grid: Grid<D>, capacity: usize) -> Result<Self, Error> {
         Self::with_capacity_and_kernel(grid, capacity, DefaultKernel::default())
     }
+
+    /// An empty index with the given layout and summaries, using the dispatched kernel.
+    pub fn with_options(grid: Grid<D>, capacity: usize, options: Options) -> Result<Self, Error> {
+        Self::build_empty(grid, capacity, options, DefaultKernel::default())
+    }
 }
 
 impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
@@ -63,9 +78,19 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         capacity: usize,
         kernel: K,
     ) -> Result<Self, Error> {
+        Self::build_empty(grid, capacity, Options::PLAIN, kernel)
+    }
+
+    /// An empty index with every choice made: capacity, layout and summaries, kernel.
+    pub fn build_empty(
+        grid: Grid<D>,
+        capacity: usize,
+        options: Options,
+        kernel: K,
+    ) -> Result<Self, Error> {
         check_capacity(capacity)?;
-        let storage = VecStorage::new(grid.total_slices(), capacity);
-        let inner = BinaryMasks::new(grid, storage)?.with_kernel(kernel);
+        let storage = VecStorage::new(options.shape(&grid, capacity));
+        let inner = BinaryMasks::with_options(grid, storage, options)?.with_kernel(kernel);
         Ok(Self { inner })
     }
 
@@ -83,19 +108,32 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
             return Ok(());
         }
         let new_w = needed.max(2 * w).min(MAX_WORDS);
-        let grid = *self.inner.grid();
-        let mut storage = VecStorage::new(grid.total_slices(), 64 * new_w);
+        let (grid, options) = (*self.inner.grid(), self.inner.options());
+        let old_shape = options.shape(&grid, 64 * w);
+        let shape = options.shape(&grid, 64 * new_w);
+        let mut storage = VecStorage::new(shape);
         storage.live[..w].copy_from_slice(self.inner.live_mask());
-        let mut mask = 0;
-        for (axis, &m) in grid.slices().iter().enumerate() {
-            for s in 0..m {
-                let old = self.inner.slice_mask(axis, s).unwrap_or(&[]);
-                storage.masks[mask * new_w..][..old.len()].copy_from_slice(old);
-                mask += 1;
+        // Mask by mask: the old words and summaries, then zeros for the new ids.
+        for (old, new) in self
+            .inner
+            .mask_words()
+            .chunks(w)
+            .zip(storage.masks.chunks_mut(new_w))
+        {
+            new[..w].copy_from_slice(old);
+        }
+        let (sw, new_sw) = (
+            old_shape.summary_words_per_mask(),
+            shape.summary_words_per_mask(),
+        );
+        if sw > 0 {
+            let old_summaries = self.inner.summary_words().chunks(sw);
+            for (old, new) in old_summaries.zip(storage.summaries.chunks_mut(new_sw)) {
+                new[..sw].copy_from_slice(old);
             }
         }
         let kernel = self.inner.kernel();
-        self.inner = BinaryMasks::open(grid, storage)?.with_kernel(kernel);
+        self.inner = BinaryMasks::open(grid, storage, options)?.with_kernel(kernel);
         Ok(())
     }
 

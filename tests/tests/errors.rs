@@ -18,13 +18,7 @@ fn scene() -> Fixed {
 }
 
 fn words(bm: &Fixed) -> Vec<u64> {
-    let mut out = bm.live_mask().to_vec();
-    for axis in 0..3 {
-        for s in 0..4 {
-            out.extend_from_slice(bm.slice_mask(axis, s).unwrap());
-        }
-    }
-    out
+    [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat()
 }
 
 /// Runs `f` on a copy of the scene, checks it fails with `want` and changes no word.
@@ -221,7 +215,12 @@ fn validate_catches_corruption() {
     let w = 2; // words per mask
     let mask = |axis_first: usize, s: usize| w * (1 + axis_first + s); // word offset of a mask
     let reopen = |buf: &mut Vec<u64>| {
-        let bm = BinaryMasks::open(grid, BufferStorage::new(buf, total).unwrap()).unwrap();
+        let bm = BinaryMasks::open(
+            grid,
+            BufferStorage::new(buf, total).unwrap(),
+            slicemask::Options::PLAIN,
+        )
+        .unwrap();
         bm.validate()
     };
     // Object 5 vanishes from every slice of axis 1 (axis 1 masks start after axis 0's 4).
@@ -293,4 +292,71 @@ fn memory_is_k_m_w_8_exactly() {
     assert_eq!(r.rm_formula, 800.0 * 1000.0 / 8.0);
     assert_eq!(r.bm_formula, 30.0 * 800.0 / 8.0);
     assert!((r.nu3() - 100.0 / 3.0).abs() < 1e-9); // M^(k-1) / k
+}
+
+/// Prefix/suffix masks and summaries, corrupted by hand: `validate()` names the fault.
+#[test]
+fn validate_catches_corruption_in_prefix_suffix_and_summaries() {
+    use slicemask::{Layout, Options};
+    let grid = Grid::new(unit(), [4, 3, 2]).unwrap();
+    let options = Options::PLAIN
+        .with_layout(Layout::PrefixSuffix)
+        .with_summaries(true);
+    let shape = options.shape(&grid, 100);
+    let build = || {
+        let mut buf = vec![0u64; shape.words()];
+        let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+        let mut bm = BinaryMasks::with_options(grid, storage, options).unwrap();
+        for i in 0..70 {
+            let x = i as f32 / 70.0;
+            bm.insert(&Aabb::new([x, 0.0, 0.0], [x, 0.5, 1.0])).unwrap();
+        }
+        bm.validate().unwrap();
+        buf
+    };
+    let w = 2;
+    // Axis 0 has masks L[0..4], H[0..4]; axis 1 starts at mask 8: L[0..3], H[0..3].
+    let mask = |m: usize| w * (1 + m);
+    let summary = |m: usize| w * (1 + 18) + m; // after 18 masks, one summary word each
+    let reopen = |buf: &mut Vec<u64>| {
+        let storage = BufferStorage::with_shape(buf, shape).unwrap();
+        BinaryMasks::open(grid, storage, options)
+            .unwrap()
+            .validate()
+    };
+    // Object 3 (x = 3/70, slice 0 of axis 0) dropped from L[1] of axis 0: it leaves L.
+    let mut buf = build();
+    buf[mask(1)] &= !(1 << 3);
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Gap {
+            object: 3,
+            axis: 0,
+            slice: 1
+        })
+    );
+    // A dead object 90 in H[2] of axis 1 (mask 8 + 3 + 2).
+    let mut buf = build();
+    buf[mask(13) + 1] |= 1 << (90 - 64);
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Ghost {
+            object: 90,
+            axis: 1,
+            slice: 2
+        })
+    );
+    // A summary bit cleared for a non-zero word, then one set for an empty word.
+    let mut buf = build();
+    buf[summary(5)] &= !1;
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Summary { mask: 5, word: 0 })
+    );
+    let mut buf = build();
+    buf[summary(0)] |= 1 << 1; // L[0] of axis 0 holds objects 0..18 only: word 1 is zero
+    assert_eq!(
+        reopen(&mut buf),
+        Err(Inconsistency::Summary { mask: 0, word: 1 })
+    );
 }

@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use slicemask::storage::ArrayStorage;
-use slicemask::{Aabb, BinaryMasks, Error, Grid, ObjectId, SpatialIndex};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Layout, ObjectId, Options, SpatialIndex};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::GrowableMasks;
 use slicemask_tests::{answers, any_box, box_in_unit, cell_ids};
@@ -36,16 +36,12 @@ fn op() -> impl Strategy<Value = Op> {
 }
 
 type Fixed = BinaryMasks<2, ArrayStorage<2, 6, 2>>;
+/// Prefix/suffix masks with summaries, in arrays (12 masks per axis, 1 summary word).
+type FixedPs = BinaryMasks<2, ArrayStorage<2, 12, 2, 1>>;
 
-/// Every word of a fixed index: live mask then all slice masks.
-fn words(bm: &Fixed) -> Vec<u64> {
-    let mut out = bm.live_mask().to_vec();
-    for axis in 0..2 {
-        for s in 0..bm.grid().slices()[axis] {
-            out.extend_from_slice(bm.slice_mask(axis, s).unwrap());
-        }
-    }
-    out
+/// Every word of an index: live mask, masks, summaries.
+fn words<S: slicemask::Storage>(bm: &BinaryMasks<2, S>) -> Vec<u64> {
+    [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat()
 }
 
 fn apply(ix: &mut dyn SpatialIndex<2>, op: &Op) -> Result<Vec<ObjectId>, Error> {
@@ -71,23 +67,29 @@ proptest! {
         let grid = Grid::new(Aabb::new([0.0; 2], [1.0; 2]), [6, 5]).unwrap();
         let mut model = BruteForce::new(grid);
         let mut fixed: Fixed = BinaryMasks::new(grid, ArrayStorage::new()).unwrap();
+        let options = Options::PLAIN.with_layout(Layout::PrefixSuffix).with_summaries(true);
+        let mut fixed_ps: FixedPs = BinaryMasks::with_options(grid, ArrayStorage::new(), options).unwrap();
+        let mut grow_summaries = GrowableMasks::with_options(grid, 1, Options::PLAIN.with_summaries(true)).unwrap();
         let mut grow = GrowableMasks::new(grid);
         let mut ss = UniformGrid::new(grid).unwrap();
         let mut rm = ResidencyMasks::new(grid).unwrap();
         let queries = [Aabb::new([0.2, 0.2], [0.6, 0.9])];
         for op in &ops {
             let before_words = words(&fixed);
+            let before_ps = words(&fixed_ps);
             let before = answers(&model, &queries, 130);
             let want = apply(&mut model, op);
             // At most 60 inserts or 40 boxes a build: the fixed index (128 slots) never fills
             // here; capacity has its own test.
             let got_fixed = apply(&mut fixed, op);
             prop_assert_eq!(&got_fixed, &want, "fixed BM on {:?}", op);
+            prop_assert_eq!(&apply(&mut fixed_ps, op), &want, "fixed prefix/suffix BM on {:?}", op);
             if want.is_err() {
                 prop_assert_eq!(words(&fixed), before_words.clone(), "fixed BM changed by failed {:?}", op);
+                prop_assert_eq!(words(&fixed_ps), before_ps.clone(), "prefix/suffix BM changed by failed {:?}", op);
                 prop_assert_eq!(answers(&model, &queries, 130), before.clone());
             }
-            for ix in [&mut grow as &mut dyn SpatialIndex<2>, &mut ss, &mut rm] {
+            for ix in [&mut grow as &mut dyn SpatialIndex<2>, &mut grow_summaries, &mut ss, &mut rm] {
                 let got = apply(ix, op);
                 prop_assert_eq!(&got, &want, "{} on {:?}", ix.method(), op);
                 if want.is_err() {
@@ -95,10 +97,14 @@ proptest! {
                 }
             }
             fixed.validate().unwrap();
+            fixed_ps.validate().unwrap();
             grow.validate().unwrap();
+            grow_summaries.validate().unwrap();
         }
         let want = answers(&model, &queries, 130);
         prop_assert_eq!(answers(&fixed, &queries, 130), want.clone());
+        prop_assert_eq!(answers(&fixed_ps, &queries, 130), want.clone());
+        prop_assert_eq!(answers(&grow_summaries, &queries, 130), want.clone());
         prop_assert_eq!(answers(&grow, &queries, 130), want.clone());
         prop_assert_eq!(answers(&ss, &queries, 130), want.clone());
         prop_assert_eq!(answers(&rm, &queries, 130), want);

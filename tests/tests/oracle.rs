@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Grid, SpatialIndex};
+use slicemask::{Aabb, BinaryMasks, Grid, Layout, Options, SpatialIndex};
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::GrowableMasks;
@@ -28,31 +28,57 @@ fn check_all<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], queries: &[A
     rm.build(boxes).unwrap();
     assert_eq!(answers(&rm, queries, probe), want, "RM");
 
-    let mut grow = GrowableMasks::new(grid);
-    grow.build(boxes).unwrap();
-    grow.validate().unwrap();
-    assert_eq!(answers(&grow, queries, probe), want, "BM growable");
+    for options in ALL_OPTIONS {
+        // Grown from 64 slots one insert at a time, then rebuilt in one go.
+        let mut grow = GrowableMasks::with_options(grid, 1, options).unwrap();
+        for b in boxes {
+            grow.insert(b).unwrap();
+        }
+        grow.validate().unwrap();
+        assert_eq!(
+            answers(&grow, queries, probe),
+            want,
+            "BM growable {options:?}"
+        );
+        grow.build(boxes).unwrap();
+        assert_eq!(
+            answers(&grow, queries, probe),
+            want,
+            "BM growable rebuilt {options:?}"
+        );
 
-    // W chosen from the scene: W = 1 when it fits, W > 1 otherwise, plus one spare word.
-    let words = BufferStorage::words_needed(grid.total_slices(), boxes.len() + 64);
-    let mut buf = vec![0xdead_beef_u64; words];
-    let storage = BufferStorage::new(&mut buf, grid.total_slices()).unwrap();
-    let mut bm = BinaryMasks::new(grid, storage).unwrap();
-    bm.build(boxes).unwrap();
-    bm.validate().unwrap();
-    assert_eq!(answers(&bm, queries, probe), want, "BM buffer");
+        // W from the scene: W = 1 when it fits, W > 1 otherwise, plus one spare word.
+        let shape = options.shape(&grid, boxes.len() + 64);
+        let mut buf = vec![0xdead_beef_u64; shape.words()];
+        let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+        let bm = BinaryMasks::with_options(grid, storage, options).unwrap();
+        let mut bm = bm.with_kernel(AnyKernel::new(Backend::Scalar).unwrap());
+        bm.build(boxes).unwrap();
+        bm.validate().unwrap();
+        assert_eq!(answers(&bm, queries, probe), want, "BM buffer {options:?}");
 
-    // Every backend this CPU runs gives the same answers.
-    let storage = bm.into_storage();
-    let mut bm = BinaryMasks::open(grid, storage)
-        .unwrap()
-        .with_kernel(AnyKernel::new(Backend::Scalar).unwrap());
-    for backend in Backend::available() {
-        let kernel = AnyKernel::new(backend).unwrap();
-        bm = bm.with_kernel(kernel);
-        assert_eq!(answers(&bm, queries, probe), want, "BM {}", backend.name());
+        // Every backend this CPU runs gives the same answers.
+        for backend in Backend::available() {
+            bm = bm.with_kernel(AnyKernel::new(backend).unwrap());
+            assert_eq!(
+                answers(&bm, queries, probe),
+                want,
+                "BM {} {options:?}",
+                backend.name()
+            );
+        }
     }
 }
+
+/// Both layouts, with and without summaries.
+const ALL_OPTIONS: [Options; 4] = [
+    Options::PLAIN,
+    Options::PLAIN.with_summaries(true),
+    Options::PLAIN.with_layout(Layout::PrefixSuffix),
+    Options::PLAIN
+        .with_layout(Layout::PrefixSuffix)
+        .with_summaries(true),
+];
 
 /// Fixed arrays with W = 1 (64 objects) and W = 3 (192).
 fn check_arrays_3d(slices: [usize; 3], boxes: &[Aabb<3>], queries: &[Aabb<3>]) {
@@ -69,6 +95,17 @@ fn check_arrays_3d(slices: [usize; 3], boxes: &[Aabb<3>], queries: &[Aabb<3>]) {
     let mut bm = BinaryMasks::new(grid, ArrayStorage::<3, 9, 3>::new()).unwrap();
     bm.build(boxes).unwrap();
     assert_eq!(answers(&bm, queries, probe), want, "BM W=3");
+    for options in ALL_OPTIONS {
+        let mut bm =
+            BinaryMasks::with_options(grid, ArrayStorage::<3, 18, 3, 1>::new(), options).unwrap();
+        bm.build(boxes).unwrap();
+        bm.validate().unwrap();
+        assert_eq!(
+            answers(&bm, queries, probe),
+            want,
+            "BM W=3 arrays {options:?}"
+        );
+    }
 }
 
 fn slices3() -> impl Strategy<Value = [usize; 3]> {

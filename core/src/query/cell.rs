@@ -1,17 +1,16 @@
-//! Candidates of one cell: the AND of its `D` slice masks (the paper's Q2).
+//! Candidates of one cell: the AND of its slice masks (the paper's Q2).
 
 use core::ops::ControlFlow;
 
-use crate::index::ObjectId;
-use crate::kernel::{visit_word, Kernel};
-use crate::{BinaryMasks, Error, Storage};
+use super::plan::{Any, CopyInto, Count, Plan, Visit};
+use crate::index::{ObjectId, MAX_DIMS};
+use crate::kernel::Kernel;
+use crate::{BinaryMasks, CellRange, Error, Storage};
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
-    /// The `D` slice masks whose AND is the cell's candidate set.
-    #[inline]
-    fn cell_masks(&self, cell: [u32; D]) -> Result<[&[u64]; D], Error> {
+    fn cell_plan(&self, cell: [u32; D]) -> Result<Plan, Error> {
         self.grid.check_cell(cell)?;
-        Ok(core::array::from_fn(|axis| self.mask(axis, cell[axis])))
+        Ok(self.plan(&CellRange { lo: cell, hi: cell }))
     }
 
     /// Calls `visit` with every candidate of `cell`, in increasing id order, until it
@@ -21,44 +20,43 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         cell: [u32; D],
         mut visit: impl FnMut(ObjectId) -> ControlFlow<()>,
     ) -> Result<ControlFlow<()>, Error> {
-        let masks = self.cell_masks(cell)?;
+        let plan = self.cell_plan(cell)?;
         let mut visit = |i: usize| visit(i as ObjectId);
-        if self.words_per_mask() == 1 {
-            // One word: no dispatch, no loop.
-            return Ok(visit_word(one_word_and(&masks), 0, &mut visit));
-        }
-        Ok(self.kernel.and_many_for_each(&masks, 0, &mut visit))
+        Ok(self.run_plan(&plan, 0, &mut Visit(&mut visit)))
     }
 
     /// Number of candidates of `cell`.
     pub fn count_in_cell(&self, cell: [u32; D]) -> Result<usize, Error> {
-        let masks = self.cell_masks(cell)?;
-        if self.words_per_mask() == 1 {
-            return Ok(one_word_and(&masks).count_ones() as usize);
-        }
-        Ok(self.kernel.and_many_count(&masks) as usize)
+        let plan = self.cell_plan(cell)?;
+        let mut count = Count(0);
+        let _ = self.run_plan(&plan, 0, &mut count);
+        Ok(count.0 as usize)
     }
 
     /// Whether `cell` has any candidate; stops at the first non-zero word.
     pub fn any_in_cell(&self, cell: [u32; D]) -> Result<bool, Error> {
-        let masks = self.cell_masks(cell)?;
-        if self.words_per_mask() == 1 {
-            return Ok(one_word_and(&masks) != 0);
-        }
-        Ok(self.kernel.and_many_any(&masks))
+        let plan = self.cell_plan(cell)?;
+        Ok(self.run_plan(&plan, 0, &mut Any).is_break())
     }
 
     /// Writes the candidate mask of `cell` (`W` words, bit `i` = object `i`) to `dst`.
     pub fn cell_mask_into(&self, cell: [u32; D], dst: &mut [u64]) -> Result<(), Error> {
-        let masks = self.cell_masks(cell)?;
+        let plan = self.cell_plan(cell)?;
         self.check_out_len(dst)?;
-        self.kernel.and_many_into(dst, &masks);
+        dst.fill(0);
+        let _ = self.run_plan(&plan, 0, &mut CopyInto(dst));
         Ok(())
     }
 
     /// The candidates of `cell` as an iterator (word at a time, scalar).
-    pub fn cell_candidates(&self, cell: [u32; D]) -> Result<CellCandidates<'_, D>, Error> {
-        let masks = self.cell_masks(cell)?;
+    pub fn cell_candidates(&self, cell: [u32; D]) -> Result<CellCandidates<'_>, Error> {
+        self.grid.check_cell(cell)?;
+        let mut masks = heapless::Vec::new();
+        for axis in 0..D {
+            for m in self.slice_factors(axis, cell[axis]) {
+                let _ = masks.push(m);
+            }
+        }
         Ok(CellCandidates {
             masks,
             next_word: 0,
@@ -68,21 +66,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 }
 
-#[inline(always)]
-fn one_word_and<const D: usize>(masks: &[&[u64]; D]) -> u64 {
-    masks.iter().fold(!0u64, |acc, m| acc & m[0])
-}
-
 /// Iterator over the candidates of one cell, in increasing id order.
 #[derive(Clone, Debug)]
-pub struct CellCandidates<'a, const D: usize> {
-    masks: [&'a [u64]; D],
+pub struct CellCandidates<'a> {
+    masks: heapless::Vec<&'a [u64], { 2 * MAX_DIMS }>,
     next_word: usize,
     word: u64,
     base: usize,
 }
 
-impl<const D: usize> Iterator for CellCandidates<'_, D> {
+impl Iterator for CellCandidates<'_> {
     type Item = ObjectId;
 
     fn next(&mut self) -> Option<ObjectId> {

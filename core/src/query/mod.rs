@@ -1,9 +1,12 @@
 //! The queries of a [`BinaryMasks`](crate::BinaryMasks) index, all allocation-free: cells
-//! (the paper's Q2), boxes, the cells of one object (Q1) and self candidate pairs.
+//! (the paper's Q2), boxes, the cells of one object (Q1) and self candidate pairs. All of
+//! them go through one evaluator, [`plan`].
 
 mod cell;
 mod cells_of;
 mod pairs;
+mod plan;
 mod region;
 
 pub use cell::CellCandidates;
+pub use ray::{RayMasks, RayScratch};

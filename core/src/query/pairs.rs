@@ -3,6 +3,7 @@
 
 use core::ops::ControlFlow;
 
+use super::plan::{Count, Visit};
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
 use crate::{BinaryMasks, Storage};
@@ -16,16 +17,20 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         for a in self.ids() {
-            let range = self.cells_of_live(a);
-            self.visit_range(&range, a as usize + 1, &mut |b| visit(a, b as ObjectId))?;
+            let plan = self.plan(&self.cells_of_live(a));
+            let mut visit_b = |b: usize| visit(a, b as ObjectId);
+            self.run_plan(&plan, a as usize + 1, &mut Visit(&mut visit_b))?;
         }
         ControlFlow::Continue(())
     }
 
     /// Number of candidate pairs.
     pub fn count_pairs(&self) -> usize {
-        self.ids()
-            .map(|a| self.count_range(&self.cells_of_live(a), a as usize + 1))
-            .sum()
+        let mut count = Count(0);
+        for a in self.ids() {
+            let plan = self.plan(&self.cells_of_live(a));
+            let _ = self.run_plan(&plan, a as usize + 1, &mut count);
+        }
+        count.0 as usize
     }
 }

@@ -1,0 +1,70 @@
+//! How an index lays its masks out, and the options chosen at construction.
+
+use crate::storage::Shape;
+use crate::Grid;
+
+/// How the masks of each axis are laid out.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Layout {
+    /// The paper's layout: one mask per slice, bit `i` of `S[s]` set iff object `i` covers
+    /// slice `s`. `k·M` masks. A box over slices `a..=b` ORs `b - a + 1` masks per axis.
+    #[default]
+    Slices,
+    /// Prefix and suffix masks: `L[s]` holds the objects whose first slice is `<= s`,
+    /// `H[s]` those whose last slice is `>= s`. Slices `a..=b` on an axis are `H[a] & L[b]`,
+    /// so every cell or box query ANDs `2·k` masks whatever its width. `2·k·M` masks:
+    /// twice the memory, and an update touches `O(M)` masks instead of the box's slices.
+    PrefixSuffix,
+}
+
+/// Construction options of a [`BinaryMasks`](crate::BinaryMasks) index.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Options {
+    /// The mask layout.
+    pub layout: Layout,
+    /// Keep a summary bit per mask word (is it non-zero?), so queries touch only the
+    /// words that can hold an answer. Costs `1/64` more memory.
+    pub summaries: bool,
+}
+
+impl Options {
+    /// The plain layout without summaries: the paper's index.
+    pub const PLAIN: Options = Options {
+        layout: Layout::Slices,
+        summaries: false,
+    };
+
+    /// These options with `layout`.
+    pub const fn with_layout(mut self, layout: Layout) -> Self {
+        self.layout = layout;
+        self
+    }
+
+    /// These options with summaries on or off.
+    pub const fn with_summaries(mut self, on: bool) -> Self {
+        self.summaries = on;
+        self
+    }
+
+    /// Masks kept for an axis of `m` slices.
+    pub const fn masks_per_axis(&self, m: u32) -> usize {
+        match self.layout {
+            Layout::Slices => m as usize,
+            Layout::PrefixSuffix => 2 * m as usize,
+        }
+    }
+
+    /// Masks kept for `grid`.
+    pub fn masks<const D: usize>(&self, grid: &Grid<D>) -> usize {
+        grid.slices().iter().map(|&m| self.masks_per_axis(m)).sum()
+    }
+
+    /// The storage shape for `grid` and `capacity` objects (rounded up to 64).
+    pub fn shape<const D: usize>(&self, grid: &Grid<D>, capacity: usize) -> Shape {
+        Shape {
+            masks: self.masks(grid),
+            words_per_mask: capacity.div_ceil(64).max(1),
+            summaries: self.summaries,
+        }
+    }
+}
