@@ -23,6 +23,8 @@ pub struct MemoryReport {
     pub bm_mask_bytes: usize,
     /// Summary bytes: `masks · ceil(W/64) · 8`, or 0 without summaries.
     pub bm_summary_bytes: usize,
+    /// The id map of curve-ordered ids: `64·W·8`, or 0.
+    pub bm_id_map_bytes: usize,
     /// The live mask kept beside the slice masks: `W·8`.
     pub bm_live_bytes: usize,
     /// `M_BM = k·M·p / 8`.
@@ -52,6 +54,7 @@ impl MemoryReport {
             objects_per_cell,
             bm_mask_bytes: 0,
             bm_summary_bytes: 0,
+            bm_id_map_bytes: 0,
             bm_live_bytes: 0,
             bm_formula: slices as f64 * p / 8.0,
             ss_formula: 4.0 * cells_f * (objects_per_cell + 2.0),
@@ -91,6 +94,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         report.bm_mask_bytes = self.mask_count() * self.words_per_mask() * 8;
         report.bm_summary_bytes = self.mask_count() * self.summary_words_per_mask() * 8;
         report.bm_live_bytes = self.words_per_mask() * 8;
+        report.bm_id_map_bytes = if self.options.curve_ids {
+            self.capacity() * 8
+        } else {
+            0
+        };
         report
     }
 }

@@ -84,6 +84,13 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
                 got: parts.summaries.len(),
             });
         }
+        let id_words = if options.curve_ids { 64 * w } else { 0 };
+        if parts.id_map.len() < id_words {
+            return Err(Error::BufferSize {
+                expected: id_words,
+                got: parts.id_map.len(),
+            });
+        }
         let len = parts.live.iter().map(|x| x.count_ones() as usize).sum();
         Ok(Self {
             grid,
@@ -107,6 +114,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             storage: self.storage,
             kernel,
         }
+    }
+
+    /// The storage, read-only.
+    pub fn as_storage(&self) -> &S {
+        &self.storage
     }
 
     /// Gives the storage back.
@@ -157,18 +169,67 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Whether `id` names a live object.
     pub fn contains(&self, id: ObjectId) -> bool {
-        bit(self.live_mask(), id as usize)
+        self.slot_of(id).is_some()
+    }
+
+    /// The slot (bit position in the masks) of object `id`, if live. Without curve ids the
+    /// slot is the id itself.
+    pub fn slot_of(&self, id: ObjectId) -> Option<usize> {
+        if !self.options.curve_ids {
+            return bit(self.live_mask(), id as usize).then_some(id as usize);
+        }
+        let slot = high(*self.id_map().get(id as usize)?);
+        (slot != NONE).then_some(slot as usize)
+    }
+
+    /// The object in slot `slot` (bit `slot` of a result mask), if any.
+    pub fn id_of_slot(&self, slot: usize) -> Option<ObjectId> {
+        bit(self.live_mask(), slot).then(|| self.id_at(slot))
+    }
+
+    /// The id of live slot `slot`.
+    #[inline(always)]
+    pub(crate) fn id_at(&self, slot: usize) -> ObjectId {
+        if self.options.curve_ids {
+            low(self.id_map()[slot])
+        } else {
+            slot as ObjectId
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn id_map(&self) -> &[u64] {
+        self.storage.parts().id_map
     }
 
     /// The live ids, in increasing order.
     pub fn ids(&self) -> impl Iterator<Item = ObjectId> + '_ {
+        let cap = if self.options.curve_ids {
+            self.capacity()
+        } else {
+            0
+        };
+        let mapped = self.id_map()[..cap]
+            .iter()
+            .enumerate()
+            .filter(|(_, &w)| high(w) != NONE)
+            .map(|(id, _)| id as ObjectId);
+        let direct = self
+            .slots()
+            .filter(move |_| cap == 0)
+            .map(|s| s as ObjectId);
+        mapped.chain(direct)
+    }
+
+    /// The live slots, in increasing order.
+    pub(crate) fn slots(&self) -> impl Iterator<Item = usize> + '_ {
         self.live_mask().iter().enumerate().flat_map(|(i, &word)| {
             let mut word = word;
             core::iter::from_fn(move || {
                 (word != 0).then(|| {
-                    let b = word.trailing_zeros();
+                    let b = word.trailing_zeros() as usize;
                     word &= word - 1;
-                    (64 * i) as ObjectId + b
+                    64 * i + b
                 })
             })
         })
@@ -246,20 +307,33 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         out
     }
 
-    fn check_live(&self, id: ObjectId) -> Result<(), Error> {
-        if self.contains(id) {
-            Ok(())
-        } else {
-            Err(Error::UnknownId { id })
-        }
+    fn check_live(&self, id: ObjectId) -> Result<usize, Error> {
+        self.slot_of(id).ok_or(Error::UnknownId { id })
     }
 
     /// Adds an object with box `b` and returns its id: the lowest free one.
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
-        let id = self.first_free()?;
-        self.occupy(id, &range);
-        Ok(id)
+        let slot = self.first_free()?;
+        self.occupy(slot, &range);
+        if !self.options.curve_ids {
+            return Ok(slot);
+        }
+        // As many ids as slots are free, so a free id exists below the capacity.
+        let id = self
+            .id_map()
+            .iter()
+            .position(|&w| high(w) == NONE)
+            .unwrap_or(0);
+        self.map(slot as usize, id);
+        Ok(id as ObjectId)
+    }
+
+    /// Records that slot `slot` holds object `id`.
+    fn map(&mut self, slot: usize, id: usize) {
+        let map = self.storage.parts_mut().id_map;
+        map[slot] = (map[slot] & !LOW) | id as u64;
+        map[id] = (map[id] & LOW) | ((slot as u64) << 32);
     }
 
     fn first_free(&self) -> Result<ObjectId, Error> {
@@ -283,11 +357,17 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Removes object `id`; its id becomes free for the next insert.
     pub fn remove(&mut self, id: ObjectId) -> Result<(), Error> {
-        self.check_live(id)?;
-        let range = self.cells_of_live(id);
-        set_bit(self.storage.parts_mut().live, id as usize, false);
+        let slot = self.check_live(id)?;
+        let range = self.cells_of_live(slot as ObjectId);
+        set_bit(self.storage.parts_mut().live, slot, false);
         for axis in 0..D {
-            self.update_axis(axis, id, Some((range.lo[axis], range.hi[axis])), None);
+            let was = Some((range.lo[axis], range.hi[axis]));
+            self.update_axis(axis, slot as ObjectId, was, None);
+        }
+        if self.options.curve_ids {
+            let map = self.storage.parts_mut().id_map;
+            map[slot] |= LOW;
+            map[id as usize] |= !LOW;
         }
         self.len -= 1;
         Ok(())
@@ -296,13 +376,13 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Moves object `id` to box `b`, touching only the masks whose bit changes.
     pub fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
         let new = self.grid.cover(b)?;
-        self.check_live(id)?;
-        let old = self.cells_of_live(id);
+        let slot = self.check_live(id)? as ObjectId;
+        let old = self.cells_of_live(slot);
         for axis in 0..D {
             let was = (old.lo[axis], old.hi[axis]);
             let is = (new.lo[axis], new.hi[axis]);
             if was != is {
-                self.update_axis(axis, id, Some(was), Some(is));
+                self.update_axis(axis, slot, Some(was), Some(is));
             }
         }
         Ok(())
@@ -373,16 +453,88 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             self.grid.cover(b)?;
         }
         self.clear();
-        for (id, b) in boxes.iter().enumerate() {
-            if let Ok(range) = self.grid.cover(b) {
-                self.occupy(id as ObjectId, &range);
+        if !self.options.curve_ids {
+            for (id, b) in boxes.iter().enumerate() {
+                if let Ok(range) = self.grid.cover(b) {
+                    self.occupy(id as ObjectId, &range);
+                }
+            }
+            return Ok(());
+        }
+        let map = self.storage.parts_mut().id_map;
+        for (k, w) in map.iter_mut().enumerate().take(boxes.len()) {
+            *w = k as u64;
+        }
+        self.place_mapped(boxes, boxes.len());
+        Ok(())
+    }
+
+    /// With curve ids: gives the live objects new slots along the Morton curve of their
+    /// boxes' centres, restoring coherence after inserts. `boxes[id]` is object `id`'s
+    /// box; ids do not change. Without curve ids this does nothing.
+    pub fn reorder(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        if !self.options.curve_ids {
+            return Ok(());
+        }
+        for id in self.ids() {
+            let b = boxes.get(id as usize).ok_or(Error::BufferSize {
+                expected: id as usize + 1,
+                got: boxes.len(),
+            })?;
+            self.grid.cover(b)?;
+        }
+        // Gather the live ids into the low halves of the first words: the k-th live id is
+        // at least k, so no high half is overwritten before it is read.
+        let cap = self.capacity();
+        let map = self.storage.parts_mut().id_map;
+        let mut n = 0;
+        for id in 0..cap {
+            if high(map[id]) != NONE {
+                map[n] = (map[n] & !LOW) | id as u64;
+                n += 1;
             }
         }
+        self.clear_masks();
+        self.place_mapped(boxes, n);
         Ok(())
+    }
+
+    /// The low halves of the first `n` map words name the objects to place (`boxes[id]`
+    /// valid): sorts them along the curve, then gives them slots `0..n`.
+    fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
+        let grid = self.grid;
+        let map = self.storage.parts_mut().id_map;
+        // Key: the top 32 bits of the Morton code above the id, so one u64 sort orders
+        // by curve position, ties by id.
+        for w in map[..n].iter_mut() {
+            let id = low(*w) as usize;
+            *w = (u64::from(curve_key(&grid, &boxes[id])) << 32) | id as u64;
+        }
+        map[..n].sort_unstable();
+        map[..n].iter_mut().for_each(|w| *w |= !LOW); // no id has a slot yet
+        map[n..].fill(!0); // free slots, free ids
+        for slot in 0..n {
+            let id = low(self.id_map()[slot]) as usize;
+            if let Ok(range) = grid.cover(&boxes[id]) {
+                self.occupy(slot as ObjectId, &range);
+            }
+            self.map(slot, id);
+        }
     }
 
     /// Removes every object.
     pub fn clear(&mut self) {
+        self.clear_masks();
+        let ids = if self.options.curve_ids {
+            self.capacity()
+        } else {
+            0
+        };
+        self.storage.parts_mut().id_map[..ids].fill(!0);
+    }
+
+    /// Empties the live mask, masks and summaries (not the id map).
+    fn clear_masks(&mut self) {
         let used = self.mask_count() * self.words_per_mask();
         let summaries = self.mask_count() * self.summary_words_per_mask();
         let parts = self.storage.parts_mut();
@@ -421,6 +573,41 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         range
     }
+}
+
+/// No id, or no slot, in a half of an id-map word.
+const NONE: u32 = u32::MAX;
+/// The low half of an id-map word.
+const LOW: u64 = 0xffff_ffff;
+
+#[inline(always)]
+pub(crate) fn low(w: u64) -> u32 {
+    w as u32
+}
+
+#[inline(always)]
+pub(crate) fn high(w: u64) -> u32 {
+    (w >> 32) as u32
+}
+
+/// The top 32 bits of the Morton code of the box centre, quantised to the domain.
+fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
+    let bits = (32 / D as u32).max(1);
+    let domain = grid.domain();
+    let mut q = [0u32; D];
+    for axis in 0..D {
+        let (lo, hi) = (f64::from(domain.lo[axis]), f64::from(domain.hi[axis]));
+        let c = 0.5 * (f64::from(b.lo[axis]) + f64::from(b.hi[axis]));
+        let t = ((c - lo) / (hi - lo)).clamp(0.0, 1.0);
+        q[axis] = (t * f64::from((1u32 << bits) - 1)) as u32;
+    }
+    let mut key = 0u32;
+    for bit in (0..bits).rev() {
+        for &qa in &q {
+            key = (key << 1) | ((qa >> bit) & 1);
+        }
+    }
+    key
 }
 
 /// The first `s` in `0..n` where `pred` turns false (`pred` true then false), or `n`.

@@ -25,6 +25,10 @@ pub struct Options {
     /// Keep a summary bit per mask word (is it non-zero?), so queries touch only the
     /// words that can hold an answer. Costs `1/64` more memory.
     pub summaries: bool,
+    /// Number objects internally along a Morton curve of their box centres at `build`
+    /// (and `reorder`), so that near objects share words; callers keep their own ids
+    /// through an id map of 8 bytes per object slot.
+    pub curve_ids: bool,
 }
 
 impl Options {
@@ -32,6 +36,7 @@ impl Options {
     pub const PLAIN: Options = Options {
         layout: Layout::Slices,
         summaries: false,
+        curve_ids: false,
     };
 
     /// These options with `layout`.
@@ -43,6 +48,12 @@ impl Options {
     /// These options with summaries on or off.
     pub const fn with_summaries(mut self, on: bool) -> Self {
         self.summaries = on;
+        self
+    }
+
+    /// These options with curve-ordered ids on or off.
+    pub const fn with_curve_ids(mut self, on: bool) -> Self {
+        self.curve_ids = on;
         self
     }
 
@@ -65,6 +76,7 @@ impl Options {
             masks: self.masks(grid),
             words_per_mask: capacity.div_ceil(64).max(1),
             summaries: self.summaries,
+            id_map: self.curve_ids,
         }
     }
 }

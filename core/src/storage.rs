@@ -2,16 +2,18 @@
 //! fixed-capacity arrays ([`ArrayStorage`]), a caller's buffer ([`BufferStorage`], e.g. a
 //! `static` in a chosen RAM region), or a `Vec` in `slicemask-std`.
 //!
-//! A storage has three parts: the live-object mask (`W` words), the masks (`W` words each,
-//! mask `m` at word `W · m`), and optionally the summaries (`ceil(W/64)` words per mask:
-//! bit `j` of a mask's summary is set iff word `j` of the mask is non-zero).
+//! A storage has four parts: the live-slot mask (`W` words), the masks (`W` words each,
+//! mask `m` at word `W · m`), optionally the summaries (`ceil(W/64)` words per mask:
+//! bit `j` of a mask's summary is set iff word `j` of the mask is non-zero), and optionally
+//! the id map (`64 · W` words: word `i` holds, in its low half, the caller's id of slot
+//! `i` and, in its high half, the slot of the caller's id `i`; `u32::MAX` for none).
 
 use crate::Error;
 
 /// The most words per mask any storage may have: ids must fit in `u32`.
 pub const MAX_WORDS: usize = (u32::MAX as usize) / 64;
 
-/// The three parts of a storage.
+/// The parts of a storage.
 #[derive(Debug)]
 pub struct Parts<'a> {
     /// Live mask, `W` words.
@@ -20,9 +22,11 @@ pub struct Parts<'a> {
     pub masks: &'a [u64],
     /// Summaries, `ceil(W/64)` words per mask, or empty when the storage keeps none.
     pub summaries: &'a [u64],
+    /// The id map, `64 · W` words, or empty.
+    pub id_map: &'a [u64],
 }
 
-/// The three parts of a storage, mutably.
+/// The parts of a storage, mutably.
 #[derive(Debug)]
 pub struct PartsMut<'a> {
     /// Live mask, `W` words.
@@ -31,6 +35,8 @@ pub struct PartsMut<'a> {
     pub masks: &'a mut [u64],
     /// Summaries, `ceil(W/64)` words per mask, or empty.
     pub summaries: &'a mut [u64],
+    /// The id map, `64 · W` words, or empty.
+    pub id_map: &'a mut [u64],
 }
 
 /// Words for an index. The index checks, when it is created, that the parts are large
@@ -54,6 +60,8 @@ pub struct Shape {
     pub words_per_mask: usize,
     /// Whether summaries are kept.
     pub summaries: bool,
+    /// Whether an id map is kept (curve-ordered slots).
+    pub id_map: bool,
 }
 
 impl Shape {
@@ -66,24 +74,44 @@ impl Shape {
         }
     }
 
-    /// Total words: live mask, masks and summaries.
+    /// Id-map words: `64 · W`, or 0 without a map.
+    pub const fn id_map_words(&self) -> usize {
+        if self.id_map {
+            64 * self.words_per_mask
+        } else {
+            0
+        }
+    }
+
+    /// Total words: live mask, masks, summaries and id map.
     pub const fn words(&self) -> usize {
-        self.words_per_mask * (1 + self.masks) + self.summary_words_per_mask() * self.masks
+        self.words_per_mask * (1 + self.masks)
+            + self.summary_words_per_mask() * self.masks
+            + self.id_map_words()
     }
 }
 
 /// Owned storage for up to `S` masks on each of `D` axes and `64 · W` objects, as
 /// fixed-size arrays: no allocation, the size known and checked at compile time. `SW` is
 /// the summary words per mask: 0 (no summaries) or `ceil(W/64)`. The prefix/suffix layout
-/// needs `S >= 2·M` on each axis.
+/// needs `S >= 2·M` on each axis. `IW` is `W` to keep an id map (curve-ordered slots), or 0.
 #[derive(Clone, Debug)]
-pub struct ArrayStorage<const D: usize, const S: usize, const W: usize, const SW: usize = 0> {
+pub struct ArrayStorage<
+    const D: usize,
+    const S: usize,
+    const W: usize,
+    const SW: usize = 0,
+    const IW: usize = 0,
+> {
     live: [u64; W],
     masks: [[[u64; W]; S]; D],
     summaries: [[[u64; SW]; S]; D],
+    id_map: [[u64; 64]; IW],
 }
 
-impl<const D: usize, const S: usize, const W: usize, const SW: usize> ArrayStorage<D, S, W, SW> {
+impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize>
+    ArrayStorage<D, S, W, SW, IW>
+{
     const CHECK: () = {
         assert!(D >= 1, "an index needs at least one axis");
         assert!(S >= 1, "storage needs room for at least one slice per axis");
@@ -110,20 +138,21 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize> ArrayStora
             live: [0; W],
             masks: [[[0; W]; S]; D],
             summaries: [[[0; SW]; S]; D],
+            id_map: [[0; 64]; IW],
         }
     }
 }
 
-impl<const D: usize, const S: usize, const W: usize, const SW: usize> Default
-    for ArrayStorage<D, S, W, SW>
+impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize> Default
+    for ArrayStorage<D, S, W, SW, IW>
 {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<const D: usize, const S: usize, const W: usize, const SW: usize> Storage
-    for ArrayStorage<D, S, W, SW>
+impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize> Storage
+    for ArrayStorage<D, S, W, SW, IW>
 {
     fn words_per_mask(&self) -> usize {
         W
@@ -133,6 +162,7 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize> Storage
             live: &self.live,
             masks: self.masks.as_flattened().as_flattened(),
             summaries: self.summaries.as_flattened().as_flattened(),
+            id_map: self.id_map.as_flattened(),
         }
     }
     fn parts_mut(&mut self) -> PartsMut<'_> {
@@ -140,16 +170,18 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize> Storage
             live: &mut self.live,
             masks: self.masks.as_flattened_mut().as_flattened_mut(),
             summaries: self.summaries.as_flattened_mut().as_flattened_mut(),
+            id_map: self.id_map.as_flattened_mut(),
         }
     }
 }
 
-/// A caller's buffer of words, split into the three parts.
+/// A caller's buffer of words, split into the parts.
 #[derive(Debug)]
 pub struct BufferStorage<'a> {
     live: &'a mut [u64],
     masks: &'a mut [u64],
     summaries: &'a mut [u64],
+    id_map: &'a mut [u64],
 }
 
 impl<'a> BufferStorage<'a> {
@@ -172,6 +204,7 @@ impl<'a> BufferStorage<'a> {
                 masks,
                 words_per_mask: w,
                 summaries: false,
+                id_map: false,
             },
         )
     }
@@ -186,11 +219,13 @@ impl<'a> BufferStorage<'a> {
             });
         }
         let (live, rest) = buf.split_at_mut(w);
-        let (masks, summaries) = rest.split_at_mut(w * shape.masks);
+        let (masks, rest) = rest.split_at_mut(w * shape.masks);
+        let (summaries, id_map) = rest.split_at_mut(shape.summary_words_per_mask() * shape.masks);
         Ok(Self {
             live,
             masks,
             summaries,
+            id_map,
         })
     }
 
@@ -210,6 +245,7 @@ impl Storage for BufferStorage<'_> {
             live: self.live,
             masks: self.masks,
             summaries: self.summaries,
+            id_map: self.id_map,
         }
     }
     fn parts_mut(&mut self) -> PartsMut<'_> {
@@ -217,6 +253,7 @@ impl Storage for BufferStorage<'_> {
             live: self.live,
             masks: self.masks,
             summaries: self.summaries,
+            id_map: self.id_map,
         }
     }
 }

@@ -3,6 +3,7 @@
 use core::fmt;
 
 use crate::index::ObjectId;
+use crate::index::{high, low};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
 use crate::{BinaryMasks, Storage};
@@ -44,6 +45,11 @@ pub enum Inconsistency {
         /// The word.
         word: usize,
     },
+    /// The id map of curve-ordered ids disagrees with itself or with the live mask.
+    IdMap {
+        /// The slot (or, for a dangling id, the slot it names).
+        slot: usize,
+    },
     /// The live count kept does not match the live mask.
     LenMismatch {
         /// The count kept.
@@ -69,6 +75,7 @@ impl fmt::Display for Inconsistency {
             Inconsistency::Summary { mask, word } => {
                 write!(f, "summary of mask {mask} is wrong about word {word}")
             }
+            Inconsistency::IdMap { slot } => write!(f, "id map is inconsistent at slot {slot}"),
             Inconsistency::LenMismatch { recorded, live } => {
                 write!(f, "live count {recorded} but {live} live bits")
             }
@@ -99,7 +106,38 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 }
             }
         }
-        self.check_summaries()
+        self.check_summaries()?;
+        self.check_id_map()
+    }
+
+    /// With curve ids: every live slot names an id that names it back, no free slot names
+    /// an id, and no id names a free slot.
+    fn check_id_map(&self) -> Result<(), Inconsistency> {
+        if !self.options.curve_ids {
+            return Ok(());
+        }
+        let map = &self.id_map()[..self.capacity()];
+        for (slot, &w) in map.iter().enumerate() {
+            let id = low(w);
+            let live = crate::index::bit(self.live_mask(), slot);
+            let names_back = map
+                .get(id as usize)
+                .is_some_and(|&v| high(v) as usize == slot);
+            if live != (id != u32::MAX) || (live && !names_back) {
+                return Err(Inconsistency::IdMap { slot });
+            }
+            let back = high(w);
+            if back != u32::MAX
+                && map
+                    .get(back as usize)
+                    .is_none_or(|&v| low(v) as usize != slot)
+            {
+                return Err(Inconsistency::IdMap {
+                    slot: back as usize,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Word `i` of every slice of `axis`: no ghosts, no gaps, every live object covered.

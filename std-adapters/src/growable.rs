@@ -13,6 +13,7 @@ pub struct VecStorage {
     live: Vec<u64>,
     masks: Vec<u64>,
     summaries: Vec<u64>,
+    id_map: Vec<u64>,
 }
 
 impl VecStorage {
@@ -23,6 +24,7 @@ impl VecStorage {
             live: vec![0; w],
             masks: vec![0; w * shape.masks],
             summaries: vec![0; shape.summary_words_per_mask() * shape.masks],
+            id_map: vec![!0; shape.id_map_words()],
         }
     }
 }
@@ -36,6 +38,7 @@ impl Storage for VecStorage {
             live: &self.live,
             masks: &self.masks,
             summaries: &self.summaries,
+            id_map: &self.id_map,
         }
     }
     fn parts_mut(&mut self) -> PartsMut<'_> {
@@ -43,6 +46,7 @@ impl Storage for VecStorage {
             live: &mut self.live,
             masks: &mut self.masks,
             summaries: &mut self.summaries,
+            id_map: &mut self.id_map,
         }
     }
 }
@@ -132,6 +136,11 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
                 new[..sw].copy_from_slice(old);
             }
         }
+        if options.curve_ids {
+            // Ids and slots below the old capacity keep their entries; the rest are free.
+            let old = self.inner.capacity();
+            storage.id_map[..old].copy_from_slice(&old_map(&self.inner)[..old]);
+        }
         let kernel = self.inner.kernel();
         self.inner = BinaryMasks::open(grid, storage, options)?.with_kernel(kernel);
         Ok(())
@@ -167,10 +176,21 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         self.inner.build(boxes)
     }
 
+    /// With curve ids, gives the objects new slots along the curve (`boxes[id]` is object
+    /// `id`'s box); see [`BinaryMasks::reorder`].
+    pub fn reorder(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        self.inner.reorder(boxes)
+    }
+
     /// Removes every object (the capacity stays).
     pub fn clear(&mut self) {
         self.inner.clear()
     }
+}
+
+/// The id-map words of a curve-ordered index.
+fn old_map<const D: usize, K: Kernel>(index: &BinaryMasks<D, VecStorage, K>) -> &[u64] {
+    &index.as_storage().id_map
 }
 
 /// Ids must fit in `u32`: at most `64 · MAX_WORDS` objects.

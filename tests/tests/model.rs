@@ -17,6 +17,7 @@ enum Op {
     Clear,
     Cell([u32; 2]),
     Query(Aabb<2>),
+    Reorder,
 }
 
 fn op() -> impl Strategy<Value = Op> {
@@ -32,12 +33,15 @@ fn op() -> impl Strategy<Value = Op> {
         1 => Just(Op::Clear),
         2 => (0u32..8, 0u32..8).prop_map(|(x, y)| Op::Cell([x, y])),
         2 => any_box::<2>(6).prop_map(Op::Query),
+        1 => Just(Op::Reorder),
     ]
 }
 
 type Fixed = BinaryMasks<2, ArrayStorage<2, 6, 2>>;
 /// Prefix/suffix masks with summaries, in arrays (12 masks per axis, 1 summary word).
 type FixedPs = BinaryMasks<2, ArrayStorage<2, 12, 2, 1>>;
+/// Curve-ordered ids with summaries, in arrays.
+type FixedCurve = BinaryMasks<2, ArrayStorage<2, 6, 2, 1, 2>>;
 
 /// Every word of an index: live mask, masks, summaries.
 fn words<S: slicemask::Storage>(bm: &BinaryMasks<2, S>) -> Vec<u64> {
@@ -56,6 +60,7 @@ fn apply(ix: &mut dyn SpatialIndex<2>, op: &Op) -> Result<Vec<ObjectId>, Error> 
         }
         Op::Cell(c) => cell_ids(ix, *c),
         Op::Query(q) => slicemask_tests::box_ids(ix, q),
+        Op::Reorder => Ok(vec![]),
     }
 }
 
@@ -70,6 +75,11 @@ proptest! {
         let options = Options::PLAIN.with_layout(Layout::PrefixSuffix).with_summaries(true);
         let mut fixed_ps: FixedPs = BinaryMasks::with_options(grid, ArrayStorage::new(), options).unwrap();
         let mut grow_summaries = GrowableMasks::with_options(grid, 1, Options::PLAIN.with_summaries(true)).unwrap();
+        let curve = Options::PLAIN.with_summaries(true).with_curve_ids(true);
+        let mut fixed_curve: FixedCurve = BinaryMasks::with_options(grid, ArrayStorage::new(), curve).unwrap();
+        let mut grow_curve = GrowableMasks::with_options(grid, 1, curve.with_layout(Layout::PrefixSuffix)).unwrap();
+        // Every live object's box, by id, for `reorder`.
+        let mut boxes: Vec<Aabb<2>> = Vec::new();
         let mut grow = GrowableMasks::new(grid);
         let mut ss = UniformGrid::new(grid).unwrap();
         let mut rm = ResidencyMasks::new(grid).unwrap();
@@ -79,6 +89,20 @@ proptest! {
             let before_ps = words(&fixed_ps);
             let before = answers(&model, &queries, 130);
             let want = apply(&mut model, op);
+            match (op, &want) {
+                (Op::Insert(b), Ok(ids)) => {
+                    let id = ids[0] as usize;
+                    boxes.resize(boxes.len().max(id + 1), *b);
+                    boxes[id] = *b;
+                }
+                (Op::Move(id, b), Ok(_)) => boxes[*id as usize] = *b,
+                (Op::Build(new), Ok(_)) => boxes = new.clone(),
+                (Op::Reorder, _) => {
+                    fixed_curve.reorder(&boxes).unwrap();
+                    grow_curve.reorder(&boxes).unwrap();
+                }
+                _ => {}
+            }
             // At most 60 inserts or 40 boxes a build: the fixed index (128 slots) never fills
             // here; capacity has its own test.
             let got_fixed = apply(&mut fixed, op);
@@ -89,7 +113,13 @@ proptest! {
                 prop_assert_eq!(words(&fixed_ps), before_ps.clone(), "prefix/suffix BM changed by failed {:?}", op);
                 prop_assert_eq!(answers(&model, &queries, 130), before.clone());
             }
-            for ix in [&mut grow as &mut dyn SpatialIndex<2>, &mut grow_summaries, &mut ss, &mut rm] {
+            let before_curve = words(&fixed_curve);
+            let got_curve = if matches!(op, Op::Reorder) { want.clone() } else { apply(&mut fixed_curve, op) };
+            prop_assert_eq!(&got_curve, &want, "curve-ordered BM on {:?}", op);
+            if want.is_err() {
+                prop_assert_eq!(words(&fixed_curve), before_curve, "curve BM changed by failed {:?}", op);
+            }
+            for ix in [&mut grow as &mut dyn SpatialIndex<2>, &mut grow_summaries, &mut grow_curve, &mut ss, &mut rm] {
                 let got = apply(ix, op);
                 prop_assert_eq!(&got, &want, "{} on {:?}", ix.method(), op);
                 if want.is_err() {
@@ -100,11 +130,15 @@ proptest! {
             fixed_ps.validate().unwrap();
             grow.validate().unwrap();
             grow_summaries.validate().unwrap();
+            fixed_curve.validate().unwrap();
+            grow_curve.validate().unwrap();
         }
         let want = answers(&model, &queries, 130);
         prop_assert_eq!(answers(&fixed, &queries, 130), want.clone());
         prop_assert_eq!(answers(&fixed_ps, &queries, 130), want.clone());
         prop_assert_eq!(answers(&grow_summaries, &queries, 130), want.clone());
+        prop_assert_eq!(answers(&fixed_curve, &queries, 130), want.clone());
+        prop_assert_eq!(answers(&grow_curve, &queries, 130), want.clone());
         prop_assert_eq!(answers(&grow, &queries, 130), want.clone());
         prop_assert_eq!(answers(&ss, &queries, 130), want.clone());
         prop_assert_eq!(answers(&rm, &queries, 130), want);

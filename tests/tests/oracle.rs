@@ -97,7 +97,8 @@ fn check_arrays_3d(slices: [usize; 3], boxes: &[Aabb<3>], queries: &[Aabb<3>]) {
     assert_eq!(answers(&bm, queries, probe), want, "BM W=3");
     for options in ALL_OPTIONS {
         let mut bm =
-            BinaryMasks::with_options(grid, ArrayStorage::<3, 18, 3, 1>::new(), options).unwrap();
+            BinaryMasks::with_options(grid, ArrayStorage::<3, 18, 3, 1, 3>::new(), options)
+                .unwrap();
         bm.build(boxes).unwrap();
         bm.validate().unwrap();
         assert_eq!(

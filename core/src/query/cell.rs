@@ -21,7 +21,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         mut visit: impl FnMut(ObjectId) -> ControlFlow<()>,
     ) -> Result<ControlFlow<()>, Error> {
         let plan = self.cell_plan(cell)?;
-        let mut visit = |i: usize| visit(i as ObjectId);
+        let mut visit = |slot: usize| visit(self.id_at(slot));
         Ok(self.run_plan(&plan, 0, &mut Visit(&mut visit)))
     }
 
@@ -39,7 +39,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         Ok(self.run_plan(&plan, 0, &mut Any).is_break())
     }
 
-    /// Writes the candidate mask of `cell` (`W` words, bit `i` = object `i`) to `dst`.
+    /// Writes the candidate mask of `cell` (`W` words) to `dst`: bit `i`
+    /// is slot `i`, which is object `i` unless curve ids are on (then see
+    /// [`BinaryMasks::id_of_slot`]).
     pub fn cell_mask_into(&self, cell: [u32; D], dst: &mut [u64]) -> Result<(), Error> {
         let plan = self.cell_plan(cell)?;
         self.check_out_len(dst)?;
@@ -57,8 +59,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 let _ = masks.push(m);
             }
         }
+        let ids = if self.options.curve_ids {
+            self.id_map()
+        } else {
+            &[]
+        };
         Ok(CellCandidates {
             masks,
+            ids,
             next_word: 0,
             word: 0,
             base: 0,
@@ -70,6 +78,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 #[derive(Clone, Debug)]
 pub struct CellCandidates<'a> {
     masks: heapless::Vec<&'a [u64], { 2 * MAX_DIMS }>,
+    /// The id map, or empty when slots are ids.
+    ids: &'a [u64],
     next_word: usize,
     word: u64,
     base: usize,
@@ -91,6 +101,11 @@ impl Iterator for CellCandidates<'_> {
         }
         let bit = self.word.trailing_zeros() as usize;
         self.word &= self.word - 1;
-        Some((self.base + bit) as ObjectId)
+        let slot = self.base + bit;
+        Some(
+            self.ids
+                .get(slot)
+                .map_or(slot as ObjectId, |&w| w as ObjectId),
+        )
     }
 }

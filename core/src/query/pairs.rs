@@ -10,16 +10,20 @@ use crate::{BinaryMasks, Storage};
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Calls `visit(a, b)` with `a < b` for every candidate pair, until `Break`. For each
-    /// object `a` this is a region query over `a`'s own slices restricted to ids above `a`,
-    /// so every pair is found once, by its lower id.
+    /// object `a` this is a region query over `a`'s own slices restricted to slots above
+    /// `a`'s, so every pair is found once.
     pub fn for_each_pair(
         &self,
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        for a in self.ids() {
-            let plan = self.plan(&self.cells_of_live(a));
-            let mut visit_b = |b: usize| visit(a, b as ObjectId);
-            self.run_plan(&plan, a as usize + 1, &mut Visit(&mut visit_b))?;
+        for a in self.slots() {
+            let plan = self.plan(&self.cells_of_live(a as ObjectId));
+            let id_a = self.id_at(a);
+            let mut visit_b = |b: usize| {
+                let id_b = self.id_at(b);
+                visit(id_a.min(id_b), id_a.max(id_b))
+            };
+            self.run_plan(&plan, a + 1, &mut Visit(&mut visit_b))?;
         }
         ControlFlow::Continue(())
     }
@@ -27,9 +31,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Number of candidate pairs.
     pub fn count_pairs(&self) -> usize {
         let mut count = Count(0);
-        for a in self.ids() {
-            let plan = self.plan(&self.cells_of_live(a));
-            let _ = self.run_plan(&plan, a as usize + 1, &mut count);
+        for a in self.slots() {
+            let plan = self.plan(&self.cells_of_live(a as ObjectId));
+            let _ = self.run_plan(&plan, a + 1, &mut count);
         }
         count.0 as usize
     }

@@ -18,7 +18,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         mut visit: impl FnMut(ObjectId) -> ControlFlow<()>,
     ) -> Result<ControlFlow<()>, Error> {
         let plan = self.plan(&self.grid.cover(query)?);
-        let mut visit = |i: usize| visit(i as ObjectId);
+        let mut visit = |slot: usize| visit(self.id_at(slot));
         Ok(self.run_plan(&plan, 0, &mut Visit(&mut visit)))
     }
 
@@ -36,7 +36,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         Ok(self.run_plan(&plan, 0, &mut Any).is_break())
     }
 
-    /// Writes the candidate mask of box `query` (`W` words, bit `i` = object `i`) to `dst`.
+    /// Writes the candidate mask of box `query` (`W` words) to `dst`: bit `i`
+    /// is slot `i`, which is object `i` unless curve ids are on (then see
+    /// [`BinaryMasks::id_of_slot`]).
     pub fn box_mask_into(&self, query: &Aabb<D>, dst: &mut [u64]) -> Result<(), Error> {
         let plan = self.plan(&self.grid.cover(query)?);
         self.check_out_len(dst)?;
