@@ -181,3 +181,33 @@ fn several_words_and_a_real_sized_scene() {
     let queries = slicemask_std::synthetic::uniform_boxes::<3>(50, 0.2, 100);
     check_all([7, 5, 6], &boxes, &queries);
 }
+
+/// More than 4,096 objects: several summary words per mask and several stack chunks, for
+/// every option and backend, against brute force.
+#[test]
+fn many_words_every_option() {
+    let boxes = slicemask_std::synthetic::uniform_boxes::<3>(9000, 0.03, 5);
+    let queries = slicemask_std::synthetic::uniform_boxes::<3>(40, 0.3, 6);
+    let grid = Grid::new(unit(), [9, 7, 8]).unwrap();
+    let mut oracle = BruteForce::new(grid);
+    oracle.build(&boxes).unwrap();
+    let want = answers(&oracle, &queries, 9010);
+    for options in ALL_OPTIONS {
+        let mut bm = GrowableMasks::with_options(grid, 100, options).unwrap();
+        bm.build(&boxes).unwrap();
+        bm.validate().unwrap();
+        let mut bm =
+            slicemask::BinaryMasks::open(grid, bm.as_inner().as_storage().clone(), options)
+                .unwrap()
+                .with_kernel(AnyKernel::new(Backend::Scalar).unwrap());
+        for backend in Backend::available() {
+            bm = bm.with_kernel(AnyKernel::new(backend).unwrap());
+            assert_eq!(
+                answers(&bm, &queries, 9010),
+                want,
+                "{} {options:?}",
+                backend.name()
+            );
+        }
+    }
+}

@@ -4,10 +4,10 @@
 //! - plain layout: a slice range `a..=b` on an axis is one term of `b - a + 1` masks;
 //! - prefix/suffix layout: it is two one-mask terms, `H[a]` and `L[b]`.
 //!
-//! Evaluation takes one of three paths: one word (`W = 1`, inline, no dispatch); every term a
-//! single mask (the fused kernel forms, no intermediate words); otherwise chunks of words
-//! on the stack. With summaries, only the words whose summary bits survive the AND are
-//! read at all.
+//! Evaluation takes one of three paths: a few words (`W = 1`, say: inline, no dispatch);
+//! every term a single mask (the fused kernel forms, no intermediate words); otherwise
+//! chunks of words on the stack. With summaries the same evaluation runs one level up first, over the
+//! summary words, and only the mask words whose summary bits survive are read.
 
 use core::ops::ControlFlow;
 
@@ -18,6 +18,9 @@ use crate::{BinaryMasks, CellRange, Storage};
 
 /// Words evaluated per step of a chunked query: two stack buffers of this many words.
 const CHUNK: usize = 64;
+
+/// Levels of at most this many words are evaluated inline, word by word.
+const INLINE_WORDS: usize = 4;
 
 /// The OR of masks `first..first + count`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -131,22 +134,6 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         plan
     }
 
-    /// Word `i` of the plan's result.
-    #[inline(always)]
-    fn plan_word(&self, plan: &Plan, i: usize) -> u64 {
-        plan.iter().fold(!0u64, |acc, t| {
-            acc & (t.first..t.first + t.count).fold(0u64, |o, m| o | self.mask(m)[i])
-        })
-    }
-
-    /// Summary word `j` of the plan's result: a superset of its non-zero words.
-    #[inline(always)]
-    fn plan_summary_word(&self, plan: &Plan, j: usize) -> u64 {
-        plan.iter().fold(!0u64, |acc, t| {
-            acc & (t.first..t.first + t.count).fold(0u64, |o, m| o | self.summary(m)[j])
-        })
-    }
-
     /// Feeds the plan's result, from id `first_id` on, to `sink`.
     pub(crate) fn run_plan(
         &self,
@@ -160,86 +147,98 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return ControlFlow::Continue(());
         }
         let head_mask = !0u64 << (first_id % 64);
-        if w == 1 {
-            let word = self.plan_word(plan, 0) & head_mask;
-            return sink.words(self.kernel, &[word], 0);
+        let masks = self.storage.parts().masks;
+        if self.options.summaries && w > 1 {
+            // The same evaluation one level up: the plan over the summaries gives the
+            // words that can be non-zero; each is then computed from the masks.
+            let sw = self.summary_words_per_mask();
+            let summaries = self.storage.parts().summaries;
+            let mut expand = Expand {
+                plan,
+                masks,
+                w,
+                first_word,
+                head_mask,
+                inner: sink,
+            };
+            let head = !0u64 << (first_word % 64);
+            return self.run_level(plan, summaries, sw, first_word / 64, head, &mut expand);
         }
-        if self.options.summaries {
-            return self.run_sparse(plan, first_word, head_mask, sink);
-        }
-        if plan.iter().all(|t| t.count == 1) {
-            let mut start = first_word;
-            if head_mask != !0 {
-                let word = self.plan_word(plan, start) & head_mask;
-                sink.words(self.kernel, &[word], 64 * start)?;
-                start += 1;
-            }
-            let mut srcs = heapless::Vec::<&[u64], { 2 * MAX_DIMS }>::new();
-            for t in plan {
-                let _ = srcs.push(&self.mask(t.first)[start..]);
-            }
-            return sink.fused(self.kernel, &srcs, 64 * start);
-        }
-        self.run_chunks(plan, first_word, head_mask, sink)
+        self.run_level(plan, masks, w, first_word, head_mask, sink)
     }
 
-    /// Only the words whose summary bits survive the AND of the terms' summaries.
-    fn run_sparse(
+    /// Evaluates the plan over one level of words (`len` words per mask in `words`) from
+    /// word `first` on (bits below `head_mask` of it cleared): fused when every term is
+    /// one mask, chunked on the stack otherwise.
+    fn run_level(
         &self,
         plan: &Plan,
-        first_word: usize,
+        words: &[u64],
+        len: usize,
+        first: usize,
         head_mask: u64,
         sink: &mut impl Sink<K>,
     ) -> ControlFlow<()> {
-        let sw = self.summary_words_per_mask();
-        for j in first_word / 64..sw {
-            let mut candidates = self.plan_summary_word(plan, j);
-            if j == first_word / 64 {
-                candidates &= !0u64 << (first_word % 64);
-            }
-            while candidates != 0 {
-                let i = 64 * j + candidates.trailing_zeros() as usize;
-                candidates &= candidates - 1;
-                let mut word = self.plan_word(plan, i);
-                if i == first_word {
+        if len - first <= INLINE_WORDS {
+            // A few words (W = 1, or one summary word): inline, no kernel call.
+            for i in first..len {
+                let mut word = plan_word(plan, words, len, i);
+                if i == first {
                     word &= head_mask;
                 }
                 if word != 0 {
                     sink.words(self.kernel, &[word], 64 * i)?;
                 }
             }
+            return ControlFlow::Continue(());
         }
-        ControlFlow::Continue(())
+        if plan.iter().all(|t| t.count == 1) {
+            let mut start = first;
+            if head_mask != !0 {
+                let word = plan_word(plan, words, len, start) & head_mask;
+                sink.words(self.kernel, &[word], 64 * start)?;
+                start += 1;
+            }
+            if start >= len {
+                return ControlFlow::Continue(());
+            }
+            let mut srcs = heapless::Vec::<&[u64], { 2 * MAX_DIMS }>::new();
+            for t in plan {
+                let _ = srcs.push(&words[t.first * len + start..(t.first + 1) * len]);
+            }
+            return sink.fused(self.kernel, &srcs, 64 * start);
+        }
+        self.run_chunks(plan, words, len, first, head_mask, sink)
     }
 
     /// Chunks of up to [`CHUNK`] words evaluated on the stack.
     fn run_chunks(
         &self,
         plan: &Plan,
-        first_word: usize,
+        words: &[u64],
+        len: usize,
+        first: usize,
         head_mask: u64,
         sink: &mut impl Sink<K>,
     ) -> ControlFlow<()> {
-        let w = self.words_per_mask();
         let mut acc = [0u64; CHUNK];
         let mut tmp = [0u64; CHUNK];
-        let mut start = first_word;
-        while start < w {
-            let n = CHUNK.min(w - start);
+        let mut start = first;
+        while start < len {
+            let n = CHUNK.min(len - start);
+            let mask = |m: usize| &words[m * len + start..m * len + start + n];
             let acc = &mut acc[..n];
             for (k, term) in plan.iter().enumerate() {
-                if k == 0 {
-                    self.union_of_term(term, start, acc);
-                } else if term.count == 1 {
-                    self.kernel
-                        .and_into(acc, &self.mask(term.first)[start..start + n]);
-                } else {
-                    let tmp = &mut tmp[..n];
-                    self.union_of_term(term, start, tmp);
-                    self.kernel.and_into(acc, tmp);
+                let out: &mut [u64] = if k == 0 { acc } else { &mut tmp[..n] };
+                out.copy_from_slice(mask(term.first));
+                for m in term.first + 1..term.first + term.count {
+                    self.kernel.or_into(out, mask(m));
+                }
+                if k > 0 {
+                    self.kernel.and_into(acc, &tmp[..n]);
                 }
             }
-            if start == first_word {
+            if start == first {
                 acc[0] &= head_mask;
             }
             sink.words(self.kernel, acc, 64 * start)?;
@@ -247,14 +246,59 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         ControlFlow::Continue(())
     }
+}
 
-    /// `out` = the OR of the term's masks, words `start..start + out.len()`.
-    #[inline]
-    fn union_of_term(&self, term: &Term, start: usize, out: &mut [u64]) {
-        let n = out.len();
-        out.copy_from_slice(&self.mask(term.first)[start..start + n]);
-        for m in term.first + 1..term.first + term.count {
-            self.kernel.or_into(out, &self.mask(m)[start..start + n]);
+/// The sink of the summary level: every surviving summary bit names a mask word, which is
+/// computed and, if non-zero, handed to the inner sink.
+struct Expand<'a, S> {
+    plan: &'a Plan,
+    masks: &'a [u64],
+    w: usize,
+    first_word: usize,
+    head_mask: u64,
+    inner: &'a mut S,
+}
+
+impl<S> Expand<'_, S> {
+    fn word<K: Kernel>(&mut self, kernel: K, i: usize) -> ControlFlow<()>
+    where
+        S: Sink<K>,
+    {
+        if i < self.first_word || i >= self.w {
+            return ControlFlow::Continue(());
         }
+        let mut word = plan_word(self.plan, self.masks, self.w, i);
+        if i == self.first_word {
+            word &= self.head_mask;
+        }
+        if word == 0 {
+            return ControlFlow::Continue(());
+        }
+        self.inner.words(kernel, &[word], 64 * i)
     }
+}
+
+impl<K: Kernel, S: Sink<K>> Sink<K> for Expand<'_, S> {
+    fn words(&mut self, kernel: K, words: &[u64], base: usize) -> ControlFlow<()> {
+        for (k, &bits) in words.iter().enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                let i = base + 64 * k + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                self.word(kernel, i)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+    fn fused(&mut self, kernel: K, srcs: &[&[u64]], base: usize) -> ControlFlow<()> {
+        kernel.and_many_for_each(srcs, base, &mut |i| self.word(kernel, i))
+    }
+}
+
+/// Word `i` of the plan's result, read from one level of flat words (`w` per mask).
+#[inline(always)]
+fn plan_word(plan: &Plan, masks: &[u64], w: usize, i: usize) -> u64 {
+    plan.iter().fold(!0u64, |acc, t| {
+        acc & (t.first..t.first + t.count).fold(0u64, |o, m| o | masks[m * w + i])
+    })
 }
