@@ -456,9 +456,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.options.curve_ids {
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
-                    self.occupy(id as ObjectId, &range);
+                    self.place(id as ObjectId, &range);
                 }
             }
+            self.finish_placing();
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -467,6 +468,66 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         self.place_mapped(boxes, boxes.len());
         Ok(())
+    }
+
+    /// Bulk loading: like [`Self::occupy`], but in the prefix/suffix layout only the
+    /// object's first `L` and last `H` mask get its bit; [`Self::finish_placing`] then
+    /// spreads them in one sweep, `O(M·W)` words instead of `O(M)` per object.
+    fn place(&mut self, slot: ObjectId, range: &CellRange<D>) {
+        if self.options.layout == Layout::Slices {
+            return self.occupy(slot, range);
+        }
+        set_bit(self.storage.parts_mut().live, slot as usize, true);
+        for axis in 0..D {
+            self.set_mask_bit(self.low_mask_index(axis, range.lo[axis]), slot, true);
+            self.set_mask_bit(self.high_mask_index(axis, range.hi[axis]), slot, true);
+        }
+        self.len += 1;
+    }
+
+    /// Completes a bulk load begun with [`Self::place`]: `L[s] |= L[s-1]` upwards and
+    /// `H[s] |= H[s+1]` downwards on every axis, then the summaries afresh.
+    fn finish_placing(&mut self) {
+        if self.options.layout == Layout::Slices {
+            return;
+        }
+        let w = self.words_per_mask();
+        for axis in 0..D {
+            let m = self.grid.slices()[axis];
+            for s in 1..m {
+                let (below, at) = (
+                    self.low_mask_index(axis, s - 1),
+                    self.low_mask_index(axis, s),
+                );
+                let masks = self.storage.parts_mut().masks;
+                let (lower, upper) = masks.split_at_mut(at * w);
+                self.kernel.or_into(&mut upper[..w], &lower[below * w..]);
+            }
+            for s in (0..m.saturating_sub(1)).rev() {
+                let (at, above) = (
+                    self.high_mask_index(axis, s),
+                    self.high_mask_index(axis, s + 1),
+                );
+                let masks = self.storage.parts_mut().masks;
+                let (lower, upper) = masks.split_at_mut(above * w);
+                self.kernel
+                    .or_into(&mut lower[at * w..at * w + w], &upper[..w]);
+            }
+        }
+        let sw = self.summary_words_per_mask();
+        if sw > 0 {
+            let used = self.mask_count();
+            let parts = self.storage.parts_mut();
+            for (mask, summary) in parts.masks[..used * w]
+                .chunks(w)
+                .zip(parts.summaries.chunks_mut(sw))
+            {
+                summary.fill(0);
+                for (i, &word) in mask.iter().enumerate() {
+                    set_bit(summary, i, word != 0);
+                }
+            }
+        }
     }
 
     /// With curve ids: gives the live objects new slots along the Morton curve of their
@@ -516,10 +577,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         for slot in 0..n {
             let id = low(self.id_map()[slot]) as usize;
             if let Ok(range) = grid.cover(&boxes[id]) {
-                self.occupy(slot as ObjectId, &range);
+                self.place(slot as ObjectId, &range);
             }
             self.map(slot, id);
         }
+        self.finish_placing();
     }
 
     /// Removes every object.
