@@ -260,10 +260,15 @@ impl fmt::Display for JobReport {
             "| memory | measured bytes | paper formula | formula bytes |"
         )?;
         writeln!(f, "|---|---:|---|---:|")?;
+        let w = m.bm_live_bytes / 8;
         writeln!(
             f,
-            "| BM slice masks | {} | k·M·p/8 | {:.0} |",
-            m.bm_mask_bytes, m.bm_formula
+            "| BM slice masks (k·M·W·8 = {}·{}·{}·8) | {} | k·M·p/8 | {:.0} |",
+            m.dims,
+            m.slices / m.dims.max(1),
+            w,
+            m.bm_mask_bytes,
+            m.bm_formula
         )?;
         writeln!(
             f,
