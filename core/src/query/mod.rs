@@ -9,4 +9,3 @@ mod plan;
 mod region;
 
 pub use cell::CellCandidates;
-pub use ray::{RayMasks, RayScratch};
