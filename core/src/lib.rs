@@ -35,6 +35,7 @@ mod index;
 pub mod kernel;
 mod layout;
 pub mod query;
+pub mod ray;
 mod spatial;
 pub mod storage;
 mod validate;

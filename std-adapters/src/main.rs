@@ -1,16 +1,24 @@
 //! `slicemask`: the main job. With no arguments it builds the built-in default scene
 //! (4,000 small boxes in 3D from a fixed seed), asks BM, SS, RM and a brute-force oracle
 //! every question, checks they agree, and prints memory beside the paper's formulas.
+//! `slicemask render [scene] -o out.png` ray-traces a scene (or the built-in sphereflake).
 
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{Parser, Subcommand};
 use slicemask_std::report::{run, JobConfig};
 
 /// Binary Masks (Skala, SIP 2012) against SS, RM and brute force on a seeded scene.
 #[derive(Parser, Debug)]
-#[command(name = "slicemask", version, about)]
+#[command(
+    name = "slicemask",
+    version,
+    about,
+    args_conflicts_with_subcommands = true
+)]
 struct Args {
+    #[command(subcommand)]
+    command: Option<Command>,
     /// Number of objects, p.
     #[arg(short = 'p', long, default_value_t = JobConfig::default().objects as u32,
           value_parser = clap::value_parser!(u32).range(0..=1_000_000))]
@@ -33,6 +41,13 @@ struct Args {
     box_queries: usize,
 }
 
+/// Subcommands; without one, the main job runs.
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Ray-trace a scene (OBJ/PLY/NFF) or the built-in sphereflake to a PNG with BM.
+    Render(slicemask_std::render::RenderArgs),
+}
+
 fn parse_size(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|e| format!("{e}"))?;
     if v.is_finite() && v > 0.0 && v <= 1.0 {
@@ -47,6 +62,18 @@ fn main() -> ExitCode {
     if let Err(msg) = slicemask_std::backend_from_env() {
         eprintln!("slicemask: {msg}");
         return ExitCode::from(2);
+    }
+    if let Some(Command::Render(render)) = &args.command {
+        return match slicemask_std::render::run(render) {
+            Ok(summary) => {
+                println!("{summary}");
+                ExitCode::SUCCESS
+            }
+            Err(msg) => {
+                eprintln!("slicemask render: {msg}");
+                ExitCode::from(2)
+            }
+        };
     }
     let cells = u64::from(args.slices).pow(u32::from(args.dims));
     if cells > 1 << 24 {

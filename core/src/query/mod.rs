@@ -6,6 +6,8 @@ mod cell;
 mod cells_of;
 mod pairs;
 mod plan;
+mod ray;
 mod region;
 
 pub use cell::CellCandidates;
+pub use ray::{RayMasks, RayScratch};

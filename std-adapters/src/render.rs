@@ -1,0 +1,348 @@
+//! `slicemask render`: a small ray tracer on BM, the visible demo of the ray queries.
+//!
+//! Primary rays from the camera find the closest hit ([`RayMasks::closest_hit`]); the hit
+//! is shaded by Lambert's law with a shadow ray to every light ([`RayMasks::any_hit`]).
+//! Scenes come from the OBJ/PLY/NFF readers (NFF camera and lights when the file has them,
+//! else a camera framing the bounds and a light beside it), or, with no scene, the
+//! built-in [`sphereflake`]. Rows are traced on all cores (rayon), with a progress bar on
+//! a terminal, and written as an 8-bit RGB PNG.
+
+mod flake;
+mod prep;
+mod shapes;
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use slicemask::query::{RayMasks, RayScratch};
+use slicemask::ray::{Ray, RayStats, WatertightRay};
+use slicemask::Kernel;
+
+pub use flake::sphereflake;
+pub use prep::{grid_for, morton_order, RayScene, View};
+pub use shapes::{hit_primitive, normal_at, ray_cone};
+
+use crate::scene::{read_path, Light, Primitive, Scene};
+use shapes::{add, dot, normalize, scale, sub};
+
+/// Options of `slicemask render`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct RenderArgs {
+    /// Scene file (.obj, .ply, .nff, optionally .gz); none renders the built-in sphereflake.
+    pub scene: Option<PathBuf>,
+    /// Output PNG.
+    #[arg(short = 'o', long, default_value = "render.png")]
+    pub output: PathBuf,
+    /// Image width (default: the NFF resolution, else 768).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: Option<u32>,
+    /// Image height (default: the NFF resolution, else 576).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: Option<u32>,
+    /// Slices on the grid's longest axis (default 2·cbrt(N)).
+    #[arg(short = 'm', long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub slices: Option<u32>,
+    /// Levels of the built-in sphereflake (9^depth spheres at the last).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=6))]
+    pub depth: u32,
+    /// No shadow rays.
+    #[arg(long)]
+    pub no_shadows: bool,
+}
+
+/// What a primitive looks like.
+#[derive(Clone, Copy, Debug)]
+enum Material {
+    Plain([f32; 3]),
+    /// Two colours alternating in squares of the given size on the x-z plane.
+    Checker([f32; 3], [f32; 3], f32),
+}
+
+impl Material {
+    fn albedo(&self, at: [f32; 3]) -> [f32; 3] {
+        match *self {
+            Material::Plain(c) => c,
+            Material::Checker(a, b, size) => {
+                let i = (at[0] / size).floor() as i64 + (at[2] / size).floor() as i64;
+                if i.rem_euclid(2) == 0 {
+                    a
+                } else {
+                    b
+                }
+            }
+        }
+    }
+}
+
+/// Renders as `args` says, writes the PNG, and returns the summary line.
+pub fn run(args: &RenderArgs) -> Result<String, String> {
+    let (scene, name, materials) = load(args)?;
+    let n = scene.len();
+    let setup = Instant::now();
+    let rs = RayScene::new(&scene.primitives, args.slices)?;
+    let materials: Vec<Material> = rs.original.iter().map(|&i| materials[i as usize]).collect();
+    let bm = rs.build_bm().map_err(|e| format!("BM build: {e}"))?;
+    let index = bm.as_inner();
+    let mut summary = vec![0u64; RayMasks::words_needed(index)];
+    let rays = RayMasks::new(index, &mut summary).map_err(|e| format!("ray summaries: {e}"))?;
+    let setup = setup.elapsed();
+
+    let default_res = scene
+        .camera
+        .map_or([768, 576], |c| c.resolution.map(|x| x.max(1)));
+    let width = args.width.unwrap_or(default_res[0]);
+    let height = args.height.unwrap_or(default_res[1]);
+    let camera = scene
+        .camera
+        .unwrap_or_else(|| rs.framing_camera([width, height]));
+    let view = View::new(&camera, width, height)?;
+    let lights = if scene.lights.is_empty() {
+        default_lights(&camera)
+    } else {
+        scene.lights.clone()
+    };
+    let background = scene.background.unwrap_or([0.1, 0.1, 0.13]);
+    let d = rs.grid.domain();
+    let diag = dot(sub(d.hi, d.lo), sub(d.hi, d.lo)).sqrt();
+    let shader = Shader {
+        rs: &rs,
+        materials: &materials,
+        lights: &lights,
+        light_scale: 1.0 / (lights.len() as f32).sqrt(),
+        background,
+        offset: 1e-4 * diag,
+        shadows: !args.no_shadows,
+    };
+
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(u64::from(height)), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows ({eta})")
+            .map_err(|e| e.to_string())?
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("rendering {name}"));
+    let totals = [const { AtomicU64::new(0) }; 4];
+    let mut image = vec![0u8; width as usize * height as usize * 3];
+    let start = Instant::now();
+    image
+        .par_chunks_mut(width as usize * 3)
+        .enumerate()
+        .for_each_init(
+            || vec![0u64; rays.scratch_words()],
+            |buf, (y, row)| {
+                let mut scratch = RayScratch::new(buf, &rays).expect("sized for these rays");
+                let mut shadow_rays = 0u64;
+                for x in 0..width {
+                    let ray = view.ray(x, y as u32);
+                    let rgb = shader.shade(&rays, &ray, &mut scratch, &mut shadow_rays);
+                    let px = &mut row[3 * x as usize..3 * x as usize + 3];
+                    for (p, c) in px.iter_mut().zip(rgb) {
+                        *p = (c.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0 + 0.5) as u8;
+                    }
+                }
+                let s = scratch.stats();
+                for (total, v) in totals
+                    .iter()
+                    .zip([s.rays, s.cells, s.candidates, shadow_rays])
+                {
+                    total.fetch_add(v, Ordering::Relaxed);
+                }
+                bar.inc(1);
+            },
+        );
+    let took = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    write_png(&args.output, width, height, &image)?;
+
+    let [all, _cells, candidates, shadow] = totals.map(|t| t.into_inner());
+    let stats = RayStats {
+        rays: all,
+        cells: 0,
+        candidates,
+    };
+    let g = rs.grid.slices();
+    Ok(format!(
+        "slicemask render: {width}x{height} {name} ({n} objects, grid {}x{}x{}, setup {:.0} ms), \
+         {} primary + {shadow} shadow rays in {took:.2} s = {:.2} Mrays/s on {} threads, \
+         {:.2} candidates tested per ray, backend {} -> {}",
+        g[0],
+        g[1],
+        g[2],
+        setup.as_secs_f64() * 1e3,
+        all - shadow,
+        all as f64 / took / 1e6,
+        rayon::current_num_threads(),
+        stats.candidates as f64 / stats.rays.max(1) as f64,
+        Kernel::name(index.kernel()),
+        args.output.display()
+    ))
+}
+
+/// The scene, its name for the summary, and a material per primitive (input order).
+fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
+    match &args.scene {
+        None => {
+            let (scene, levels) = sphereflake(args.depth);
+            let palette = [
+                [0.85, 0.62, 0.25],
+                [0.75, 0.35, 0.22],
+                [0.35, 0.55, 0.75],
+                [0.55, 0.75, 0.45],
+                [0.8, 0.8, 0.78],
+                [0.7, 0.5, 0.75],
+                [0.9, 0.85, 0.5],
+            ];
+            let materials = levels
+                .iter()
+                .map(|&l| {
+                    if l > args.depth {
+                        Material::Checker([0.75, 0.75, 0.72], [0.25, 0.27, 0.3], 0.5)
+                    } else {
+                        Material::Plain(palette[l as usize % palette.len()])
+                    }
+                })
+                .collect();
+            Ok((
+                scene,
+                format!("sphereflake depth {}", args.depth),
+                materials,
+            ))
+        }
+        Some(path) => {
+            let scene = read_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            if scene.is_empty() {
+                return Err(format!("{}: the scene has no geometry", path.display()));
+            }
+            let materials = scene
+                .primitives
+                .iter()
+                .map(|p| {
+                    Material::Plain(match p {
+                        Primitive::Triangle(_) => [0.78, 0.76, 0.7],
+                        Primitive::Sphere(_) => [0.85, 0.6, 0.35],
+                        Primitive::Cone(_) => [0.45, 0.6, 0.8],
+                    })
+                })
+                .collect();
+            let name = path.file_name().map_or_else(
+                || path.display().to_string(),
+                |f| f.to_string_lossy().into(),
+            );
+            Ok((scene, name, materials))
+        }
+    }
+}
+
+/// A key light above and to the right of the camera, and a dim fill from the left.
+fn default_lights(camera: &crate::scene::Camera) -> Vec<Light> {
+    let back = sub(camera.from, camera.at);
+    let dist = dot(back, back).sqrt();
+    let fwd = normalize(scale(back, -1.0));
+    let right = normalize(shapes::cross(fwd, camera.up));
+    let up = shapes::cross(right, fwd);
+    let place = |r: f32, u: f32, b: f32| {
+        add(
+            camera.at,
+            add(
+                scale(right, r * dist),
+                add(scale(up, u * dist), scale(fwd, -b * dist)),
+            ),
+        )
+    };
+    vec![
+        Light {
+            position: place(0.6, 0.9, 0.8),
+            color: Some([1.0, 0.97, 0.9]),
+        },
+        Light {
+            position: place(-0.9, 0.2, 0.5),
+            color: Some([0.35, 0.38, 0.45]),
+        },
+    ]
+}
+
+struct Shader<'a> {
+    rs: &'a RayScene,
+    materials: &'a [Material],
+    lights: &'a [Light],
+    light_scale: f32,
+    background: [f32; 3],
+    offset: f32,
+    shadows: bool,
+}
+
+impl Shader<'_> {
+    fn shade<S: slicemask::Storage, K: Kernel>(
+        &self,
+        rays: &RayMasks<'_, '_, 3, S, K>,
+        ray: &Ray<3>,
+        scratch: &mut RayScratch<'_>,
+        shadow_rays: &mut u64,
+    ) -> [f32; 3] {
+        let wt = WatertightRay::new(ray);
+        let hit = rays
+            .closest_hit(ray, scratch, |id, r| self.rs.hit(id, r, &wt))
+            .expect("scratch sized for these rays");
+        let Some(hit) = hit else {
+            return self.background;
+        };
+        let at = ray.at(hit.t);
+        let id = hit.id as usize;
+        let mut n = normal_at(&self.rs.primitives[id], at);
+        if dot(n, ray.direction()) > 0.0 {
+            n = scale(n, -1.0);
+        }
+        let albedo = self.materials[id].albedo(at);
+        let mut light = [0.06; 3];
+        let from = add(at, scale(n, self.offset));
+        for l in self.lights {
+            let to = sub(l.position, from);
+            let cos = dot(n, normalize(to));
+            if cos <= 0.0 {
+                continue;
+            }
+            if self.shadows {
+                *shadow_rays += 1;
+                let Ok(shadow) = Ray::new(from, to).and_then(|r| r.with_range(0.0, 0.9999)) else {
+                    continue;
+                };
+                let swt = WatertightRay::new(&shadow);
+                let blocked = rays
+                    .any_hit(&shadow, scratch, |id, r| self.rs.hit(id, r, &swt))
+                    .expect("scratch sized for these rays");
+                if blocked.is_some() {
+                    continue;
+                }
+            }
+            let c = l.color.unwrap_or([1.0; 3]);
+            for i in 0..3 {
+                light[i] += c[i] * cos * self.light_scale;
+            }
+        }
+        [
+            albedo[0] * light[0],
+            albedo[1] * light[1],
+            albedo[2] * light[2],
+        ]
+    }
+}
+
+fn write_png(path: &PathBuf, width: u32, height: u32, rgb: &[u8]) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let file = File::create(path).map_err(|e| err(&e))?;
+    let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().map_err(|e| err(&e))?;
+    writer.write_image_data(rgb).map_err(|e| err(&e))?;
+    writer.finish().map_err(|e| err(&e))
+}
