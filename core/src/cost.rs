@@ -80,8 +80,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The memory report for the objects now in the index. `O(p · total slices)`.
     pub fn memory_report(&self) -> MemoryReport {
         let touched: u64 = self
-            .ids()
-            .map(|id| self.cells_of_live(id).cell_count())
+            .slots()
+            .map(|slot| self.cells_of_live(slot as u32).cell_count())
             .sum();
         let cells = self.grid.cell_count();
         let mut report = MemoryReport::formulas(

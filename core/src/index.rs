@@ -661,7 +661,7 @@ fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
         let (lo, hi) = (f64::from(domain.lo[axis]), f64::from(domain.hi[axis]));
         let c = 0.5 * (f64::from(b.lo[axis]) + f64::from(b.hi[axis]));
         let t = ((c - lo) / (hi - lo)).clamp(0.0, 1.0);
-        q[axis] = (t * f64::from((1u32 << bits) - 1)) as u32;
+        q[axis] = (t * ((1u64 << bits) - 1) as f64) as u32;
     }
     let mut key = 0u32;
     for bit in (0..bits).rev() {
