@@ -178,8 +178,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.options.curve_ids {
             return bit(self.live_mask(), id as usize).then_some(id as usize);
         }
-        let slot = high(*self.id_map().get(id as usize)?);
-        (slot != NONE).then_some(slot as usize)
+        // Checked both ways, so a map reopened from corrupt words still answers sanely.
+        let (map, cap) = (self.id_map(), self.capacity());
+        let id = id as usize;
+        let slot = high(*map.get(id).filter(|_| id < cap)?) as usize;
+        let names_back = map.get(slot).is_some_and(|&w| low(w) as usize == id);
+        (slot < cap && names_back && bit(self.live_mask(), slot)).then_some(slot)
     }
 
     /// The object in slot `slot` (bit `slot` of a result mask), if any.
@@ -320,8 +324,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Ok(slot);
         }
         // As many ids as slots are free, so a free id exists below the capacity.
-        let id = self
-            .id_map()
+        let id = self.id_map()[..self.capacity()]
             .iter()
             .position(|&w| high(w) == NONE)
             .unwrap_or(0);

@@ -68,3 +68,40 @@ fn curve_ids_on_a_one_dimensional_grid() {
         "curve order on a line: low coordinates first"
     );
 }
+
+/// Found by `hostile_input`: storage reopened from garbage words, with curve ids. An id
+/// whose map entry names a slot that is dead, or that does not name the id back, was taken
+/// as live (`cells_of` answered `Ok`), instead of `UnknownId`.
+#[test]
+fn curve_ids_reopened_from_garbage_check_the_map_both_ways() {
+    use slicemask::storage::BufferStorage;
+    use slicemask::Error;
+    let grid = Grid::uniform(Aabb::new([0.0], [1.0]), 4).unwrap();
+    let options = Options::PLAIN.with_curve_ids(true);
+    let shape = options.shape(&grid, 256);
+    let mut buf = vec![0u64; shape.words()];
+    // Live slots 0 and 1; masks say slice 0; the map: id 5 -> slot 0 (slot 0 names id 9),
+    // id 7 -> slot 3 (dead), id 9 <-> slot 0 (consistent).
+    let (w, masks) = (shape.words_per_mask, shape.masks);
+    buf[0] = 0b11;
+    buf[w] = 0b11;
+    let map = w * (1 + masks);
+    for word in &mut buf[map..] {
+        *word = !0;
+    }
+    buf[map + 5] = u64::MAX & 0xffff_ffff; // slot 0 in the high half
+    buf[map + 7] = (3u64 << 32) | 0xffff_ffff;
+    buf[map] = 9;
+    buf[map + 9] = 0xffff_ffff; // high half 0: slot 0
+    let bm = BinaryMasks::open(
+        grid,
+        BufferStorage::with_shape(&mut buf, shape).unwrap(),
+        options,
+    )
+    .unwrap();
+    assert_eq!(bm.cells_of(5), Err(Error::UnknownId { id: 5 }));
+    assert_eq!(bm.cells_of(7), Err(Error::UnknownId { id: 7 }));
+    assert_eq!(bm.cells_of(193), Err(Error::UnknownId { id: 193 }));
+    assert_eq!(bm.slot_of(9), Some(0));
+    assert!(bm.validate().is_err(), "slot 1 is live but names no id");
+}
