@@ -89,7 +89,7 @@ fn curve_ids_reopened_from_garbage_check_the_map_both_ways() {
     for word in &mut buf[map..] {
         *word = !0;
     }
-    buf[map + 5] = u64::MAX & 0xffff_ffff; // slot 0 in the high half
+    buf[map + 5] = 0xffff_ffff; // high half 0: slot 0
     buf[map + 7] = (3u64 << 32) | 0xffff_ffff;
     buf[map] = 9;
     buf[map + 9] = 0xffff_ffff; // high half 0: slot 0
