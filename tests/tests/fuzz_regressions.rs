@@ -105,3 +105,37 @@ fn curve_ids_reopened_from_garbage_check_the_map_both_ways() {
     assert_eq!(bm.slot_of(9), Some(0));
     assert!(bm.validate().is_err(), "slot 1 is live but names no id");
 }
+
+/// Found by `hostile_input`: a corrupt reopened id map that gives two live, overlapping slots
+/// the same id made `for_each_pair` report the pair `(id, id)`.
+#[test]
+fn pairs_never_pair_an_id_with_itself() {
+    use slicemask::storage::BufferStorage;
+    let grid = Grid::uniform(Aabb::new([0.0], [1.0]), 4).unwrap();
+    let options = Options::PLAIN.with_curve_ids(true);
+    let shape = options.shape(&grid, 64);
+    let mut buf = vec![0u64; shape.words()];
+    let (w, masks) = (shape.words_per_mask, shape.masks);
+    buf[0] = 0b11; // slots 0 and 1 live
+    buf[w] = 0b11; // both in slice 0
+    let map = w * (1 + masks);
+    for word in &mut buf[map..] {
+        *word = !0;
+    }
+    buf[map] = 3; // slot 0 -> id 3
+    buf[map + 1] = 3; // slot 1 -> id 3 as well
+    let bm = BinaryMasks::open(
+        grid,
+        BufferStorage::with_shape(&mut buf, shape).unwrap(),
+        options,
+    )
+    .unwrap();
+    let mut pairs = Vec::new();
+    let _ = bm.for_each_pair(|a, b| {
+        pairs.push((a, b));
+        std::ops::ControlFlow::Continue(())
+    });
+    assert!(pairs.iter().all(|&(a, b)| a < b), "{pairs:?}");
+    assert_eq!(bm.count_pairs(), pairs.len());
+    assert!(bm.validate().is_err());
+}

@@ -19,9 +19,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         for a in self.slots() {
             let plan = self.plan(&self.cells_of_live(a as ObjectId));
             let id_a = self.id_at(a);
-            let mut visit_b = |b: usize| {
-                let id_b = self.id_at(b);
-                visit(id_a.min(id_b), id_a.max(id_b))
+            let mut visit_b = |b: usize| match self.id_at(b) {
+                // Two slots with one id: only a corrupt reopened map does that.
+                id_b if id_b == id_a => ControlFlow::Continue(()),
+                id_b => visit(id_a.min(id_b), id_a.max(id_b)),
             };
             self.run_plan(&plan, a + 1, &mut Visit(&mut visit_b))?;
         }
@@ -30,6 +31,15 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Number of candidate pairs.
     pub fn count_pairs(&self) -> usize {
+        if self.options.curve_ids {
+            // Through the ids, so a corrupt map counts exactly what `for_each_pair` visits.
+            let mut n = 0;
+            let _ = self.for_each_pair(|_, _| {
+                n += 1;
+                ControlFlow::Continue(())
+            });
+            return n;
+        }
         let mut count = Count(0);
         for a in self.slots() {
             let plan = self.plan(&self.cells_of_live(a as ObjectId));
