@@ -77,17 +77,19 @@ impl Shape {
     /// Id-map words: `64 · W`, or 0 without a map.
     pub const fn id_map_words(&self) -> usize {
         if self.id_map {
-            64 * self.words_per_mask
+            self.words_per_mask.saturating_mul(64)
         } else {
             0
         }
     }
 
-    /// Total words: live mask, masks, summaries and id map.
+    /// Total words: live mask, masks, summaries and id map (`usize::MAX` if that does not
+    /// fit in memory at all, so no buffer matches it).
     pub const fn words(&self) -> usize {
-        self.words_per_mask * (1 + self.masks)
-            + self.summary_words_per_mask() * self.masks
-            + self.id_map_words()
+        self.words_per_mask
+            .saturating_mul(self.masks.saturating_add(1))
+            .saturating_add(self.summary_words_per_mask().saturating_mul(self.masks))
+            .saturating_add(self.id_map_words())
     }
 }
 
@@ -230,9 +232,11 @@ impl<'a> BufferStorage<'a> {
     }
 
     /// Words a buffer needs to hold `capacity` objects (rounded up to 64) over `masks`
-    /// masks, without summaries.
+    /// masks, without summaries (`usize::MAX` if that does not fit in memory at all).
     pub const fn words_needed(masks: usize, capacity: usize) -> usize {
-        capacity.div_ceil(64) * (masks + 1)
+        capacity
+            .div_ceil(64)
+            .saturating_mul(masks.saturating_add(1))
     }
 }
 

@@ -139,3 +139,27 @@ fn pairs_never_pair_an_id_with_itself() {
     assert_eq!(bm.count_pairs(), pairs.len());
     assert!(bm.validate().is_err());
 }
+
+/// Found by `hostile_input`: the word count of an absurd `Shape` overflowed (a panic in
+/// debug builds) instead of the buffer being refused.
+#[test]
+fn absurd_shapes_are_refused_not_overflowed() {
+    use slicemask::storage::{BufferStorage, Shape};
+    use slicemask::Error;
+    let shape = Shape {
+        masks: usize::MAX / 2,
+        words_per_mask: 1 << 40,
+        summaries: true,
+        id_map: true,
+    };
+    assert_eq!(shape.words(), usize::MAX);
+    let mut buf = [0u64; 8];
+    assert!(matches!(
+        BufferStorage::with_shape(&mut buf, shape),
+        Err(Error::BufferSize { .. })
+    ));
+    assert_eq!(
+        BufferStorage::words_needed(usize::MAX, usize::MAX),
+        usize::MAX
+    );
+}
