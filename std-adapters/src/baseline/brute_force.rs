@@ -90,11 +90,8 @@ impl<const D: usize> SpatialIndex<D> for BruteForce<D> {
         }
     }
     fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
-        let ranges = boxes
-            .iter()
-            .map(|b| self.grid.cover(b).map(Some))
-            .collect::<Result<Vec<_>, _>>()?;
-        self.ranges = ranges;
+        let ranges = super::cover_all(&self.grid, boxes)?;
+        self.ranges = ranges.into_iter().map(Some).collect();
         self.ids.reset(boxes.len() as u32);
         self.len = boxes.len();
         Ok(())

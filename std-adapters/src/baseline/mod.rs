@@ -52,7 +52,26 @@ impl IdAllocator {
 
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, Error, ObjectId, SpatialIndex};
+use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, SpatialIndex};
+
+/// The number of cells of `grid` as a `usize`, or the error if memory could not hold one
+/// entry per cell.
+pub(crate) fn addressable_cells<const D: usize>(grid: &Grid<D>) -> Result<usize, Error> {
+    usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
+        axis: 0,
+        requested: grid.slices()[0] as usize,
+        max: 0,
+    })
+}
+
+/// The cell range of every box, or the first box's error: `build` checks all before it
+/// changes anything.
+pub(crate) fn cover_all<const D: usize>(
+    grid: &Grid<D>,
+    boxes: &[Aabb<D>],
+) -> Result<Vec<CellRange<D>>, Error> {
+    boxes.iter().map(|b| grid.cover(b)).collect()
+}
 
 /// Answers of any [`SpatialIndex`] as sorted vectors, for comparing methods with `==`.
 pub trait SortedAnswers<const D: usize> {

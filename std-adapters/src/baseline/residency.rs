@@ -22,11 +22,7 @@ pub struct ResidencyMasks<const D: usize> {
 impl<const D: usize> ResidencyMasks<D> {
     /// An empty index. Fails if a row would not be addressable.
     pub fn new(grid: Grid<D>) -> Result<Self, Error> {
-        let cells = usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
-            axis: 0,
-            requested: grid.slices()[0] as usize,
-            max: 0,
-        })?;
+        let cells = super::addressable_cells(&grid)?;
         Ok(Self {
             grid,
             row_words: cells.div_ceil(64),
@@ -109,10 +105,7 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
         Ok(())
     }
     fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
-        let ranges = boxes
-            .iter()
-            .map(|b| self.grid.cover(b))
-            .collect::<Result<Vec<_>, _>>()?;
+        let ranges = super::cover_all(&self.grid, boxes)?;
         self.clear();
         for (id, range) in ranges.iter().enumerate() {
             self.write_row(id as ObjectId, Some(range));

@@ -22,11 +22,7 @@ pub struct UniformGrid<const D: usize> {
 impl<const D: usize> UniformGrid<D> {
     /// An empty grid. Fails if the grid has more cells than memory can address.
     pub fn new(grid: Grid<D>) -> Result<Self, Error> {
-        let cells = usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
-            axis: 0,
-            requested: grid.slices()[0] as usize,
-            max: 0,
-        })?;
+        let cells = super::addressable_cells(&grid)?;
         Ok(Self {
             grid,
             cells: vec![Vec::new(); cells],
@@ -118,10 +114,7 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
         Ok(())
     }
     fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
-        let ranges = boxes
-            .iter()
-            .map(|b| self.grid.cover(b))
-            .collect::<Result<Vec<_>, _>>()?;
+        let ranges = super::cover_all(&self.grid, boxes)?;
         self.clear();
         for (id, range) in ranges.into_iter().enumerate() {
             self.place(id as ObjectId, range);
