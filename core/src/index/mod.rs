@@ -1,0 +1,387 @@
+//! The Binary Masks index: bit masks over the objects for the slices of every axis. This
+//! file holds its state and accessors; the updates are in `update.rs`, the id map of
+//! curve-ordered ids in `id_map.rs`, the queries in [`crate::query`].
+
+mod id_map;
+mod update;
+
+pub(crate) use id_map::{high, low, IdMap, NONE};
+
+use crate::kernel::{Kernel, Scalar};
+use crate::layout::{Layout, Options};
+use crate::storage::{Storage, MAX_WORDS};
+use crate::{CellRange, Error, Grid};
+
+/// An object id: the bit position of the object in every mask.
+pub type ObjectId = u32;
+
+/// The one or two masks whose AND is one slice's object set (see `slice_factors`).
+pub(crate) type SliceFactors<'a> = heapless::Vec<&'a [u64], 2>;
+
+/// The most axes an index may have (a query ANDs at most `2·D` masks, kept on the stack).
+pub const MAX_DIMS: usize = 8;
+
+/// Skala's Binary Masks over `D` axes, with words in `S` and AND/popcount work done by `K`.
+///
+/// In the plain [`Layout::Slices`], bit `i` of slice `s` of axis `a` is set iff object
+/// `i`'s box covers slice `s` of axis `a` (by the [boundary rule](crate::grid)). Memory is
+/// `W · total slices` words of masks plus `W` words of live mask, whatever the number of
+/// cells; see [`Options`] for the prefix/suffix layout and summaries.
+#[derive(Clone, Debug)]
+pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
+    pub(crate) grid: Grid<D>,
+    pub(crate) options: Options,
+    /// Index of the first mask of each axis.
+    pub(crate) axis_base: [usize; D],
+    pub(crate) len: usize,
+    pub(crate) storage: S,
+    pub(crate) kernel: K,
+}
+
+impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
+    /// An empty index over `grid` in `storage` (whose words are zeroed), in the plain
+    /// layout, with the scalar kernel; see [`BinaryMasks::with_kernel`] for another.
+    pub fn new(grid: Grid<D>, storage: S) -> Result<Self, Error> {
+        Self::with_options(grid, storage, Options::PLAIN)
+    }
+
+    /// An empty index with the given layout and summaries.
+    pub fn with_options(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {
+        let mut index = Self::open(grid, storage, options)?;
+        index.clear();
+        Ok(index)
+    }
+
+    /// Re-opens `storage` that already holds an index over `grid` with `options` (say a
+    /// buffer kept across a reset), trusting its words; call [`BinaryMasks::validate`].
+    pub fn open(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {
+        const { assert!(D >= 1 && D <= MAX_DIMS, "an index has 1 to MAX_DIMS axes") };
+        let w = storage.words_per_mask();
+        let parts = storage.parts();
+        if w == 0 || w > MAX_WORDS || parts.live.len() != w {
+            return Err(Error::BufferSize {
+                expected: w.clamp(1, MAX_WORDS),
+                got: parts.live.len(),
+            });
+        }
+        let mut axis_base = [0usize; D];
+        let mut used = 0usize;
+        let room = parts.masks.len() / w;
+        for (axis, &m) in grid.slices().iter().enumerate() {
+            let needed = options.masks_per_axis(m);
+            if needed > room - used {
+                return Err(Error::TooManySubdivisions {
+                    axis,
+                    requested: m as usize,
+                    max: (room - used) * m as usize / needed,
+                });
+            }
+            axis_base[axis] = used;
+            used += needed;
+        }
+        let summary_words = if options.summaries {
+            w.div_ceil(64) * used
+        } else {
+            0
+        };
+        if parts.summaries.len() < summary_words {
+            return Err(Error::BufferSize {
+                expected: summary_words,
+                got: parts.summaries.len(),
+            });
+        }
+        let id_words = if options.curve_ids { 64 * w } else { 0 };
+        if parts.id_map.len() < id_words {
+            return Err(Error::BufferSize {
+                expected: id_words,
+                got: parts.id_map.len(),
+            });
+        }
+        let len = parts.live.iter().map(|x| x.count_ones() as usize).sum();
+        Ok(Self {
+            grid,
+            options,
+            axis_base,
+            len,
+            storage,
+            kernel: Scalar,
+        })
+    }
+}
+
+impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+    /// The same index, with its AND/popcount work done by `kernel`.
+    pub fn with_kernel<K2: Kernel>(self, kernel: K2) -> BinaryMasks<D, S, K2> {
+        BinaryMasks {
+            grid: self.grid,
+            options: self.options,
+            axis_base: self.axis_base,
+            len: self.len,
+            storage: self.storage,
+            kernel,
+        }
+    }
+
+    /// The storage, read-only.
+    pub fn as_storage(&self) -> &S {
+        &self.storage
+    }
+
+    /// Gives the storage back.
+    pub fn into_storage(self) -> S {
+        self.storage
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid<D> {
+        &self.grid
+    }
+
+    /// The layout and summary options.
+    pub fn options(&self) -> Options {
+        self.options
+    }
+
+    /// The kernel in use.
+    pub fn kernel(&self) -> K {
+        self.kernel
+    }
+
+    /// Live objects.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are no live objects.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// `W`, words per mask.
+    #[inline(always)]
+    pub fn words_per_mask(&self) -> usize {
+        self.storage.words_per_mask()
+    }
+
+    /// The most objects the index holds, `64 · W`.
+    pub fn capacity(&self) -> usize {
+        64 * self.words_per_mask()
+    }
+
+    /// Number of masks in use (`k·M`, or `2·k·M` in the prefix/suffix layout).
+    pub fn mask_count(&self) -> usize {
+        self.options.masks(&self.grid)
+    }
+
+    /// Whether `id` names a live object.
+    pub fn contains(&self, id: ObjectId) -> bool {
+        self.slot_of(id).is_some()
+    }
+
+    /// The slot (bit position in the masks) of object `id`, if live. Without curve ids the
+    /// slot is the id itself.
+    pub fn slot_of(&self, id: ObjectId) -> Option<usize> {
+        if !self.options.curve_ids {
+            return bit(self.live_mask(), id as usize).then_some(id as usize);
+        }
+        let slot = self.ids_map().slot_of(id)?;
+        bit(self.live_mask(), slot).then_some(slot)
+    }
+
+    /// The object in slot `slot` (bit `slot` of a result mask), if any.
+    pub fn id_of_slot(&self, slot: usize) -> Option<ObjectId> {
+        bit(self.live_mask(), slot).then(|| self.id_at(slot))
+    }
+
+    /// The id of live slot `slot`.
+    #[inline(always)]
+    pub(crate) fn id_at(&self, slot: usize) -> ObjectId {
+        if self.options.curve_ids {
+            self.ids_map().id_at(slot).unwrap_or(NONE)
+        } else {
+            slot as ObjectId
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn id_map(&self) -> &[u64] {
+        self.storage.parts().id_map
+    }
+
+    /// The id map over the capacity's slots (empty without curve ids).
+    #[inline(always)]
+    pub(crate) fn ids_map(&self) -> IdMap<'_> {
+        let cap = if self.options.curve_ids {
+            self.capacity()
+        } else {
+            0
+        };
+        let words = self.id_map();
+        IdMap::new(words.get(..cap).unwrap_or(words))
+    }
+
+    /// The live ids, in increasing order.
+    pub fn ids(&self) -> impl Iterator<Item = ObjectId> + '_ {
+        let cap = if self.options.curve_ids {
+            self.capacity()
+        } else {
+            0
+        };
+        let mapped = self.ids_map().ids();
+        let direct = self
+            .slots()
+            .filter(move |_| cap == 0)
+            .map(|s| s as ObjectId);
+        mapped.chain(direct)
+    }
+
+    /// The live slots, in increasing order.
+    pub(crate) fn slots(&self) -> impl Iterator<Item = usize> + '_ {
+        self.live_mask().iter().enumerate().flat_map(|(i, &word)| {
+            let mut word = word;
+            core::iter::from_fn(move || {
+                (word != 0).then(|| {
+                    let b = word.trailing_zeros() as usize;
+                    word &= word - 1;
+                    64 * i + b
+                })
+            })
+        })
+    }
+
+    /// The live-object mask, `W` words.
+    pub fn live_mask(&self) -> &[u64] {
+        self.storage.parts().live
+    }
+
+    /// All mask words in use, mask after mask (for snapshots and checks).
+    pub fn mask_words(&self) -> &[u64] {
+        &self.storage.parts().masks[..self.mask_count() * self.words_per_mask()]
+    }
+
+    /// All summary words in use (empty without summaries).
+    pub fn summary_words(&self) -> &[u64] {
+        &self.storage.parts().summaries[..self.mask_count() * self.summary_words_per_mask()]
+    }
+
+    /// The mask of slice `slice` on `axis` in the plain layout; `None` if either is out of
+    /// range or the layout keeps no per-slice masks.
+    pub fn slice_mask(&self, axis: usize, slice: u32) -> Option<&[u64]> {
+        if axis >= D || slice >= self.grid.slices()[axis] || self.options.layout != Layout::Slices {
+            return None;
+        }
+        Some(self.mask(self.axis_base[axis] + slice as usize))
+    }
+
+    /// Summary words per mask: `ceil(W/64)`, or 0 without summaries.
+    #[inline(always)]
+    pub(crate) fn summary_words_per_mask(&self) -> usize {
+        if self.options.summaries {
+            self.words_per_mask().div_ceil(64)
+        } else {
+            0
+        }
+    }
+
+    /// The words of mask `m`.
+    #[inline(always)]
+    pub(crate) fn mask(&self, m: usize) -> &[u64] {
+        let w = self.words_per_mask();
+        &self.storage.parts().masks[m * w..(m + 1) * w]
+    }
+
+    /// The summary words of mask `m`.
+    #[inline(always)]
+    pub(crate) fn summary(&self, m: usize) -> &[u64] {
+        let sw = self.summary_words_per_mask();
+        &self.storage.parts().summaries[m * sw..(m + 1) * sw]
+    }
+
+    /// Mask `L[s]` (prefix layout) or `S[s]` (plain) of `axis`.
+    #[inline(always)]
+    pub(crate) fn low_mask_index(&self, axis: usize, s: u32) -> usize {
+        self.axis_base[axis] + s as usize
+    }
+
+    /// Mask `H[s]` of `axis` (prefix/suffix layout only).
+    #[inline(always)]
+    pub(crate) fn high_mask_index(&self, axis: usize, s: u32) -> usize {
+        self.axis_base[axis] + (self.grid.slices()[axis] + s) as usize
+    }
+
+    /// The masks whose AND is the set of objects covering slice `s` of `axis` (both in
+    /// range): one mask in the plain layout, two (`H[s]`, `L[s]`) in the prefix/suffix one.
+    #[inline]
+    pub(crate) fn slice_factors(&self, axis: usize, s: u32) -> SliceFactors<'_> {
+        let mut out = SliceFactors::new();
+        if self.options.layout == Layout::PrefixSuffix {
+            let _ = out.push(self.mask(self.high_mask_index(axis, s)));
+        }
+        let _ = out.push(self.mask(self.low_mask_index(axis, s)));
+        out
+    }
+
+    fn check_live(&self, id: ObjectId) -> Result<usize, Error> {
+        self.slot_of(id).ok_or(Error::UnknownId { id })
+    }
+
+    /// The slices object `id` covers on each axis, read from the masks (`id` live). An axis
+    /// where a corrupt index has no bit for it reads as slice 0.
+    pub(crate) fn cells_of_live(&self, id: ObjectId) -> CellRange<D> {
+        let mut range = CellRange {
+            lo: [0; D],
+            hi: [0; D],
+        };
+        let id = id as usize;
+        for axis in 0..D {
+            let m = self.grid.slices()[axis];
+            match self.options.layout {
+                Layout::Slices => {
+                    let has = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
+                    if let Some(lo) = (0..m).find(|&s| has(s)) {
+                        range.lo[axis] = lo;
+                        range.hi[axis] = (lo..m).take_while(|&s| has(s)).last().unwrap_or(lo);
+                    }
+                }
+                Layout::PrefixSuffix => {
+                    // L[s] holds the object iff s >= lo; H[s] iff s <= hi: binary searches.
+                    let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
+                    let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
+                    range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m - 1);
+                    range.hi[axis] = partition_point(m, in_high).saturating_sub(1);
+                }
+            }
+        }
+        range
+    }
+}
+/// The first `s` in `0..n` where `pred` turns false (`pred` true then false), or `n`.
+fn partition_point(n: u32, pred: impl Fn(u32) -> bool) -> u32 {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if pred(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+#[inline(always)]
+pub(crate) fn bit(words: &[u64], i: usize) -> bool {
+    words.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)
+}
+
+#[inline(always)]
+pub(crate) fn set_bit(words: &mut [u64], i: usize, on: bool) {
+    if let Some(w) = words.get_mut(i / 64) {
+        let m = 1u64 << (i % 64);
+        if on {
+            *w |= m;
+        } else {
+            *w &= !m;
+        }
+    }
+}

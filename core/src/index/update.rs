@@ -1,0 +1,312 @@
+//! The updates of a [`BinaryMasks`] index: insert, remove, move, build, reorder, clear.
+
+use super::id_map::{low, IdMapMut, NONE};
+use super::{set_bit, BinaryMasks, ObjectId};
+use crate::kernel::Kernel;
+use crate::layout::Layout;
+use crate::{Aabb, CellRange, Error, Grid, Storage};
+
+impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+    /// Adds an object with box `b` and returns its id: the lowest free one.
+    pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
+        let range = self.grid.cover(b)?;
+        let slot = self.first_free()?;
+        self.occupy(slot, &range);
+        if !self.options.curve_ids {
+            return Ok(slot);
+        }
+        // As many ids as slots are free, so a free id exists below the capacity.
+        let id = self.ids_map().free_id().unwrap_or(0);
+        self.map(slot as usize, id);
+        Ok(id as ObjectId)
+    }
+
+    /// Records that slot `slot` holds object `id`.
+    fn map(&mut self, slot: usize, id: usize) {
+        self.ids_map_mut().assign(slot, id);
+    }
+
+    fn first_free(&self) -> Result<ObjectId, Error> {
+        let live = self.live_mask();
+        live.iter()
+            .position(|&w| w != !0)
+            .map(|i| (i * 64) as u32 + live[i].trailing_ones())
+            .ok_or(Error::CapacityExhausted {
+                capacity: self.capacity(),
+            })
+    }
+
+    /// Marks free slot `id` live, covering `range`.
+    pub(crate) fn occupy(&mut self, id: ObjectId, range: &CellRange<D>) {
+        set_bit(self.storage.parts_mut().live, id as usize, true);
+        for axis in 0..D {
+            self.update_axis(axis, id, None, Some((range.lo[axis], range.hi[axis])));
+        }
+        self.len += 1;
+    }
+
+    /// Removes object `id`; its id becomes free for the next insert.
+    pub fn remove(&mut self, id: ObjectId) -> Result<(), Error> {
+        let slot = self.check_live(id)?;
+        let range = self.cells_of_live(slot as ObjectId);
+        set_bit(self.storage.parts_mut().live, slot, false);
+        for axis in 0..D {
+            let was = Some((range.lo[axis], range.hi[axis]));
+            self.update_axis(axis, slot as ObjectId, was, None);
+        }
+        if self.options.curve_ids {
+            self.ids_map_mut().release(slot, id as usize);
+        }
+        self.len -= 1;
+        Ok(())
+    }
+
+    /// Moves object `id` to box `b`, touching only the masks whose bit changes.
+    pub fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
+        let new = self.grid.cover(b)?;
+        let slot = self.check_live(id)? as ObjectId;
+        let old = self.cells_of_live(slot);
+        for axis in 0..D {
+            let was = (old.lo[axis], old.hi[axis]);
+            let is = (new.lo[axis], new.hi[axis]);
+            if was != is {
+                self.update_axis(axis, slot, Some(was), Some(is));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets object `id`'s bits on `axis` from covering slices `old` to covering `new`
+    /// (`None`: absent), writing only the masks whose bit changes.
+    fn update_axis(
+        &mut self,
+        axis: usize,
+        id: ObjectId,
+        old: Option<(u32, u32)>,
+        new: Option<(u32, u32)>,
+    ) {
+        let m = self.grid.slices()[axis];
+        let member = |r: Option<(u32, u32)>, keep: &dyn Fn((u32, u32)) -> bool| r.is_some_and(keep);
+        match self.options.layout {
+            Layout::Slices => {
+                let span = |r: Option<(u32, u32)>| r.unwrap_or((m, 0));
+                let (lo, hi) = (span(old).0.min(span(new).0), span(old).1.max(span(new).1));
+                for s in lo..=hi.min(m - 1) {
+                    let covers = |r: (u32, u32)| r.0 <= s && s <= r.1;
+                    let is = member(new, &covers);
+                    if member(old, &covers) != is {
+                        self.set_mask_bit(self.low_mask_index(axis, s), id, is);
+                    }
+                }
+            }
+            Layout::PrefixSuffix => {
+                for s in 0..m {
+                    let starts_by = |r: (u32, u32)| r.0 <= s;
+                    let is = member(new, &starts_by);
+                    if member(old, &starts_by) != is {
+                        self.set_mask_bit(self.low_mask_index(axis, s), id, is);
+                    }
+                    let ends_from = |r: (u32, u32)| r.1 >= s;
+                    let is = member(new, &ends_from);
+                    if member(old, &ends_from) != is {
+                        self.set_mask_bit(self.high_mask_index(axis, s), id, is);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Sets or clears bit `id` of mask `m`, keeping its summary exact.
+    fn set_mask_bit(&mut self, m: usize, id: ObjectId, on: bool) {
+        let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let parts = self.storage.parts_mut();
+        let mask = &mut parts.masks[m * w..(m + 1) * w];
+        set_bit(mask, id as usize, on);
+        if sw > 0 {
+            let word = id as usize / 64;
+            let nonzero = mask[word] != 0;
+            set_bit(&mut parts.summaries[m * sw..(m + 1) * sw], word, nonzero);
+        }
+    }
+
+    /// Replaces the contents with `boxes`, object `i` getting id `i`. Every box is checked
+    /// before anything changes.
+    pub fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        if boxes.len() > self.capacity() {
+            return Err(Error::CapacityExhausted {
+                capacity: self.capacity(),
+            });
+        }
+        for b in boxes {
+            self.grid.cover(b)?;
+        }
+        self.clear();
+        if !self.options.curve_ids {
+            for (id, b) in boxes.iter().enumerate() {
+                if let Ok(range) = self.grid.cover(b) {
+                    self.place(id as ObjectId, &range);
+                }
+            }
+            self.finish_placing();
+            return Ok(());
+        }
+        let map = self.storage.parts_mut().id_map;
+        for (k, w) in map.iter_mut().enumerate().take(boxes.len()) {
+            *w = k as u64;
+        }
+        self.place_mapped(boxes, boxes.len());
+        Ok(())
+    }
+
+    /// Bulk loading: like [`Self::occupy`], but in the prefix/suffix layout only the
+    /// object's first `L` and last `H` mask get its bit; [`Self::finish_placing`] then
+    /// spreads them in one sweep, `O(M·W)` words instead of `O(M)` per object.
+    fn place(&mut self, slot: ObjectId, range: &CellRange<D>) {
+        if self.options.layout == Layout::Slices {
+            return self.occupy(slot, range);
+        }
+        set_bit(self.storage.parts_mut().live, slot as usize, true);
+        for axis in 0..D {
+            self.set_mask_bit(self.low_mask_index(axis, range.lo[axis]), slot, true);
+            self.set_mask_bit(self.high_mask_index(axis, range.hi[axis]), slot, true);
+        }
+        self.len += 1;
+    }
+
+    /// Completes a bulk load begun with [`Self::place`]: `L[s] |= L[s-1]` upwards and
+    /// `H[s] |= H[s+1]` downwards on every axis, then the summaries afresh.
+    fn finish_placing(&mut self) {
+        if self.options.layout == Layout::Slices {
+            return;
+        }
+        let w = self.words_per_mask();
+        for axis in 0..D {
+            let m = self.grid.slices()[axis];
+            for s in 1..m {
+                let (below, at) = (
+                    self.low_mask_index(axis, s - 1),
+                    self.low_mask_index(axis, s),
+                );
+                let masks = self.storage.parts_mut().masks;
+                let (lower, upper) = masks.split_at_mut(at * w);
+                self.kernel.or_into(&mut upper[..w], &lower[below * w..]);
+            }
+            for s in (0..m.saturating_sub(1)).rev() {
+                let (at, above) = (
+                    self.high_mask_index(axis, s),
+                    self.high_mask_index(axis, s + 1),
+                );
+                let masks = self.storage.parts_mut().masks;
+                let (lower, upper) = masks.split_at_mut(above * w);
+                self.kernel
+                    .or_into(&mut lower[at * w..at * w + w], &upper[..w]);
+            }
+        }
+        let sw = self.summary_words_per_mask();
+        if sw > 0 {
+            let used = self.mask_count();
+            let parts = self.storage.parts_mut();
+            for (mask, summary) in parts.masks[..used * w]
+                .chunks(w)
+                .zip(parts.summaries.chunks_mut(sw))
+            {
+                summary.fill(0);
+                for (i, &word) in mask.iter().enumerate() {
+                    set_bit(summary, i, word != 0);
+                }
+            }
+        }
+    }
+
+    /// With curve ids: gives the live objects new slots along the Morton curve of their
+    /// boxes' centres, restoring coherence after inserts. `boxes[id]` is object `id`'s
+    /// box; ids do not change. Without curve ids this does nothing.
+    pub fn reorder(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        if !self.options.curve_ids {
+            return Ok(());
+        }
+        for id in self.ids() {
+            let b = boxes.get(id as usize).ok_or(Error::BufferSize {
+                expected: id as usize + 1,
+                got: boxes.len(),
+            })?;
+            self.grid.cover(b)?;
+        }
+        let n = self.ids_map_mut().gather_ids();
+        self.clear_masks();
+        self.place_mapped(boxes, n);
+        Ok(())
+    }
+
+    /// The low halves of the first `n` map words name the objects to place (`boxes[id]`
+    /// valid): sorts them along the curve, then gives them slots `0..n`.
+    fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
+        let grid = self.grid;
+        let map = self.storage.parts_mut().id_map;
+        // Key: the top 32 bits of the Morton code above the id, so one u64 sort orders
+        // by curve position, ties by id.
+        for w in map[..n].iter_mut() {
+            let id = low(*w) as usize;
+            *w = (u64::from(curve_key(&grid, &boxes[id])) << 32) | id as u64;
+        }
+        map[..n].sort_unstable();
+        map[..n].iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
+        map[n..].fill(!0); // free slots, free ids
+        for slot in 0..n {
+            let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
+            if let Ok(range) = grid.cover(&boxes[id]) {
+                self.place(slot as ObjectId, &range);
+            }
+            self.map(slot, id);
+        }
+        self.finish_placing();
+    }
+
+    /// The id map over the capacity's slots, mutably (empty without curve ids).
+    fn ids_map_mut(&mut self) -> IdMapMut<'_> {
+        let cap = if self.options.curve_ids {
+            self.capacity()
+        } else {
+            0
+        };
+        let map = self.storage.parts_mut().id_map;
+        IdMapMut::new(map.get_mut(..cap).unwrap_or(&mut []))
+    }
+
+    /// Removes every object.
+    pub fn clear(&mut self) {
+        self.clear_masks();
+        self.ids_map_mut().clear();
+    }
+
+    /// Empties the live mask, masks and summaries (not the id map).
+    fn clear_masks(&mut self) {
+        let used = self.mask_count() * self.words_per_mask();
+        let summaries = self.mask_count() * self.summary_words_per_mask();
+        let parts = self.storage.parts_mut();
+        parts.live.fill(0);
+        parts.masks[..used].fill(0);
+        parts.summaries[..summaries].fill(0);
+        self.len = 0;
+    }
+}
+
+/// The top 32 bits of the Morton code of the box centre, quantised to the domain.
+fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
+    let bits = (32 / D as u32).max(1);
+    let domain = grid.domain();
+    let mut q = [0u32; D];
+    for axis in 0..D {
+        let (lo, hi) = (f64::from(domain.lo[axis]), f64::from(domain.hi[axis]));
+        let c = 0.5 * (f64::from(b.lo[axis]) + f64::from(b.hi[axis]));
+        let t = ((c - lo) / (hi - lo)).clamp(0.0, 1.0);
+        q[axis] = (t * ((1u64 << bits) - 1) as f64) as u32;
+    }
+    let mut key = 0u32;
+    for bit in (0..bits).rev() {
+        for &qa in &q {
+            key = (key << 1) | ((qa >> bit) & 1);
+        }
+    }
+    key
+}
