@@ -267,8 +267,9 @@ fn read_view<R: BufRead>(lines: &mut Lines<R>, start: usize) -> Result<Camera, S
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Aabb, Triangle};
+    use super::super::Triangle;
     use super::*;
+    use slicemask::Aabb;
 
     fn read(text: &str) -> Result<Scene, SceneError> {
         read_nff(text.as_bytes())

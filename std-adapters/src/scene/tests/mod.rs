@@ -1,0 +1,4 @@
+//! Unit tests of the shared scene types and of the readers on whole files.
+
+mod files;
+mod types;
