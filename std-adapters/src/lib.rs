@@ -8,15 +8,13 @@
 //! - [`scene`]: OBJ, PLY (gzipped too) and NFF readers;
 //! - [`synthetic`]: seeded scenes;
 //! - [`ray_grid`]: rays through SS (3D-DDA with mailboxing), to compare with BM's rays;
-//! - [`render`]: the `slicemask render` ray tracer on BM;
-//! - the `slicemask` command-line main job (`cargo run --release -p slicemask-std`).
+//!
+//! The `slicemask` command line (main job, report, `render`) is the `slicemask-cli` crate.
 
 pub mod baseline;
 pub mod bits;
 mod growable;
 pub mod ray_grid;
-pub mod render;
-pub mod report;
 pub mod scene;
 pub mod synthetic;
 

@@ -16,7 +16,7 @@ use slicemask::ray::{Hit, Ray, RayError, RayTest, Sphere, Triangle, WatertightRa
 use slicemask::{Aabb, Error, Grid, Layout, ObjectId, Options, SpatialIndex};
 use slicemask_std::baseline::UniformGrid;
 use slicemask_std::ray_grid::{GridRays, GridScratch};
-use slicemask_std::render::RayScene;
+use slicemask_cli::render::RayScene;
 use slicemask_std::scene::read_path;
 use slicemask_std::GrowableMasks;
 
@@ -521,7 +521,7 @@ fn real_meshes_match_brute_force() {
         let ss_rays = GridRays::new(&ss);
         let mut ss_scratch = GridScratch::new();
         let cam = rs.framing_camera([size, size]);
-        let view = slicemask_std::render::View::new(&cam, size, size).unwrap();
+        let view = slicemask_cli::render::View::new(&cam, size, size).unwrap();
         // Camera rays, and rays from the centre of the model outwards (starting inside).
         let mut all_rays: Vec<Ray<3>> = (0..size * size)
             .map(|i| view.ray(i % size, i / size))

@@ -27,7 +27,7 @@ pub use flake::sphereflake;
 pub use prep::{grid_for, morton_order, RayScene, View};
 pub use shapes::{hit_primitive, normal_at, ray_cone};
 
-use crate::scene::{read_path, Light, Primitive, Scene};
+use slicemask_std::scene::{read_path, Light, Primitive, Scene};
 use shapes::{add, dot, normalize, scale, sub};
 
 /// Options of `slicemask render`.
@@ -243,7 +243,7 @@ fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
 }
 
 /// A key light above and to the right of the camera, and a dim fill from the left.
-fn default_lights(camera: &crate::scene::Camera) -> Vec<Light> {
+fn default_lights(camera: &slicemask_std::scene::Camera) -> Vec<Light> {
     let back = sub(camera.from, camera.at);
     let dist = dot(back, back).sqrt();
     let fwd = normalize(scale(back, -1.0));

@@ -6,9 +6,9 @@ use std::ops::ControlFlow;
 
 use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId, SpatialIndex};
 
-use crate::baseline::{BruteForce, ResidencyMasks, SortedAnswers, UniformGrid};
-use crate::synthetic::{uniform_boxes, unit_domain, SplitMix64};
-use crate::GrowableMasks;
+use slicemask_std::baseline::{BruteForce, ResidencyMasks, SortedAnswers, UniformGrid};
+use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
+use slicemask_std::GrowableMasks;
 
 /// What the main job builds: `objects` boxes of edge about `size` in the unit cube of
 /// `dims` dimensions, on `slices` slices per axis, from `seed`.

@@ -3,7 +3,7 @@
 
 use slicemask::ray::{ray_sphere, Ray, WatertightRay};
 
-use crate::scene::{Cone, Primitive};
+use slicemask_std::scene::{Cone, Primitive};
 
 /// `a - b`.
 #[inline(always)]

@@ -5,9 +5,9 @@ use slicemask::ray::{Ray, WatertightRay};
 use slicemask::{Aabb, Error, Grid, ObjectId, SpatialIndex};
 
 use super::shapes::{cross, hit_primitive, normalize, scale, sub};
-use crate::baseline::UniformGrid;
-use crate::scene::{Camera, Primitive};
-use crate::GrowableMasks;
+use slicemask_std::baseline::UniformGrid;
+use slicemask_std::scene::{Camera, Primitive};
+use slicemask_std::GrowableMasks;
 
 /// The most cells the chosen grid may have (SS keeps a list header per cell).
 const MAX_CELLS: u64 = 1 << 24;

@@ -6,7 +6,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use slicemask_std::report::{run, JobConfig};
+use slicemask_cli::report::{run, JobConfig};
 
 /// Binary Masks (Skala, SIP 2012) against SS, RM and brute force on a seeded scene.
 #[derive(Parser, Debug)]
@@ -45,7 +45,7 @@ struct Args {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Ray-trace a scene (OBJ/PLY/NFF) or the built-in sphereflake to a PNG with BM.
-    Render(slicemask_std::render::RenderArgs),
+    Render(slicemask_cli::render::RenderArgs),
 }
 
 fn parse_size(s: &str) -> Result<f32, String> {
@@ -64,7 +64,7 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     }
     if let Some(Command::Render(render)) = &args.command {
-        return match slicemask_std::render::run(render) {
+        return match slicemask_cli::render::run(render) {
             Ok(summary) => {
                 println!("{summary}");
                 ExitCode::SUCCESS

@@ -2,7 +2,7 @@
 //! sphere carries nine children a third of its radius, six around its equator and three
 //! above it, relative to the direction it grew in; on a square floor, with three lights.
 
-use crate::scene::{Camera, Light, Primitive, Scene, Sphere, Triangle};
+use slicemask_std::scene::{Camera, Light, Primitive, Scene, Sphere, Triangle};
 
 use super::shapes::{add, cross, dot, normalize, scale};
 
