@@ -6,8 +6,7 @@ mod cell;
 mod cells_of;
 mod pairs;
 mod plan;
-mod ray;
 mod region;
 
+pub use crate::ray::{RayMasks, RayScratch};
 pub use cell::CellCandidates;
-pub use ray::{RayMasks, RayScratch};

@@ -54,9 +54,9 @@
 use core::cell::Cell;
 use core::ops::ControlFlow;
 
+use super::{CellWalk, Hit, Ray, RayCell, RayStats};
 use crate::index::{ObjectId, SliceFactors};
 use crate::kernel::Kernel;
-use crate::ray::{CellWalk, Hit, Ray, RayCell, RayStats};
 use crate::{BinaryMasks, Error, Storage};
 
 /// Words of level 1 for `w` mask words, and of level 2 for those.
@@ -64,6 +64,12 @@ use crate::{BinaryMasks, Error, Storage};
 const fn levels(w: usize) -> (usize, usize) {
     let l1 = w.div_ceil(64);
     (l1, l1.div_ceil(64))
+}
+
+/// Bit `i` of a word as a mask (`i < 64`).
+#[inline(always)]
+const fn bit(i: usize) -> u64 {
+    1 << (i % 64)
 }
 
 /// A [`BinaryMasks`] index prepared for rays: the index (borrowed, so it cannot change
@@ -75,7 +81,7 @@ const fn levels(w: usize) -> (usize, usize) {
 pub struct RayMasks<'i, 'b, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
     /// Level-1 rows (`l1` words each), level-2 rows (`l2` words each), prefix rows (`l1`
-    /// words each: the position in `packed` of the first non-zero word of each level-1
+    /// words each: the position in `words` of the first packed word of each level-1
     /// word's range), one row per slice, axis 0 first; then the packed words.
     words: &'b [u64],
     l1: usize,
@@ -86,68 +92,124 @@ pub struct RayMasks<'i, 'b, const D: usize, S: Storage, K: Kernel> {
     prefix_start: usize,
 }
 
+/// The candidates of one cell word by word: what [`RayMasks::visit_cell`] needs of the
+/// scratch, borrowed apart from the level-2 buffers.
+struct Mailbox<'m> {
+    /// Objects this ray has tested, `W` words.
+    words: &'m mut [u64],
+    /// Bit `j` of word `k`: mailbox word `64k + j` is dirty.
+    dirty: &'m mut [u64],
+    /// Bit `k` of word `k2`: dirty word `64·k2 + k` is non-zero.
+    dirty_top: &'m mut [u64],
+}
+
+impl Mailbox<'_> {
+    /// Marks mailbox word `j` dirty.
+    #[inline(always)]
+    fn mark(&mut self, j: usize) {
+        let k = j / 64;
+        if let Some(d) = self.dirty.get_mut(k) {
+            *d |= bit(j);
+        }
+        if let Some(d) = self.dirty_top.get_mut(k / 64) {
+            *d |= bit(k);
+        }
+    }
+
+    /// Clears the words the last query touched.
+    fn clear(&mut self) {
+        for (i2, top) in self.dirty_top.iter_mut().enumerate() {
+            let mut tops = core::mem::take(top);
+            while tops != 0 {
+                let i = 64 * i2 + tops.trailing_zeros() as usize;
+                tops &= tops - 1;
+                let Some(dirty) = self.dirty.get_mut(i) else {
+                    continue;
+                };
+                let mut bits = core::mem::take(dirty);
+                while bits != 0 {
+                    let j = 64 * i + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    if let Some(w) = self.words.get_mut(j) {
+                        *w = 0;
+                    }
+                }
+            }
+        }
+    }
+}
+
 impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
     /// Words the buffer for `index` needs: `(2·ceil(W/64) + ceil(W/4096))` per slice plus
     /// the non-zero words of every slice's object set (this reads every mask once).
+    /// Saturates at `usize::MAX` (no buffer is that long, so `new` then refuses).
     pub fn words_needed(index: &BinaryMasks<D, S, K>) -> usize {
         let (l1, l2) = levels(index.words_per_mask());
-        let mut packed = 0;
-        for axis in 0..D {
-            for s in 0..index.grid.slices()[axis] {
+        let mut packed = 0usize;
+        for (axis, &m) in index.grid.slices().iter().enumerate() {
+            for s in 0..m {
                 let factors = index.slice_factors(axis, s);
                 for_each_set_word(index.kernel, &factors, index.words_per_mask(), |_, _| {
-                    packed += 1;
+                    packed = packed.saturating_add(1);
                 });
             }
         }
-        index.grid.total_slices() * (2 * l1 + l2) + packed
+        index
+            .grid
+            .total_slices()
+            .saturating_mul(l1.saturating_mul(2).saturating_add(l2))
+            .saturating_add(packed)
     }
 
     /// Builds the packed slice sets of `index` in `buf` ([`RayMasks::words_needed`] words).
     pub fn new(index: &'i BinaryMasks<D, S, K>, buf: &'b mut [u64]) -> Result<Self, Error> {
         let expected = Self::words_needed(index);
-        if buf.len() != expected {
+        let w = index.words_per_mask();
+        if buf.len() != expected || w == 0 {
             return Err(Error::BufferSize {
                 expected,
                 got: buf.len(),
             });
         }
-        let w = index.words_per_mask();
         let (l1, l2) = levels(w);
         let total = index.grid.total_slices();
+        // `words_needed` is at least these sums, so none of them overflows.
         let l2_start = total * l1;
         let prefix_start = l2_start + total * l2;
         let packed_start = prefix_start + total * l1;
-        let mut row_base = [0usize; D];
-        let mut row = 0;
         buf.fill(0);
-        let (level1, rest) = buf.split_at_mut(l2_start);
-        let (level2, rest) = rest.split_at_mut(total * l2);
-        let (prefix, packed) = rest.split_at_mut(total * l1);
+        let bad = Error::BufferSize {
+            expected,
+            got: buf.len(),
+        };
+        let (level1, rest) = buf.split_at_mut_checked(l2_start).ok_or(bad)?;
+        let (level2, rest) = rest.split_at_mut_checked(total * l2).ok_or(bad)?;
+        let (prefix, packed) = rest.split_at_mut_checked(total * l1).ok_or(bad)?;
+        let mut rows = level1
+            .chunks_exact_mut(l1)
+            .zip(level2.chunks_exact_mut(l2))
+            .zip(prefix.chunks_exact_mut(l1));
+        let mut row_base = [0usize; D];
+        let mut row = 0usize;
         let mut at = 0usize;
-        for (axis, base) in row_base.iter_mut().enumerate() {
+        for ((axis, base), &m) in row_base.iter_mut().enumerate().zip(&index.grid.slices()) {
             *base = row;
-            for s in 0..index.grid.slices()[axis] {
+            for s in 0..m {
+                let Some(((out, up), pre)) = rows.next() else {
+                    break;
+                };
                 let factors = index.slice_factors(axis, s);
-                let out = &mut level1[row * l1..(row + 1) * l1];
+                let first = packed_start + at;
                 for_each_set_word(index.kernel, &factors, w, |j, word| {
-                    out[j / 64] |= 1 << (j % 64);
+                    if let Some(o) = out.get_mut(j / 64) {
+                        *o |= bit(j);
+                    }
                     if let Some(slot) = packed.get_mut(at) {
                         *slot = word;
                     }
                     at += 1;
                 });
-                let up = &mut level2[row * l2..(row + 1) * l2];
-                let pre = &mut prefix[row * l1..(row + 1) * l1];
-                let mut count =
-                    packed_start + at - out.iter().map(|x| x.count_ones() as usize).sum::<usize>();
-                for (k, &word) in out.iter().enumerate() {
-                    pre[k] = count as u64;
-                    count += word.count_ones() as usize;
-                    if word != 0 {
-                        up[k / 64] |= 1 << (k % 64);
-                    }
-                }
+                summarise_row(out, up, pre, first);
                 row += 1;
             }
         }
@@ -172,22 +234,35 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
         RayScratch::words_needed(D, self.index.words_per_mask())
     }
 
-    /// Index of the level-1 word `k` of `axis`'s slice `s` (and of its prefix word).
+    /// The row of `axis`'s slice `s` (`s` below that axis's slice count).
+    #[inline(always)]
+    fn row(&self, axis: usize, s: u32) -> usize {
+        self.row_base.get(axis).map_or(0, |&b| b + s as usize)
+    }
+
+    /// Position of level-1 word `k` of `axis`'s slice `s` (its prefix word is at the same
+    /// offset past `prefix_start`).
     #[inline(always)]
     fn level1_at(&self, axis: usize, s: u32, k: usize) -> usize {
-        (self.row_base[axis] + s as usize) * self.l1 + k
+        self.row(axis, s) * self.l1 + k
+    }
+
+    /// The level-2 row of `axis`'s slice `s`.
+    #[inline(always)]
+    fn level2_row(&self, axis: usize, s: u32) -> &[u64] {
+        let start = self.l2_start + self.row(axis, s) * self.l2;
+        self.words.get(start..start + self.l2).unwrap_or(&[])
     }
 
     /// Word 0 of the level-2 row (the whole row when `l2 == 1`).
     #[inline(always)]
     fn level2_word(&self, axis: usize, s: u32) -> u64 {
-        self.words[self.l2_start + (self.row_base[axis] + s as usize) * self.l2]
+        self.level2_row(axis, s).first().copied().unwrap_or(0)
     }
 
     #[inline(always)]
-    fn level2_row(&self, axis: usize, s: u32) -> &[u64] {
-        let start = self.l2_start + (self.row_base[axis] + s as usize) * self.l2;
-        &self.words[start..start + self.l2]
+    fn word(&self, at: usize) -> u64 {
+        self.words.get(at).copied().unwrap_or(0)
     }
 
     /// The nearest hit in the ray's range, by the exact test `test` (the `t` it returns
@@ -284,123 +359,202 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
         mut candidate: impl FnMut(ObjectId, &RayCell<D>) -> ControlFlow<()>,
     ) -> Result<ControlFlow<()>, Error> {
         scratch.check(D, self.index.words_per_mask())?;
-        scratch.clear_mailbox();
         scratch.stats.rays += 1;
-        let l2 = self.l2;
-        let walk = CellWalk::new(&self.index.grid, ray);
-        let slack = walk.slack();
-        // Per axis: the level-2 AND of the other axes, valid while only that axis steps.
-        let mut partial_ok = [false; D];
-        let mut partial_one = [0u64; D];
-        let mut top_one = [0u64; 1];
         let RayScratch {
             mailbox,
-            dirty,
-            dirty_top,
             partial,
             current,
             stats,
             ..
         } = scratch;
+        mailbox.clear();
+        let walk = CellWalk::new(&self.index.grid, ray);
+        let slack = walk.slack();
+        let mut cache = Level2Cache::<D>::new();
         for cell in walk {
             if enter(&cell, slack).is_break() {
                 return Ok(ControlFlow::Break(()));
             }
             stats.cells += 1;
-            let c = cell.cell;
-            let a = cell.changed;
-            // Level 2 of the cell.
-            let tops: &[u64] = if l2 == 1 {
-                top_one[0] = if a >= D {
-                    (0..D).fold(!0, |acc, b| acc & self.level2_word(b, c[b]))
-                } else {
-                    if !partial_ok[a] {
-                        partial_one[a] = (0..D)
-                            .filter(|&b| b != a)
-                            .fold(!0, |acc, b| acc & self.level2_word(b, c[b]));
-                    }
-                    partial_one[a] & self.level2_word(a, c[a])
-                };
-                &top_one
-            } else {
-                if a >= D {
-                    current.copy_from_slice(self.level2_row(0, c[0]));
-                    for b in 1..D {
-                        and_into(current, self.level2_row(b, c[b]));
-                    }
-                } else {
-                    let part = &mut partial[a * l2..(a + 1) * l2];
-                    if !partial_ok[a] {
-                        part.fill(!0);
-                        for b in (0..D).filter(|&b| b != a) {
-                            and_into(part, self.level2_row(b, c[b]));
-                        }
-                    }
-                    for (cur, (&p, &r)) in current
-                        .iter_mut()
-                        .zip(part.iter().zip(self.level2_row(a, c[a])))
-                    {
-                        *cur = p & r;
-                    }
-                }
-                current
-            };
-            partial_ok = [false; D];
-            if a < D {
-                partial_ok[a] = true;
-            }
-            for (k2, &top) in tops.iter().enumerate() {
-                let mut top = top;
-                while top != 0 {
-                    let k = 64 * k2 + top.trailing_zeros() as usize;
-                    top &= top - 1;
-                    let mut at = [0usize; D];
-                    let mut rows = [0u64; D];
-                    let mut mid = !0u64;
-                    for b in 0..D {
-                        at[b] = self.level1_at(b, c[b], k);
-                        rows[b] = self.words[at[b]];
-                        mid &= rows[b];
-                    }
-                    if mid == 0 {
-                        continue;
-                    }
-                    let mut touched = false;
-                    while mid != 0 {
-                        let bit = mid.trailing_zeros();
-                        mid &= mid - 1;
-                        let j = 64 * k + bit as usize;
-                        let below = (1u64 << bit) - 1;
-                        let mut word = !mailbox[j];
-                        for b in 0..D {
-                            let p = self.words[self.prefix_start + at[b]] as usize
-                                + (rows[b] & below).count_ones() as usize;
-                            word &= self.words[p];
-                        }
-                        if word == 0 {
-                            continue;
-                        }
-                        mailbox[j] |= word;
-                        dirty[k] |= 1 << bit;
-                        touched = true;
-                        while word != 0 {
-                            // Bits are slots; with curve ids on, the index maps them.
-                            let slot = 64 * j + word.trailing_zeros() as usize;
-                            word &= word - 1;
-                            stats.candidates += 1;
-                            if candidate(self.index.id_at(slot), &cell).is_break() {
-                                dirty_top[k2] |= 1 << (k % 64);
-                                return Ok(ControlFlow::Break(()));
-                            }
-                        }
-                    }
-                    if touched {
-                        dirty_top[k2] |= 1 << (k % 64);
-                    }
-                }
+            let tops = self.cell_level2(&cell, &mut cache, partial, current);
+            if self
+                .visit_cell(&cell, tops, mailbox, stats, &mut candidate)
+                .is_break()
+            {
+                return Ok(ControlFlow::Break(()));
             }
         }
         Ok(ControlFlow::Continue(()))
+    }
+
+    /// Level 2 of `cell`: the AND of its slices' level-2 rows. The AND of the other axes
+    /// is kept per axis and reused while the walk keeps stepping along the same axis.
+    fn cell_level2<'x>(
+        &self,
+        cell: &RayCell<D>,
+        cache: &'x mut Level2Cache<D>,
+        partial: &'x mut [u64],
+        current: &'x mut [u64],
+    ) -> &'x [u64] {
+        let (c, a) = (cell.cell, cell.changed);
+        let reuse = cache.take(a);
+        let slice = |b: usize| c.get(b).copied().unwrap_or(0);
+        if self.l2 == 1 {
+            let others = |skip: usize| {
+                (0..D)
+                    .filter(|&b| b != skip)
+                    .fold(!0, |acc, b| acc & self.level2_word(b, slice(b)))
+            };
+            let word = match cache.one.get_mut(a) {
+                None => others(D),
+                Some(part) => {
+                    if !reuse {
+                        *part = others(a);
+                    }
+                    *part & self.level2_word(a, slice(a))
+                }
+            };
+            cache.top[0] = word;
+            return &cache.top;
+        }
+        let l2 = self.l2;
+        match partial.get_mut(a * l2..(a + 1) * l2) {
+            None => {
+                current.fill(!0);
+                for b in 0..D {
+                    and_into(current, self.level2_row(b, slice(b)));
+                }
+            }
+            Some(part) => {
+                if !reuse {
+                    part.fill(!0);
+                    for b in (0..D).filter(|&b| b != a) {
+                        and_into(part, self.level2_row(b, slice(b)));
+                    }
+                }
+                for (cur, (&p, &r)) in current
+                    .iter_mut()
+                    .zip(part.iter().zip(self.level2_row(a, slice(a))))
+                {
+                    *cur = p & r;
+                }
+            }
+        }
+        current
+    }
+
+    /// The candidates of one cell from its level-2 words `tops`: each set bit names a
+    /// level-1 word, visited by [`RayMasks::visit_level1`].
+    fn visit_cell(
+        &self,
+        cell: &RayCell<D>,
+        tops: &[u64],
+        mailbox: &mut Mailbox<'_>,
+        stats: &mut RayStats,
+        candidate: &mut impl FnMut(ObjectId, &RayCell<D>) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        for (k2, &top) in tops.iter().enumerate() {
+            let mut top = top;
+            while top != 0 {
+                let k = 64 * k2 + top.trailing_zeros() as usize;
+                top &= top - 1;
+                self.visit_level1(cell, k, mailbox, stats, candidate)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Level-1 word `k` of `cell`: each bit of the AND names a mask word `j`, whose
+    /// candidates (the AND of the packed words, minus the mailbox) are visited.
+    fn visit_level1(
+        &self,
+        cell: &RayCell<D>,
+        k: usize,
+        mailbox: &mut Mailbox<'_>,
+        stats: &mut RayStats,
+        candidate: &mut impl FnMut(ObjectId, &RayCell<D>) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let mut at = [0usize; D];
+        let mut rows = [0u64; D];
+        let mut mid = !0u64;
+        for ((b, (at, row)), &s) in at.iter_mut().zip(&mut rows).enumerate().zip(&cell.cell) {
+            *at = self.level1_at(b, s, k);
+            *row = self.word(*at);
+            mid &= *row;
+        }
+        while mid != 0 {
+            let bit_index = mid.trailing_zeros();
+            mid &= mid - 1;
+            let j = 64 * k + bit_index as usize;
+            let below = (1u64 << bit_index) - 1;
+            let Some(seen) = mailbox.words.get_mut(j) else {
+                continue;
+            };
+            let mut word = !*seen;
+            for (&at, &row) in at.iter().zip(&rows) {
+                let packed = self.word(self.prefix_start + at) as usize
+                    + (row & below).count_ones() as usize;
+                word &= self.word(packed);
+            }
+            if word == 0 {
+                continue;
+            }
+            *seen |= word;
+            mailbox.mark(j);
+            while word != 0 {
+                // Bits are slots; with curve ids on, the index maps them.
+                let slot = 64 * j + word.trailing_zeros() as usize;
+                word &= word - 1;
+                stats.candidates += 1;
+                candidate(self.index.id_at(slot), cell)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// The level-2 products kept between cells for `l2 == 1` (in registers), and which axis's
+/// product of the other axes is valid.
+struct Level2Cache<const D: usize> {
+    /// Per axis: the level-2 AND of the other axes (`l2 == 1`).
+    one: [u64; D],
+    /// The axis whose product is valid (`D`: none).
+    valid: usize,
+    /// The cell's level-2 word when `l2 == 1`.
+    top: [u64; 1],
+}
+
+impl<const D: usize> Level2Cache<D> {
+    fn new() -> Self {
+        Self {
+            one: [0; D],
+            valid: D,
+            top: [0],
+        }
+    }
+
+    /// Whether the product for axis `a` is still valid, and records that after this cell
+    /// only `a`'s is (the walk moved along `a`; `D` for the first cell: none).
+    #[inline(always)]
+    fn take(&mut self, a: usize) -> bool {
+        let reuse = a < D && self.valid == a;
+        self.valid = a;
+        reuse
+    }
+}
+
+/// Fills a slice's level-2 row `up` and prefix row `pre` from its level-1 row `out`, whose
+/// packed words start at position `first` of the buffer.
+fn summarise_row(out: &[u64], up: &mut [u64], pre: &mut [u64], first: usize) {
+    let mut count = first;
+    for (k, (&word, pre)) in out.iter().zip(pre.iter_mut()).enumerate() {
+        *pre = count as u64;
+        count += word.count_ones() as usize;
+        if word != 0 {
+            if let Some(u) = up.get_mut(k / 64) {
+                *u |= bit(k);
+            }
+        }
     }
 }
 
@@ -417,13 +571,17 @@ fn for_each_set_word<K: Kernel>(
     let mut start = 0;
     while start < w {
         let n = CHUNK.min(w - start);
-        let chunk = &mut buf[..n];
+        let Some(chunk) = buf.get_mut(..n) else {
+            return;
+        };
         if let [only] = factors {
-            chunk.copy_from_slice(&only[start..start + n]);
+            let src = only.get(start..start + n).unwrap_or(&[]);
+            chunk.fill(0);
+            chunk.iter_mut().zip(src).for_each(|(d, &s)| *d = s);
         } else {
             let mut srcs = SliceFactors::new();
             for m in factors {
-                let _ = srcs.push(&m[start..start + n]);
+                let _ = srcs.push(m.get(start..start + n).unwrap_or(&[]));
             }
             kernel.and_many_into(chunk, &srcs);
         }
@@ -448,20 +606,28 @@ fn and_into(dst: &mut [u64], src: &[u64]) {
 pub struct RayScratch<'s> {
     dims: usize,
     w: usize,
-    mailbox: &'s mut [u64],
-    dirty: &'s mut [u64],
-    dirty_top: &'s mut [u64],
+    mailbox: Mailbox<'s>,
     partial: &'s mut [u64],
     current: &'s mut [u64],
     stats: RayStats,
 }
 
+impl core::fmt::Debug for Mailbox<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Mailbox")
+            .field("words", &self.words.len())
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'s> RayScratch<'s> {
     /// Words a scratch needs for a `dims`-axis index of `w` words per mask:
-    /// `w + ceil(w/64) + (dims + 2)·ceil(w/4096)`.
+    /// `w + ceil(w/64) + (dims + 2)·ceil(w/4096)`. Saturates at `usize::MAX` (no buffer is
+    /// that long, so the constructors then refuse).
     pub const fn words_needed(dims: usize, w: usize) -> usize {
         let (l1, l2) = levels(w);
-        w + l1 + (dims + 2) * l2
+        w.saturating_add(l1)
+            .saturating_add(dims.saturating_add(2).saturating_mul(l2))
     }
 
     /// A scratch for queries on `rays` in `buf` ([`RayMasks::scratch_words`] words).
@@ -484,16 +650,23 @@ impl<'s> RayScratch<'s> {
         }
         let (l1, l2) = levels(w);
         buf.fill(0);
-        let (mailbox, rest) = buf.split_at_mut(w);
-        let (dirty, rest) = rest.split_at_mut(l1);
-        let (dirty_top, rest) = rest.split_at_mut(l2);
-        let (partial, current) = rest.split_at_mut(dims * l2);
+        let bad = Error::BufferSize {
+            expected,
+            got: buf.len(),
+        };
+        // The length matched a sum that did not saturate, so no split fails.
+        let (mailbox, rest) = buf.split_at_mut_checked(w).ok_or(bad)?;
+        let (dirty, rest) = rest.split_at_mut_checked(l1).ok_or(bad)?;
+        let (dirty_top, rest) = rest.split_at_mut_checked(l2).ok_or(bad)?;
+        let (partial, current) = rest.split_at_mut_checked(dims * l2).ok_or(bad)?;
         Ok(Self {
             dims,
             w,
-            mailbox,
-            dirty,
-            dirty_top,
+            mailbox: Mailbox {
+                words: mailbox,
+                dirty,
+                dirty_top,
+            },
             partial,
             current,
             stats: RayStats::default(),
@@ -505,11 +678,6 @@ impl<'s> RayScratch<'s> {
         self.stats
     }
 
-    /// Zeroes the statistics.
-    pub fn reset_stats(&mut self) {
-        self.stats = RayStats::default();
-    }
-
     fn check(&self, dims: usize, w: usize) -> Result<(), Error> {
         if self.dims == dims && self.w == w {
             Ok(())
@@ -518,24 +686,6 @@ impl<'s> RayScratch<'s> {
                 expected: Self::words_needed(dims, w),
                 got: Self::words_needed(self.dims, self.w),
             })
-        }
-    }
-
-    /// Clears the mailbox words the last query touched.
-    fn clear_mailbox(&mut self) {
-        for (i2, top) in self.dirty_top.iter_mut().enumerate() {
-            let mut tops = *top;
-            while tops != 0 {
-                let i = 64 * i2 + tops.trailing_zeros() as usize;
-                tops &= tops - 1;
-                let mut bits = self.dirty[i];
-                while bits != 0 {
-                    self.mailbox[64 * i + bits.trailing_zeros() as usize] = 0;
-                    bits &= bits - 1;
-                }
-                self.dirty[i] = 0;
-            }
-            *top = 0;
         }
     }
 }

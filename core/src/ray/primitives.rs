@@ -1,0 +1,293 @@
+//! The exact tests a ray search calls on its candidates (box, sphere, triangle), the
+//! vector helpers they share, and a `no_std` square root.
+
+use super::Ray;
+use crate::index::ObjectId;
+use crate::Aabb;
+
+/// An object a ray can be tested against exactly.
+pub trait RayTest<const D: usize> {
+    /// The nearest `t` in the ray's range at which the ray meets the object.
+    fn ray_hit(&self, ray: &Ray<D>) -> Option<f32>;
+}
+
+impl<const D: usize> RayTest<D> for Aabb<D> {
+    /// The ray-box slab test; `t` of the entry point (the range start if it begins inside).
+    #[inline]
+    fn ray_hit(&self, ray: &Ray<D>) -> Option<f32> {
+        ray.clip(self).map(|(t0, _)| t0)
+    }
+}
+
+/// A sphere (a circle in 2D) of `radius` around `center`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere<const D: usize> {
+    /// Centre.
+    pub center: [f32; D],
+    /// Radius.
+    pub radius: f32,
+}
+
+impl<const D: usize> RayTest<D> for Sphere<D> {
+    #[inline]
+    fn ray_hit(&self, ray: &Ray<D>) -> Option<f32> {
+        ray_sphere(ray, self.center, self.radius)
+    }
+}
+
+/// A triangle in 3D.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triangle {
+    /// The corners.
+    pub corners: [[f32; 3]; 3],
+}
+
+impl RayTest<3> for Triangle {
+    /// The watertight test (see [`WatertightRay`]); callers testing many triangles against
+    /// one ray should build the [`WatertightRay`] once.
+    #[inline]
+    fn ray_hit(&self, ray: &Ray<3>) -> Option<f32> {
+        let [a, b, c] = self.corners;
+        WatertightRay::new(ray).hit(a, b, c)
+    }
+}
+
+/// The exact test over a slice of objects, as a search's closure: object `id` is
+/// `objects[id]`; ids past the slice never hit.
+pub fn test_slice<const D: usize, T: RayTest<D>>(
+    objects: &[T],
+) -> impl FnMut(ObjectId, &Ray<D>) -> Option<f32> + '_ {
+    move |id, ray| objects.get(id as usize).and_then(|o| o.ray_hit(ray))
+}
+
+/// Ray-sphere: the nearest `t` in range where `|origin + t·dir - center| = radius`.
+///
+/// Computed in `f64` from the closest approach of the ray to the centre, which keeps the
+/// discriminant accurate for far-away and tiny spheres alike.
+pub fn ray_sphere<const D: usize>(ray: &Ray<D>, center: [f32; D], radius: f32) -> Option<f32> {
+    let mut dd = 0.0f64;
+    let mut ld = 0.0f64;
+    for a in 0..D {
+        let d = f64::from(ray.dir[a]);
+        dd += d * d;
+        ld += (f64::from(center[a]) - f64::from(ray.origin[a])) * d;
+    }
+    let tc = ld / dd;
+    let mut dist2 = 0.0f64;
+    for a in 0..D {
+        let l = f64::from(center[a]) - f64::from(ray.origin[a]);
+        let v = l - tc * f64::from(ray.dir[a]);
+        dist2 += v * v;
+    }
+    let r = f64::from(radius);
+    let h2 = r * r - dist2;
+    if h2 < 0.0 || !h2.is_finite() {
+        return None;
+    }
+    let h = sqrt(h2 / dd);
+    [tc - h, tc + h]
+        .into_iter()
+        .map(|t| t as f32)
+        .find(|&t| ray.accepts(t))
+}
+
+/// Ray-triangle by Möller–Trumbore (1997): `t` if the ray meets triangle `abc` in range.
+/// Fast, but a ray through a shared edge may slip between the two triangles; see
+/// [`WatertightRay`] for the test without gaps.
+pub fn moller_trumbore(ray: &Ray<3>, a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<f32> {
+    let e1 = sub(b, a);
+    let e2 = sub(c, a);
+    let p = cross(ray.dir, e2);
+    let det = dot(e1, p);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = sub(ray.origin, a);
+    let u = dot(s, p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = cross(s, e1);
+    let v = dot(ray.dir, q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = dot(e2, q) * inv;
+    ray.accepts(t).then_some(t)
+}
+
+/// A ray prepared for the watertight ray-triangle test of Woop, Benthin and Wald (JCGT
+/// 2013): the ray is sheared so it runs along +z, and each triangle is tested by the signs
+/// of three 2D edge functions, recomputed in `f64` when one is exactly zero. A ray through
+/// an edge or vertex shared by two triangles hits at least one of them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WatertightRay {
+    origin: [f32; 3],
+    /// Axis permutation: `kz` is the largest direction component.
+    k: [usize; 3],
+    shear: [f32; 3],
+    t_min: f32,
+    t_max: f32,
+}
+
+impl WatertightRay {
+    /// Prepares `ray` (a few operations; do it once per ray).
+    pub fn new(ray: &Ray<3>) -> Self {
+        let d = ray.dir;
+        let mut kz = 0;
+        for a in 1..3 {
+            if d[a].abs() > d[kz].abs() {
+                kz = a;
+            }
+        }
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if d[kz] < 0.0 {
+            core::mem::swap(&mut kx, &mut ky);
+        }
+        Self {
+            origin: ray.origin,
+            k: [kx, ky, kz],
+            shear: [d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]],
+            t_min: ray.t_min,
+            t_max: ray.t_max,
+        }
+    }
+
+    /// `t` if the ray meets triangle `abc` within its range.
+    #[inline]
+    pub fn hit(&self, a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<f32> {
+        let [kx, ky, kz] = self.k;
+        let [sx, sy, sz] = self.shear;
+        let o = self.origin;
+        let rel = |p: [f32; 3]| [p[kx] - o[kx], p[ky] - o[ky], p[kz] - o[kz]];
+        let (a, b, c) = (rel(a), rel(b), rel(c));
+        let (ax, ay) = (a[0] - sx * a[2], a[1] - sy * a[2]);
+        let (bx, by) = (b[0] - sx * b[2], b[1] - sy * b[2]);
+        let (cx, cy) = (c[0] - sx * c[2], c[1] - sy * c[2]);
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            let f = f64::from;
+            u = (f(cx) * f(by) - f(cy) * f(bx)) as f32;
+            v = (f(ax) * f(cy) - f(ay) * f(cx)) as f32;
+            w = (f(bx) * f(ay) - f(by) * f(ax)) as f32;
+        }
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let big_t = u * (sz * a[2]) + v * (sz * b[2]) + w * (sz * c[2]);
+        let t = big_t / det;
+        (t >= self.t_min && t <= self.t_max).then_some(t)
+    }
+}
+
+/// `a - b`.
+#[inline(always)]
+pub fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// The dot product.
+#[inline(always)]
+pub fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The cross product `a × b`.
+#[inline(always)]
+pub fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Square root without `std` (core has none): Newton's method from a bit-level guess,
+/// accurate to the last bits of an `f64` for the finite, non-negative inputs used here.
+pub(crate) fn sqrt(x: f64) -> f64 {
+    if x <= 0.0 || !x.is_finite() {
+        return if x == 0.0 { 0.0 } else { x.max(0.0) };
+    }
+    let mut y = f64::from_bits((x.to_bits() >> 1) + (1023u64 << 51));
+    for _ in 0..6 {
+        y = 0.5 * (y + x / y);
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sqrt_is_accurate() {
+        for x in [1e-30, 1e-7, 0.25, 1.0, 2.0, 3.0, 1e7, 1e30, 123456.789] {
+            let want = 1.0f64;
+            let got = sqrt(x);
+            assert!((got * got / x - want).abs() < 1e-14, "{x}: {got}");
+        }
+        assert_eq!(sqrt(0.0), 0.0);
+        assert_eq!(sqrt(-1.0), 0.0);
+    }
+
+    #[test]
+    fn sphere_test() {
+        let s = Sphere {
+            center: [0.0, 0.0, 5.0],
+            radius: 1.0,
+        };
+        let r = Ray::new([0.0; 3], [0.0, 0.0, 2.0]).unwrap();
+        assert_eq!(s.ray_hit(&r), Some(2.0));
+        // from inside: the far root
+        let r = Ray::new([0.0, 0.0, 5.0], [0.0, 0.0, 1.0]).unwrap();
+        assert_eq!(s.ray_hit(&r), Some(1.0));
+        let r = Ray::new([0.0, 1.5, 0.0], [0.0, 0.0, 1.0]).unwrap();
+        assert_eq!(s.ray_hit(&r), None);
+        let r = Ray::new([0.0; 3], [0.0, 0.0, 1.0])
+            .unwrap()
+            .with_range(0.0, 3.5)
+            .unwrap();
+        assert_eq!(s.ray_hit(&r), None);
+    }
+
+    #[test]
+    fn triangle_tests_agree() {
+        let (a, b, c) = ([0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0]);
+        for (o, d, want) in [
+            ([0.2, 0.2, 0.0], [0.0, 0.0, 1.0], Some(1.0)),
+            ([0.2, 0.2, 2.0], [0.0, 0.0, -1.0], Some(1.0)),
+            ([0.8, 0.8, 0.0], [0.0, 0.0, 1.0], None),
+            ([0.2, 0.2, 0.0], [1.0, 0.0, 0.0], None),
+            ([0.2, 0.2, 2.0], [0.0, 0.0, 1.0], None),
+        ] {
+            let r = Ray::new(o, d).unwrap();
+            assert_eq!(moller_trumbore(&r, a, b, c), want, "{o:?} {d:?}");
+            assert_eq!(WatertightRay::new(&r).hit(a, b, c), want, "{o:?} {d:?}");
+        }
+    }
+
+    #[test]
+    fn watertight_on_shared_edge() {
+        // Two triangles sharing the diagonal of the unit square; rays exactly on it hit one.
+        let (p, q, r, s) = (
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        for i in 0..=20 {
+            let x = i as f32 / 20.0;
+            let ray = Ray::new([x, x, 1.0], [0.0, 0.0, -1.0]).unwrap();
+            let w = WatertightRay::new(&ray);
+            assert!(w.hit(p, q, r).is_some() || w.hit(p, r, s).is_some(), "{x}");
+        }
+    }
+}
