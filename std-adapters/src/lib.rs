@@ -3,6 +3,7 @@
 //! One dependency for the fast path: the core's [`BinaryMasks`](slicemask::BinaryMasks)
 //! with the runtime-dispatched SIMD kernel of `slicemask-simd`, plus
 //! - [`GrowableMasks`]: capacity and subdivisions chosen at run time, growing on demand;
+//! - [`auto`]: `GrowableMasks::auto(&boxes)`, the configuration chosen for the scene;
 //! - [`baseline`]: the paper's SS and RM methods and a brute-force oracle, same trait;
 //! - [`bits`]: bitvec interop;
 //! - [`scene`]: OBJ, PLY (gzipped too) and NFF readers;
@@ -11,6 +12,7 @@
 //! - [`render`]: the `slicemask render` ray tracer on BM;
 //! - the `slicemask` command-line main job (`cargo run --release -p slicemask-std`).
 
+pub mod auto;
 pub mod baseline;
 pub mod bits;
 mod growable;

@@ -1,0 +1,811 @@
+//! Automatic configuration: from a summary of the scene and the questions the caller will
+//! ask, choose the slices per axis, the layout, summaries and id order.
+//!
+//! Everything here is `no_std` and allocation-free. [`SceneSummary::from_boxes`] reads the
+//! boxes twice (bounds, then sizes and positions) into fixed-size histograms;
+//! [`choose`] evaluates a cost model over a small set of option combinations and slice
+//! counts per axis and returns the cheapest [`Config`]. The model's constants ([`COST`])
+//! were measured by the `auto` bench's calibration group (see that bench), not guessed.
+//!
+//! ```
+//! use slicemask::{config, Aabb};
+//!
+//! let boxes = [Aabb::new([0.0; 3], [0.1; 3]), Aabb::new([0.5; 3], [0.6; 3])];
+//! let summary = config::SceneSummary::from_boxes(&boxes);
+//! let chosen = config::choose(&summary, &config::Workload::BOXES);
+//! let grid = chosen.grid()?;
+//! assert!(grid.cover(&boxes[0]).is_ok());
+//! # Ok::<(), slicemask::Error>(())
+//! ```
+
+use core::fmt;
+
+use crate::grid::MAX_SLICES_PER_AXIS;
+use crate::{Aabb, Error, Grid, Layout, Options};
+
+/// Half-octave buckets of box widths: the top 9 bits of a non-negative `f32` below the
+/// sign (8 exponent bits and the first mantissa bit).
+pub const WIDTH_BUCKETS: usize = 512;
+
+/// Buckets of box centres along each axis of the scene's bounds.
+pub const POSITION_BUCKETS: usize = 64;
+
+/// What the chooser knows about a scene: count, bounds and, per axis, a histogram of box
+/// widths and of box centres. Fixed size whatever the number of boxes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneSummary<const D: usize> {
+    /// Valid boxes summarised.
+    pub count: u64,
+    /// Boxes skipped because [`Aabb::check`] refused them (NaN, infinite, inverted).
+    pub rejected: u64,
+    /// The smallest box holding every valid box (`None` when there is none).
+    pub bounds: Option<Aabb<D>>,
+    /// Per axis, box widths counted by half-octave (see [`width_bucket`]).
+    pub widths: [[u32; WIDTH_BUCKETS]; D],
+    /// Per axis, box centres counted in [`POSITION_BUCKETS`] equal buckets of `bounds`.
+    pub positions: [[u32; POSITION_BUCKETS]; D],
+}
+
+/// The half-octave bucket of a finite non-negative width.
+pub fn width_bucket(width: f32) -> usize {
+    let bits = width.max(0.0).to_bits();
+    ((bits >> 22) as usize).min(WIDTH_BUCKETS - 1)
+}
+
+/// A representative width of bucket `bucket` (its geometric middle; 0 for bucket 0).
+pub fn bucket_width(bucket: usize) -> f32 {
+    if bucket == 0 {
+        return 0.0;
+    }
+    let b = (bucket.min(WIDTH_BUCKETS - 1) as u32) << 22;
+    f32::from_bits(b | (1 << 21)).min(f32::MAX)
+}
+
+impl<const D: usize> SceneSummary<D> {
+    /// The summary of no boxes.
+    pub const fn empty() -> Self {
+        Self {
+            count: 0,
+            rejected: 0,
+            bounds: None,
+            widths: [[0; WIDTH_BUCKETS]; D],
+            positions: [[0; POSITION_BUCKETS]; D],
+        }
+    }
+
+    /// Summarises `boxes` in two streaming passes; invalid boxes are counted in
+    /// [`SceneSummary::rejected`] and otherwise ignored.
+    pub fn from_boxes(boxes: &[Aabb<D>]) -> Self {
+        let mut s = Self::empty();
+        for b in boxes.iter().filter(|b| b.check().is_ok()) {
+            s.bounds = Some(s.bounds.map_or(*b, |u| u.union(b)));
+            s.count = s.count.saturating_add(1);
+        }
+        s.rejected = (boxes.len() as u64).saturating_sub(s.count);
+        let Some(bounds) = s.bounds else {
+            return s;
+        };
+        for b in boxes.iter().filter(|b| b.check().is_ok()) {
+            for axis in 0..D {
+                let width = f64::from(b.hi[axis]) - f64::from(b.lo[axis]);
+                if let Some(c) = s.widths[axis].get_mut(width_bucket(width as f32)) {
+                    *c = c.saturating_add(1);
+                }
+                let (lo, hi) = (f64::from(bounds.lo[axis]), f64::from(bounds.hi[axis]));
+                let centre = 0.5 * (f64::from(b.lo[axis]) + f64::from(b.hi[axis]));
+                let t = if hi > lo {
+                    (centre - lo) / (hi - lo)
+                } else {
+                    0.0
+                };
+                let bucket = ((t * POSITION_BUCKETS as f64) as usize).min(POSITION_BUCKETS - 1);
+                if let Some(c) = s.positions[axis].get_mut(bucket) {
+                    *c = c.saturating_add(1);
+                }
+            }
+        }
+        s
+    }
+
+    /// The median box width on `axis` (robust: a floor spanning the scene does not move
+    /// it); 0 for an empty scene or an axis out of range.
+    pub fn median_width(&self, axis: usize) -> f32 {
+        self.width_quantile(axis, 0.5)
+    }
+
+    /// The `q`-quantile (`0..=1`) of box widths on `axis`, to half an octave.
+    pub fn width_quantile(&self, axis: usize, q: f64) -> f32 {
+        let Some(hist) = self.widths.get(axis) else {
+            return 0.0;
+        };
+        let total: u64 = hist.iter().map(|&c| u64::from(c)).sum();
+        if total == 0 {
+            return 0.0;
+        }
+        let target = (ceil(q.clamp(0.0, 1.0) * total as f64) as u64).max(1);
+        let mut seen = 0u64;
+        for (bucket, &c) in hist.iter().enumerate() {
+            seen += u64::from(c);
+            if seen >= target {
+                return bucket_width(bucket);
+            }
+        }
+        0.0
+    }
+
+    /// How evenly the centres spread along `axis`, in `(0, 1]`: 1 when every position
+    /// bucket holds as many boxes, `1/64` when all share one. The scene's local density
+    /// along the axis is its mean density over this.
+    pub fn spread(&self, axis: usize) -> f64 {
+        let Some(hist) = self.positions.get(axis) else {
+            return 1.0;
+        };
+        let (n, sq) = hist.iter().fold((0f64, 0f64), |(n, sq), &c| {
+            let c = f64::from(c);
+            (n + c, sq + c * c)
+        });
+        if sq == 0.0 {
+            return 1.0;
+        }
+        (n * n / (POSITION_BUCKETS as f64 * sq)).clamp(1.0 / POSITION_BUCKETS as f64, 1.0)
+    }
+}
+
+/// The questions the caller will ask, as relative counts (how many of each per rebuild),
+/// and limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Workload {
+    /// Cell queries (Q2).
+    pub cells: f32,
+    /// Box queries with the exact test.
+    pub boxes: f32,
+    /// Full self-pair passes (broad phase).
+    pub pairs: f32,
+    /// Rays cast through the scene.
+    pub rays: f32,
+    /// Objects moved.
+    pub moves: f32,
+    /// Edge of a box query as a multiple of the median object width, per axis.
+    pub query_scale: f32,
+    /// The most bytes the index may use (masks, summaries and id map), if limited.
+    pub memory_budget: Option<u64>,
+}
+
+impl Workload {
+    /// Box queries of twice the median object size, nothing else.
+    pub const BOXES: Workload = Workload {
+        cells: 0.0,
+        boxes: 1.0,
+        pairs: 0.0,
+        rays: 0.0,
+        moves: 0.0,
+        query_scale: 2.0,
+        memory_budget: None,
+    };
+
+    /// Only rays.
+    pub const RAYS: Workload = Workload {
+        rays: 1.0,
+        boxes: 0.0,
+        ..Workload::BOXES
+    };
+
+    /// Only self pairs.
+    pub const PAIRS: Workload = Workload {
+        pairs: 1.0,
+        boxes: 0.0,
+        ..Workload::BOXES
+    };
+
+    /// Only cell queries.
+    pub const CELLS: Workload = Workload {
+        cells: 1.0,
+        boxes: 0.0,
+        ..Workload::BOXES
+    };
+}
+
+impl Default for Workload {
+    fn default() -> Self {
+        Self::BOXES
+    }
+}
+
+/// The measured constants of the cost model, in nanoseconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostModel {
+    /// Fixed cost of one query (planning, dispatch).
+    pub query: f64,
+    /// One mask or summary word read in a streaming pass (plain layout, summary level).
+    pub word: f64,
+    /// One mask word read for a surviving summary bit (a scattered read, in cache).
+    pub survivor: f64,
+    /// Extra per surviving mask word when the index does not fit in the last-level cache.
+    pub survivor_cold: f64,
+    /// One candidate: id decode and exact test.
+    pub candidate: f64,
+    /// One mask bit probed or written (moves, an object's range in a pair pass).
+    pub bit: f64,
+    /// Building one object in curve order (sort and place): the price of `reorder`.
+    pub reorder_object: f64,
+    /// Last-level cache bytes assumed by `survivor_cold`.
+    pub cache_bytes: f64,
+}
+
+/// The model's constants: measured by `cargo bench -p slicemask-benches --bench auto --
+/// calibrate` (a least-squares fit of box-query times over M and options on uniform
+/// scenes of 4,096 to 262,144 boxes; see `benches/results/auto-calibration.md`) on an
+/// Intel Xeon (Sapphire Rapids, AVX-512) @ 2.0 GHz, 2 MB L2 per core, 35.8 MB L3.
+pub const COST: CostModel = CostModel {
+    query: 60.0,
+    word: 0.12,
+    survivor: 1.0,
+    survivor_cold: 4.0,
+    candidate: 4.0,
+    bit: 1.0,
+    reorder_object: 370.0,
+    cache_bytes: 2.0 * 1024.0 * 1024.0,
+};
+
+/// The option combinations the chooser considers. Summaries without curve ids are left
+/// out: with random ids nearly every word holds some object of every slab, so they only
+/// add a level (measured in the large-scene bench).
+pub const CANDIDATE_OPTIONS: [Options; 4] = [
+    Options::PLAIN,
+    Options::PLAIN.with_summaries(true).with_curve_ids(true),
+    Options::PLAIN.with_layout(Layout::PrefixSuffix),
+    Options::PLAIN
+        .with_layout(Layout::PrefixSuffix)
+        .with_summaries(true)
+        .with_curve_ids(true),
+];
+
+/// Slice counts tried per axis (roughly 1.25× apart).
+const SLICE_STEPS: [u32; 37] = [
+    1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160,
+    192, 224, 256, 320, 384, 448, 512, 640, 768, 1024, 1280, 1536, 2048,
+];
+
+/// A chosen configuration: everything needed to build the index, and what the model
+/// expects of it. Print it (`{}` or `{:?}`) to see it and pin it.
+#[derive(Clone, Copy, PartialEq)]
+pub struct Config<const D: usize> {
+    /// The grid's domain: the scene's bounds, widened where an axis has no extent.
+    pub domain: Aabb<D>,
+    /// Slices per axis.
+    pub slices: [u32; D],
+    /// Layout, summaries and id order.
+    pub options: Options,
+    /// The object count the model assumed.
+    pub objects: u64,
+    /// Modelled cost of the workload, in nanoseconds.
+    pub estimated_ns: f64,
+    /// Bytes of masks, summaries, live mask and id map at this object count.
+    pub estimated_bytes: u64,
+}
+
+impl<const D: usize> Config<D> {
+    /// The grid of this configuration.
+    pub fn grid(&self) -> Result<Grid<D>, Error> {
+        let mut slices = [1usize; D];
+        for (s, &m) in slices.iter_mut().zip(self.slices.iter()) {
+            *s = m as usize;
+        }
+        Grid::new(self.domain, slices)
+    }
+
+    /// Whether `reorder` pays before the next `queries` box queries, after `scattered`
+    /// inserts since the last build or reorder: with curve ids an insert takes the lowest
+    /// free slot, far from its neighbours on the curve, so every word it lands in survives
+    /// more queries. Compares the modelled extra survivor reads with the price of a
+    /// reorder (`n` objects sorted and placed again). Always `false` without curve ids.
+    pub fn reorder_pays(&self, scattered: u64, queries: u64) -> bool {
+        if !self.options.curve_ids || scattered == 0 {
+            return false;
+        }
+        let per_axis = self.slices.iter().map(|&m| f64::from(m)).sum::<f64>();
+        // A scattered object makes its word survive a query when the query's slab meets it
+        // on every axis: about the fraction of the domain one query's slices cover.
+        let mut hit = 1.0;
+        for &m in self.slices.iter() {
+            hit *= (3.0 / f64::from(m.max(1))).min(1.0);
+        }
+        let extra_words = (scattered as f64).min(self.objects as f64 / 64.0 + 1.0);
+        let lost = queries as f64 * extra_words * hit * per_axis / D as f64 * COST.survivor;
+        lost > self.objects as f64 * COST.reorder_object
+    }
+}
+
+fn layout_name(options: &Options) -> &'static str {
+    match options.layout {
+        Layout::Slices => "slices",
+        Layout::PrefixSuffix => "prefix/suffix",
+    }
+}
+
+impl<const D: usize> fmt::Display for Config<D> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "M = {:?}, layout {}, summaries {}, curve ids {} (for {} objects: ~{:.0} ns, {} bytes)",
+            self.slices,
+            layout_name(&self.options),
+            if self.options.summaries { "on" } else { "off" },
+            if self.options.curve_ids { "on" } else { "off" },
+            self.objects,
+            self.estimated_ns,
+            self.estimated_bytes,
+        )
+    }
+}
+
+impl<const D: usize> fmt::Debug for Config<D> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Config")
+            .field("domain", &self.domain)
+            .field("slices", &self.slices)
+            .field("options", &self.options)
+            .field("objects", &self.objects)
+            .field("estimated_ns", &self.estimated_ns)
+            .field("estimated_bytes", &self.estimated_bytes)
+            .finish()
+    }
+}
+
+/// The per-axis facts the model uses.
+#[derive(Clone, Copy, Debug)]
+struct Axis {
+    /// Domain extent.
+    extent: f64,
+    /// Extent the objects effectively fill (extent times spread).
+    filled: f64,
+    /// Median object width.
+    width: f64,
+    /// Box query edge.
+    query: f64,
+}
+
+/// The domain for `summary`: its bounds, each axis of no extent widened around its
+/// coordinate so the grid is valid (the unit box for an empty scene).
+pub fn domain_of<const D: usize>(summary: &SceneSummary<D>) -> Aabb<D> {
+    let Some(b) = summary.bounds else {
+        return Aabb::new([0.0; D], [1.0; D]);
+    };
+    let largest = (0..D)
+        .map(|a| f64::from(b.hi[a]) - f64::from(b.lo[a]))
+        .fold(0.0f64, f64::max);
+    let mut out = b;
+    for axis in 0..D {
+        if b.hi[axis] > b.lo[axis] {
+            continue;
+        }
+        let at = f64::from(b.lo[axis]);
+        let pad = (largest * 1e-3).max(at.abs() * 1e-3).max(1e-3);
+        out.lo[axis] = (at - pad) as f32;
+        out.hi[axis] = (at + pad) as f32;
+        if out.lo[axis] >= out.hi[axis] {
+            // So near f32::MAX that the pad rounds away: step one representable value.
+            out.lo[axis] = next_down(b.lo[axis]);
+            out.hi[axis] = next_up(b.hi[axis]);
+        }
+    }
+    out
+}
+
+fn next_up(x: f32) -> f32 {
+    if x >= f32::MAX {
+        return x;
+    }
+    let bits = x.to_bits();
+    if x == 0.0 {
+        f32::from_bits(1)
+    } else if x > 0.0 {
+        f32::from_bits(bits + 1)
+    } else {
+        f32::from_bits(bits - 1)
+    }
+}
+
+fn next_down(x: f32) -> f32 {
+    -next_up(-x)
+}
+
+/// What a workload does on one configuration, in the units the cost model prices: the
+/// model's cost is the dot product with [`CostModel`]'s constants ([`Terms::ns`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Terms {
+    /// Queries (fixed cost each).
+    pub queries: f64,
+    /// Mask or summary words read in streaming passes.
+    pub words: f64,
+    /// Mask words read for surviving summary bits.
+    pub survivors: f64,
+    /// The part of `survivors` expected to miss the last-level cache, counted again.
+    pub cold_survivors: f64,
+    /// Candidates decoded and tested.
+    pub candidates: f64,
+    /// Mask bits probed or written.
+    pub bits: f64,
+}
+
+impl Terms {
+    /// The modelled nanoseconds of these terms with `model`'s constants.
+    pub fn ns(&self, model: &CostModel) -> f64 {
+        self.queries * model.query
+            + self.words * model.word
+            + self.survivors * model.survivor
+            + self.cold_survivors * model.survivor_cold
+            + self.candidates * model.candidate
+            + self.bits * model.bit
+    }
+
+    /// The terms as an array, in field order (for fitting the constants).
+    pub fn to_array(&self) -> [f64; 6] {
+        [
+            self.queries,
+            self.words,
+            self.survivors,
+            self.cold_survivors,
+            self.candidates,
+            self.bits,
+        ]
+    }
+
+    fn add_scaled(&mut self, other: &Terms, by: f64) {
+        self.queries += by * other.queries;
+        self.words += by * other.words;
+        self.survivors += by * other.survivors;
+        self.cold_survivors += by * other.cold_survivors;
+        self.candidates += by * other.candidates;
+        self.bits += by * other.bits;
+    }
+}
+
+/// The model's terms for `workload` on `summary` with `slices` and `options` (what
+/// [`choose`] minimises, priced by [`COST`]).
+pub fn terms<const D: usize>(
+    summary: &SceneSummary<D>,
+    workload: &Workload,
+    slices: &[u32; D],
+    options: &Options,
+) -> Terms {
+    let axes = axes_of(summary, &domain_of(summary), workload);
+    model_terms(
+        &axes,
+        summary.count as f64,
+        slices,
+        options,
+        &sanitized(workload),
+    )
+}
+
+fn model_terms<const D: usize>(
+    axes: &[Axis; D],
+    n: f64,
+    slices: &[u32; D],
+    options: &Options,
+    workload: &Workload,
+) -> Terms {
+    let words = ceil(n / 64.0).max(1.0);
+    let summaries = options.summaries && words > 1.0;
+    let summary_words = ceil(words / 64.0);
+    let prefix = options.layout == Layout::PrefixSuffix;
+    let bytes = bytes_of(n, slices, options) as f64;
+    let cold = (1.0 - COST.cache_bytes / bytes.max(1.0)).max(0.0);
+    // Objects in one word (curve order) fill about this fraction of each axis.
+    let word_share = 1.0 / root(n.max(64.0) / 64.0, D);
+
+    // One region query over slices covering `edge(axis)` on every axis.
+    let region = |edge: &dyn Fn(&Axis) -> f64| -> Terms {
+        let (mut candidates, mut survivors, mut masks) = (n, words, 0.0);
+        for (a, &m) in axes.iter().zip(slices.iter()) {
+            let m = f64::from(m);
+            let h = a.extent / m;
+            let q = edge(a);
+            let reach = a.width + q + 2.0 * h;
+            candidates *= (reach / a.filled).min(1.0);
+            survivors *= ((reach + word_share * a.filled) / a.filled).min(1.0);
+            masks += if prefix { 2.0 } else { (q / h + 1.0).min(m) };
+        }
+        let survivors = survivors.max(1.0).min(words);
+        let mut t = Terms {
+            queries: 1.0,
+            candidates,
+            ..Terms::default()
+        };
+        if summaries {
+            t.words = masks * summary_words;
+            t.survivors = masks * survivors;
+            t.cold_survivors = cold * t.survivors;
+        } else {
+            t.words = masks * words * (1.0 + cold);
+        }
+        t
+    };
+
+    let mut total = Terms::default();
+    if workload.boxes > 0.0 {
+        total.add_scaled(&region(&|a| a.query), f64::from(workload.boxes));
+    }
+    if workload.cells > 0.0 {
+        total.add_scaled(&region(&|_| 0.0), f64::from(workload.cells));
+    }
+    if workload.pairs > 0.0 {
+        // One region query per object over its own slices (each pair found once: half),
+        // plus reading its slice range back from the masks.
+        let probes: f64 = slices
+            .iter()
+            .map(|&m| {
+                if prefix {
+                    2.0 * log2(f64::from(m)).max(1.0)
+                } else {
+                    f64::from(m)
+                }
+            })
+            .sum();
+        let mut per_object = Terms::default();
+        per_object.add_scaled(&region(&|a| a.width), 0.5);
+        per_object.bits += probes;
+        total.add_scaled(&per_object, f64::from(workload.pairs) * n);
+    }
+    if workload.rays > 0.0 {
+        // A ray walks about half of every axis' slices; each cell ANDs k cached slice sets
+        // (a few words thanks to the ray summaries) and tests its new candidates.
+        let cells: f64 = slices.iter().map(|&m| 0.5 * f64::from(m)).sum();
+        let mut per_cell_candidates = n;
+        for (a, &m) in axes.iter().zip(slices.iter()) {
+            let h = a.extent / f64::from(m);
+            per_cell_candidates *= ((a.width + h) / a.filled).min(1.0);
+        }
+        let ray = Terms {
+            queries: 1.0,
+            words: cells * D as f64 * 8.0,
+            candidates: cells * per_cell_candidates * 0.5,
+            ..Terms::default()
+        };
+        total.add_scaled(&ray, f64::from(workload.rays));
+    }
+    if workload.moves > 0.0 {
+        let bits: f64 = slices
+            .iter()
+            .zip(axes.iter())
+            .map(|(&m, a)| {
+                if prefix {
+                    2.0 * f64::from(m)
+                } else {
+                    2.0 * (a.width / (a.extent / f64::from(m)) + 1.0)
+                }
+            })
+            .sum();
+        let one = Terms {
+            queries: 1.0,
+            bits,
+            ..Terms::default()
+        };
+        total.add_scaled(&one, f64::from(workload.moves));
+    }
+    total
+}
+
+fn cost<const D: usize>(
+    axes: &[Axis; D],
+    n: f64,
+    slices: &[u32; D],
+    options: &Options,
+    workload: &Workload,
+) -> f64 {
+    model_terms(axes, n, slices, options, workload).ns(&COST)
+}
+
+fn axes_of<const D: usize>(
+    summary: &SceneSummary<D>,
+    domain: &Aabb<D>,
+    workload: &Workload,
+) -> [Axis; D] {
+    core::array::from_fn(|axis| {
+        let extent = f64::from(domain.hi[axis]) - f64::from(domain.lo[axis]);
+        let extent = if extent.is_finite() && extent > 0.0 {
+            extent
+        } else {
+            1.0
+        };
+        let width = f64::from(summary.median_width(axis)).min(extent);
+        let scale = if workload.query_scale.is_finite() {
+            f64::from(workload.query_scale.max(0.0))
+        } else {
+            2.0
+        };
+        Axis {
+            extent,
+            filled: (extent * summary.spread(axis)).max(f64::MIN_POSITIVE),
+            width,
+            query: (width * scale).min(extent),
+        }
+    })
+}
+
+/// Bytes of an index over `n` objects with `slices` and `options` (masks, summaries, live
+/// mask and id map).
+pub fn bytes_of<const D: usize>(n: f64, slices: &[u32; D], options: &Options) -> u64 {
+    let words = ceil(n / 64.0).max(1.0);
+    let masks: f64 = slices
+        .iter()
+        .map(|&m| options.masks_per_axis(m) as f64)
+        .sum();
+    let summary = if options.summaries {
+        ceil(words / 64.0) * masks
+    } else {
+        0.0
+    };
+    let id_map = if options.curve_ids { 64.0 * words } else { 0.0 };
+    let total = 8.0 * (masks * words + summary + words + id_map);
+    if total >= u64::MAX as f64 {
+        u64::MAX
+    } else {
+        total as u64
+    }
+}
+
+/// Chooses slices per axis, layout, summaries and id order for `summary` and `workload`:
+/// the cheapest by the cost model among [`CANDIDATE_OPTIONS`] and slice counts up to
+/// 2,048 per axis, within the memory budget when there is one (the smallest index when
+/// nothing fits). Deterministic, total, allocation-free.
+pub fn choose<const D: usize>(summary: &SceneSummary<D>, workload: &Workload) -> Config<D> {
+    let domain = domain_of(summary);
+    let n = summary.count as f64;
+    let axes = axes_of(summary, &domain, workload);
+    // An axis whose boxes all share one coordinate gains nothing from slices.
+    let flat: [bool; D] =
+        core::array::from_fn(|axis| summary.bounds.is_none_or(|b| b.lo[axis] >= b.hi[axis]));
+    let workload = sanitized(workload);
+
+    let mut best: Option<Config<D>> = None;
+    let mut smallest: Option<Config<D>> = None;
+    for options in CANDIDATE_OPTIONS {
+        if n <= 64.0 && options.summaries {
+            continue; // one word: nothing to summarise, no order to keep
+        }
+        let mut slices = [1u32; D];
+        for (axis, s) in slices.iter_mut().enumerate() {
+            if !flat.get(axis).copied().unwrap_or(true) {
+                *s = start_guess(&axes[axis], n, D);
+            }
+        }
+        // Coordinate descent: each axis in turn takes its best step, until nothing moves.
+        let mut current = cost(&axes, n, &slices, &options, &workload);
+        for _round in 0..6 {
+            let mut moved = false;
+            for axis in 0..D {
+                if flat.get(axis).copied().unwrap_or(true) {
+                    continue;
+                }
+                for &m in SLICE_STEPS.iter() {
+                    let mut trial = slices;
+                    trial[axis] = m;
+                    if !fits(n, &trial, &options, workload.memory_budget) {
+                        continue;
+                    }
+                    let c = cost(&axes, n, &trial, &options, &workload);
+                    if c < current * (1.0 - 1e-9) {
+                        current = c;
+                        slices = trial;
+                        moved = true;
+                    }
+                }
+            }
+            if !moved {
+                break;
+            }
+        }
+        let config = Config {
+            domain,
+            slices,
+            options,
+            objects: summary.count,
+            estimated_ns: current,
+            estimated_bytes: bytes_of(n, &slices, &options),
+        };
+        let fits_budget = fits(n, &slices, &options, workload.memory_budget);
+        if fits_budget && best.is_none_or(|b| config.estimated_ns < b.estimated_ns) {
+            best = Some(config);
+        }
+        let tiny = Config {
+            slices: [1; D],
+            estimated_ns: cost(&axes, n, &[1; D], &options, &workload),
+            estimated_bytes: bytes_of(n, &[1; D], &options),
+            ..config
+        };
+        if smallest.is_none_or(|s| tiny.estimated_bytes < s.estimated_bytes) {
+            smallest = Some(tiny);
+        }
+    }
+    best.or(smallest).unwrap_or(Config {
+        domain,
+        slices: [1; D],
+        options: Options::PLAIN,
+        objects: summary.count,
+        estimated_ns: 0.0,
+        estimated_bytes: bytes_of(n, &[1; D], &Options::PLAIN),
+    })
+}
+
+/// Negative or NaN weights count as zero; nothing asked means box queries.
+fn sanitized(w: &Workload) -> Workload {
+    let clean = |x: f32| if x.is_finite() && x > 0.0 { x } else { 0.0 };
+    let mut out = Workload {
+        cells: clean(w.cells),
+        boxes: clean(w.boxes),
+        pairs: clean(w.pairs),
+        rays: clean(w.rays),
+        moves: clean(w.moves),
+        query_scale: if w.query_scale.is_finite() && w.query_scale >= 0.0 {
+            w.query_scale
+        } else {
+            2.0
+        },
+        memory_budget: w.memory_budget,
+    };
+    if out.cells + out.boxes + out.pairs + out.rays + out.moves <= 0.0 {
+        out.boxes = 1.0;
+    }
+    out
+}
+
+fn fits<const D: usize>(n: f64, slices: &[u32; D], options: &Options, budget: Option<u64>) -> bool {
+    budget.is_none_or(|b| bytes_of(n, slices, options) <= b)
+}
+
+/// A first slice count for an axis: slices about as wide as its objects or as the mean
+/// spacing of their centres along it, whichever is larger.
+fn start_guess(a: &Axis, n: f64, dims: usize) -> u32 {
+    let spacing = a.filled * (1.0 / root(n.max(1.0), dims));
+    let target = a.width.max(spacing).max(a.extent / 2048.0);
+    let m = (a.extent / target).clamp(1.0, 2048.0) as u32;
+    SLICE_STEPS
+        .iter()
+        .copied()
+        .min_by_key(|&s| s.abs_diff(m))
+        .unwrap_or(1)
+        .min(MAX_SLICES_PER_AXIS as u32)
+}
+
+/// `ceil(x)` for `x >= 0` (no `std` here); huge values come back as they are.
+fn ceil(x: f64) -> f64 {
+    if !(x < 9.0e15) {
+        return x;
+    }
+    let t = x.max(0.0) as u64 as f64;
+    if t < x {
+        t + 1.0
+    } else {
+        t
+    }
+}
+
+/// `log2(x)` for `x >= 1`, to about 0.09 (exponent plus the mantissa's linear part):
+/// enough for a probe count.
+fn log2(x: f64) -> f64 {
+    let bits = x.max(1.0).to_bits();
+    let exponent = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
+    let mantissa = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    exponent + mantissa - 1.0
+}
+
+/// The `d`-th root of `x >= 1` by Newton's method from a power-of-two guess.
+fn root(x: f64, d: usize) -> f64 {
+    let d = d.max(1) as i32;
+    if d == 1 || !(x > 1.0) || !x.is_finite() {
+        return x.max(1.0).min(f64::MAX);
+    }
+    let mut y =
+        f64::from_bits((((log2(x) / f64::from(d)) as i64 + 1023).clamp(1, 2046) as u64) << 52);
+    for _ in 0..60 {
+        let p = (1..d).fold(1.0, |p, _| p * y);
+        let next = y - (y * p - x) / (f64::from(d) * p);
+        if (next - y).abs() <= 1e-12 * y {
+            return next;
+        }
+        y = next;
+    }
+    y
+}
