@@ -1,0 +1,737 @@
+//! Automatic configuration (issue 13): the chooser's configuration against the best one
+//! this bench finds by searching slices and options itself, on every scene of the suite,
+//! for box queries, pairs and rays; box queries beside parry3d's Bvh and rstar; memory
+//! beside plain BM's `k·M·W·8` and the trees' measured heap.
+//!
+//! Modes:
+//! - `cargo bench -p slicemask-benches --bench auto`: the suite; writes
+//!   `benches/results/auto.md`.
+//! - `... --bench auto -- calibrate`: times box queries over M and options on uniform
+//!   scenes and fits the cost model's constants (least squares, non-negative); writes
+//!   `benches/results/auto-calibration.md`. The constants in `core/src/config.rs` come
+//!   from this table.
+//! - `... --bench auto -- --test` (CI): small scenes, one round, nothing written.
+//!
+//! Times are the minimum over rounds of a batch (the machine is shared: the minimum is the
+//! least disturbed), every configuration of a scene measured in the same run. Every
+//! configuration's answers are checked against the first one's before it is timed.
+
+use std::fmt::Write as _;
+use std::hint::black_box;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use criterion::{criterion_group, Criterion};
+use slicemask::config::{self, Config, SceneSummary, Workload, CANDIDATE_OPTIONS};
+use slicemask::query::{RayMasks, RayScratch};
+use slicemask::ray::Ray;
+use slicemask::{Aabb, Layout, Options};
+use slicemask_benches::alloc::{heap_delta, CountingAlloc};
+use slicemask_benches::contender::Sink;
+use slicemask_benches::scene::{self, data_dir, Scene};
+use slicemask_benches::{peers, record};
+use slicemask_std::synthetic::SplitMix64;
+use slicemask_std::GrowableMasks;
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+fn quick() -> bool {
+    std::env::args().any(|a| a == "--test")
+}
+
+fn calibrating() -> bool {
+    std::env::args().any(|a| a == "calibrate")
+}
+
+/// Rounds per measurement (the minimum is kept).
+fn rounds() -> usize {
+    if quick() {
+        1
+    } else {
+        5
+    }
+}
+
+/// One scene as this bench uses it: boxes, box queries of twice the median object size
+/// (what [`Workload::BOXES`] assumes), rays.
+struct Case<const D: usize> {
+    name: String,
+    boxes: Vec<Aabb<D>>,
+    queries: Vec<Aabb<D>>,
+    rays: Vec<Ray<D>>,
+}
+
+fn case<const D: usize>(name: &str, boxes: Vec<Aabb<D>>, queries: usize, rays: usize) -> Case<D> {
+    let summary = Box::new(SceneSummary::from_boxes(&boxes));
+    let bounds = summary.bounds.expect("a scene has boxes");
+    let half: [f32; D] = core::array::from_fn(|a| summary.median_width(a));
+    let mut rng = SplitMix64::new(boxes.len() as u64 ^ 0xA070);
+    let queries = (0..queries)
+        .map(|_| {
+            let c = boxes[rng.below(boxes.len() as u64) as usize].center();
+            let lo = core::array::from_fn(|a| (c[a] - half[a]).max(bounds.lo[a]));
+            let hi = core::array::from_fn(|a| (c[a] + half[a]).min(bounds.hi[a]));
+            Aabb::new(lo, hi)
+        })
+        .collect();
+    let rays = (0..rays)
+        .filter_map(|_| {
+            // From a random point of the bounds towards another: rays that cross the scene.
+            let mut point = || -> [f32; D] {
+                core::array::from_fn(|a| {
+                    bounds.lo[a] + rng.next_f32() * (bounds.hi[a] - bounds.lo[a])
+                })
+            };
+            let (from, to) = (point(), point());
+            let dir = core::array::from_fn(|a| to[a] - from[a]);
+            Ray::new(from, dir).ok()
+        })
+        .collect();
+    Case {
+        name: name.to_string(),
+        boxes,
+        queries,
+        rays,
+    }
+}
+
+fn index<const D: usize>(config: &Config<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
+    let mut index = GrowableMasks::from_config(config, boxes.len()).expect("valid config");
+    index.build(boxes).expect("boxes inside the domain");
+    index
+}
+
+/// Minimum over rounds of `f`'s time, in ns, divided by `per`.
+fn time(per: usize, mut f: impl FnMut() -> usize) -> f64 {
+    let mut best = f64::INFINITY;
+    black_box(f()); // warm
+    for _ in 0..rounds() {
+        let start = Instant::now();
+        black_box(f());
+        best = best.min(start.elapsed().as_nanos() as f64 / per.max(1) as f64);
+    }
+    best
+}
+
+fn box_hits<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> Vec<u32> {
+    let mut hits = Vec::new();
+    for q in &case.queries {
+        let _ = index.for_each_overlapping(q, &case.boxes, |id| {
+            hits.push(id);
+            ControlFlow::Continue(())
+        });
+        hits.push(u32::MAX);
+    }
+    hits
+}
+
+fn time_boxes<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
+    time(case.queries.len(), || {
+        let mut n = 0usize;
+        for q in &case.queries {
+            let _ = index.for_each_overlapping(q, &case.boxes, |_| {
+                n += 1;
+                ControlFlow::Continue(())
+            });
+        }
+        n
+    })
+}
+
+fn pair_count<const D: usize>(index: &GrowableMasks<D>, boxes: &[Aabb<D>]) -> usize {
+    let mut n = 0usize;
+    let _ = index.for_each_pair(|a, b| {
+        if boxes[a as usize].intersects(&boxes[b as usize]) {
+            n += 1;
+        }
+        ControlFlow::Continue(())
+    });
+    n
+}
+
+fn time_pairs<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
+    time(1, || pair_count(index, &case.boxes))
+}
+
+/// Closest hits of every ray (box slab test), as (id, t bits) per ray.
+fn ray_hits<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> Vec<Option<(u32, u32)>> {
+    let mut summary = vec![0u64; RayMasks::words_needed(index.as_inner())];
+    let masks = RayMasks::new(index.as_inner(), &mut summary).expect("summary buffer");
+    let mut words = vec![0u64; masks.scratch_words()];
+    let mut scratch = RayScratch::new(&mut words, &masks).expect("scratch");
+    case.rays
+        .iter()
+        .map(|ray| {
+            masks
+                .closest_hit(ray, &mut scratch, |id, r| {
+                    r.clip(&case.boxes[id as usize]).map(|(t, _)| t)
+                })
+                .ok()
+                .flatten()
+                .map(|h| (h.id, h.t.to_bits()))
+        })
+        .collect()
+}
+
+fn time_rays<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
+    let mut summary = vec![0u64; RayMasks::words_needed(index.as_inner())];
+    let masks = RayMasks::new(index.as_inner(), &mut summary).expect("summary buffer");
+    let mut words = vec![0u64; masks.scratch_words()];
+    let mut scratch = RayScratch::new(&mut words, &masks).expect("scratch");
+    time(case.rays.len(), || {
+        let mut n = 0usize;
+        for ray in &case.rays {
+            let hit = masks.closest_hit(ray, &mut scratch, |id, r| {
+                r.clip(&case.boxes[id as usize]).map(|(t, _)| t)
+            });
+            n += usize::from(matches!(hit, Ok(Some(_))));
+        }
+        n
+    })
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Question {
+    Boxes,
+    Pairs,
+    Rays,
+}
+
+impl Question {
+    fn name(self) -> &'static str {
+        match self {
+            Question::Boxes => "box queries",
+            Question::Pairs => "pairs",
+            Question::Rays => "rays",
+        }
+    }
+    fn workload(self) -> Workload {
+        match self {
+            Question::Boxes => Workload::BOXES,
+            Question::Pairs => Workload::PAIRS,
+            Question::Rays => Workload::RAYS,
+        }
+    }
+}
+
+fn options_name(o: &Options) -> String {
+    let mut parts = vec![match o.layout {
+        Layout::Slices => "slices",
+        Layout::PrefixSuffix => "prefix/suffix",
+    }];
+    if o.summaries {
+        parts.push("summaries");
+    }
+    if o.curve_ids {
+        parts.push("curve");
+    }
+    parts.join("+")
+}
+
+fn describe<const D: usize>(c: &Config<D>) -> String {
+    let m: Vec<String> = c.slices.iter().map(|m| m.to_string()).collect();
+    format!("M={} {}", m.join("×"), options_name(&c.options))
+}
+
+/// The configurations the hand search tries: every candidate option with M the same on
+/// every axis, and with M scaled by each axis' share of the largest extent (what the CLI
+/// did before), over a ladder of M.
+fn hand_configs<const D: usize>(base: &Config<D>, n: usize, q: Question) -> Vec<Config<D>> {
+    let ladder: &[u32] = if quick() {
+        &[8, 32]
+    } else if n >= 500_000 {
+        &[32, 48, 64, 96, 128, 192]
+    } else {
+        &[4, 8, 16, 24, 32, 48, 64, 96, 128, 192, 256]
+    };
+    let extents: [f64; D] =
+        core::array::from_fn(|a| f64::from(base.domain.hi[a]) - f64::from(base.domain.lo[a]));
+    let largest = extents.iter().copied().fold(0.0, f64::max);
+    let mut out = Vec::new();
+    for options in CANDIDATE_OPTIONS {
+        if q == Question::Pairs && options.layout == Layout::PrefixSuffix && n > 100_000 {
+            continue;
+        }
+        for &m in ladder {
+            let uniform = [m; D];
+            let scaled: [u32; D] = core::array::from_fn(|a| {
+                ((f64::from(m) * extents[a] / largest).round() as u32).max(1)
+            });
+            for slices in [uniform, scaled] {
+                let c = Config {
+                    slices,
+                    options,
+                    ..*base
+                };
+                if !out
+                    .iter()
+                    .any(|o: &Config<D>| o.slices == c.slices && o.options == c.options)
+                {
+                    out.push(c);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// One row of the auto-vs-hand table.
+struct Row {
+    scene: String,
+    p: usize,
+    question: Question,
+    chosen: String,
+    chosen_ns: f64,
+    best: String,
+    best_ns: f64,
+    tried: usize,
+}
+
+fn measure<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>, q: Question) -> f64 {
+    match q {
+        Question::Boxes => time_boxes(index, case),
+        Question::Pairs => time_pairs(index, case),
+        Question::Rays => time_rays(index, case),
+    }
+}
+
+fn answers<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>, q: Question) -> String {
+    match q {
+        Question::Boxes => format!("{:?}", box_hits(index, case)),
+        Question::Pairs => pair_count(index, &case.boxes).to_string(),
+        Question::Rays => format!("{:?}", ray_hits(index, case)),
+    }
+}
+
+fn auto_vs_hand<const D: usize>(case: &Case<D>, q: Question, rows: &mut Vec<Row>) {
+    let chosen = slicemask_std::auto::choose_for(&case.boxes, &q.workload());
+    let reference = answers(&index(&chosen, &case.boxes), case, q);
+    let chosen_ns = measure(&index(&chosen, &case.boxes), case, q);
+    let mut best = (f64::INFINITY, String::new());
+    let configs = hand_configs(&chosen, case.boxes.len(), q);
+    for c in &configs {
+        if config::bytes_of(case.boxes.len() as f64, &c.slices, &c.options) > 400 << 20 {
+            continue;
+        }
+        let idx = index(c, &case.boxes);
+        assert_eq!(
+            answers(&idx, case, q),
+            reference,
+            "{} {}: {} answers differently from the chosen configuration",
+            case.name,
+            q.name(),
+            describe(c)
+        );
+        let ns = measure(&idx, case, q);
+        if ns < best.0 {
+            best = (ns, describe(c));
+        }
+    }
+    // The chosen one again, after the search, so a drift in machine load shows up as a
+    // smaller of the two.
+    let again = measure(&index(&chosen, &case.boxes), case, q);
+    let row = Row {
+        scene: case.name.clone(),
+        p: case.boxes.len(),
+        question: q,
+        chosen: describe(&chosen),
+        chosen_ns: chosen_ns.min(again),
+        best: best.1,
+        best_ns: best.0,
+        tried: configs.len(),
+    };
+    eprintln!(
+        "auto {} {} p={}: chosen {} {:.0} ns, best {} {:.0} ns ({:.2}×)",
+        row.scene,
+        q.name(),
+        row.p,
+        row.chosen,
+        row.chosen_ns,
+        row.best,
+        row.best_ns,
+        row.chosen_ns / row.best_ns
+    );
+    rows.push(row);
+}
+
+/// Box queries beside parry3d and rstar, and memory.
+struct PeerRow {
+    p: usize,
+    chosen: String,
+    bm_ns: f64,
+    parry_ns: f64,
+    rstar_ns: f64,
+    bm_bytes: usize,
+    plain_bytes: usize,
+    parry_bytes: Option<usize>,
+    rstar_bytes: Option<usize>,
+}
+
+fn peers_row(case: &Case<3>) -> PeerRow {
+    let chosen = slicemask_std::auto::choose_for(&case.boxes, &Workload::BOXES);
+    let (bm, bm_bytes) = heap_delta(|| index(&chosen, &case.boxes));
+    let bounds = scene::bounds(&case.boxes);
+    let peer_scene = Scene::with_slices(
+        case.name.clone(),
+        "uniform",
+        "auto bench",
+        case.boxes.clone(),
+        bounds,
+        2,
+        1,
+    );
+    let mut parry = peers::parry_bvh();
+    let mut rstar = peers::rstar();
+    let (garbage, parry_bytes) = heap_delta(|| parry.build(&peer_scene));
+    drop(garbage);
+    let (garbage, rstar_bytes) = heap_delta(|| rstar.build(&peer_scene));
+    drop(garbage);
+    let reference = box_hits(&bm, case);
+    for peer in [&mut parry, &mut rstar] {
+        let mut sink = Sink::collecting();
+        peer.box_queries(&case.queries, &case.boxes, &mut sink);
+        let mut ours: Vec<Vec<u32>> = reference
+            .split(|&x| x == u32::MAX)
+            .map(|g| {
+                let mut g = g.to_vec();
+                g.sort_unstable();
+                g
+            })
+            .collect();
+        ours.pop();
+        assert_eq!(sink.groups(), ours, "{} disagrees with BM", peer.name());
+    }
+    let peer_time = |peer: &mut Box<dyn slicemask_benches::contender::Contender<3>>| {
+        time(case.queries.len(), || {
+            let mut sink = Sink::counting();
+            peer.box_queries(&case.queries, &case.boxes, &mut sink);
+            sink.count
+        })
+    };
+    let parry_ns = peer_time(&mut parry);
+    let rstar_ns = peer_time(&mut rstar);
+    let bm_ns = time_boxes(&bm, case).min(time_boxes(&bm, case));
+    let w = case.boxes.len().div_ceil(64);
+    let plain_bytes: usize = chosen.slices.iter().map(|&m| m as usize).sum::<usize>() * w * 8;
+    let row = PeerRow {
+        p: case.boxes.len(),
+        chosen: describe(&chosen),
+        bm_ns,
+        parry_ns,
+        rstar_ns,
+        bm_bytes: bm_bytes.unwrap_or(0),
+        plain_bytes,
+        parry_bytes,
+        rstar_bytes,
+    };
+    eprintln!(
+        "peers p={}: BM {:.0} ns, parry {:.0} ns ({:.2}×), rstar {:.0} ns ({:.2}×)",
+        row.p,
+        row.bm_ns,
+        row.parry_ns,
+        row.parry_ns / row.bm_ns,
+        row.rstar_ns,
+        row.rstar_ns / row.bm_ns
+    );
+    row
+}
+
+fn uniform_case(p: usize) -> Case<3> {
+    let s = scene::uniform(p);
+    case(
+        &s.name,
+        s.boxes,
+        if p >= 500_000 { 1000 } else { 2000 },
+        300,
+    )
+}
+
+fn header() -> String {
+    let cpu = record::cpu_model().unwrap_or_else(|| "unknown CPU".into());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load: Vec<&str> = load.split_whitespace().take(3).collect();
+    format!(
+        "CPU: {cpu}; kernel `{}`; {}; load average {} at the start.",
+        slicemask_simd::Dispatched::backend().name(),
+        record::utc_date(record::unix_now()),
+        load.join(" ")
+    )
+}
+
+fn write_result(file: &str, text: &str) {
+    let path = scene::workspace_root().join("benches/results").join(file);
+    let _ = std::fs::create_dir_all(path.parent().expect("a parent"));
+    std::fs::write(&path, text).expect("write the result table");
+    eprintln!("wrote {}", path.display());
+}
+
+fn suite() {
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    let mut peer_rows = Vec::new();
+    let sizes: &[usize] = if quick() {
+        &[64, 4096]
+    } else {
+        &[64, 1024, 4096, 16_384, 65_536, 262_144, 1_000_000]
+    };
+    for &p in sizes {
+        let c = uniform_case(p);
+        auto_vs_hand(&c, Question::Boxes, &mut rows);
+        if p <= 65_536 {
+            auto_vs_hand(&c, Question::Pairs, &mut rows);
+            auto_vs_hand(&c, Question::Rays, &mut rows);
+        }
+        if p >= 65_536 || quick() {
+            peer_rows.push(peers_row(&c));
+        }
+    }
+    let p = if quick() { 4096 } else { 65_536 };
+    let s = scene::clustered(p);
+    let c = case(&s.name, s.boxes, 2000, 300);
+    for q in [Question::Boxes, Question::Pairs, Question::Rays] {
+        auto_vs_hand(&c, q, &mut rows);
+    }
+    let s = scene::sunflower(if quick() { 2000 } else { 20_000 });
+    let c = case(&s.name, s.boxes, 2000, 300);
+    for q in [Question::Boxes, Question::Pairs, Question::Rays] {
+        auto_vs_hand(&c, q, &mut rows);
+    }
+    if let Some(dir) = data_dir() {
+        let mut real = vec![
+            ("bunny", "meshes/bunny-3674.obj"),
+            ("spd-balls", "spd/balls_s3.nff"),
+            ("spd-gears", "spd/gears_default.nff"),
+            ("spd-rings", "spd/rings_s3.nff"),
+            ("spd-tetra", "spd/tetra_s6.nff"),
+        ];
+        if !quick() {
+            real.extend([
+                ("dragon-res4", "meshes/dragon_vrip_res4.ply.gz"),
+                ("dragon-res3", "meshes/dragon_vrip_res3.ply.gz"),
+                ("dragon-res2", "meshes/dragon_vrip_res2.ply.gz"),
+            ]);
+        }
+        for (name, file) in real {
+            match scene::real(&dir, name, "mesh", file) {
+                Ok(s) => {
+                    let c = case(name, s.boxes, 2000, 300);
+                    for q in [Question::Boxes, Question::Pairs, Question::Rays] {
+                        if q == Question::Pairs && c.boxes.len() > 100_000 {
+                            continue;
+                        }
+                        auto_vs_hand(&c, q, &mut rows);
+                    }
+                }
+                Err(e) => eprintln!("auto: skipping {name}: {e}"),
+            }
+        }
+    } else {
+        eprintln!("auto: no ../shared/data: real scenes skipped");
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Automatic configuration: chosen vs best hand-picked\n\nGenerated by `cargo bench -p \
+         slicemask-benches --bench auto`; do not edit by hand. {}\n\nFor each scene and question \
+         the bench builds the chooser's configuration (`GrowableMasks::auto_with`) and every \
+         configuration of its own search (each candidate option × M in a ladder, the same on \
+         every axis or scaled by each axis' extent), checks that all answer alike, and times them \
+         in one run (minimum of {} rounds). Box queries: edge twice the median object size, exact \
+         test included; pairs: one full self-pair pass with the exact test; rays: closest hit \
+         (slab test on the boxes) of rays between random points of the scene's bounds. Ratio = \
+         chosen / best: at most 1.25 is the target.\n",
+        header(),
+        rounds()
+    );
+    let _ = writeln!(
+        out,
+        "| scene | p | question | chosen | chosen time | best hand-picked | best time | tried | chosen/best |\n|---|---:|---|---|---:|---|---:|---:|---:|"
+    );
+    let (mut worst, mut within) = (0.0f64, 0usize);
+    for r in &rows {
+        let ratio = r.chosen_ns / r.best_ns;
+        worst = worst.max(ratio);
+        within += usize::from(ratio <= 1.25);
+        let unit = |ns: f64| {
+            if ns >= 1e6 {
+                format!("{:.2} ms", ns / 1e6)
+            } else {
+                format!("{ns:.0} ns")
+            }
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {}{:.2} |",
+            r.scene,
+            r.p,
+            r.question.name(),
+            r.chosen,
+            unit(r.chosen_ns),
+            r.best,
+            unit(r.best_ns),
+            r.tried,
+            if ratio > 1.25 { "**" } else { "" },
+            ratio
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\n{within} of {} rows within 1.25× of the best hand-picked configuration; worst {worst:.2}×.\n",
+        rows.len()
+    );
+    let _ = writeln!(
+        out,
+        "## Box queries beside parry3d 0.31 Bvh and rstar 0.14 (chosen configuration)\n\nSame \
+         queries as above on the uniform scenes; (×) is the peer's time over BM's (above 1: BM \
+         faster). Memory: BM's measured heap of the chosen configuration (masks, summaries, id \
+         map, live mask), plain BM's `k·M·W·8` at the same M, and the trees' measured heap (counting \
+         allocator).\n\n| p | chosen | BM | parry3d | rstar | BM heap | plain k·M·W·8 | parry3d heap | rstar heap |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    let mb = |b: Option<usize>| b.map_or("?".into(), |b| format!("{:.2} MB", b as f64 / 1e6));
+    for r in &peer_rows {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.0} ns | {:.0} ns ({:.2}×) | {:.0} ns ({:.2}×) | {} | {} | {} | {} |",
+            r.p,
+            r.chosen,
+            r.bm_ns,
+            r.parry_ns,
+            r.parry_ns / r.bm_ns,
+            r.rstar_ns,
+            r.rstar_ns / r.bm_ns,
+            mb(Some(r.bm_bytes)),
+            mb(Some(r.plain_bytes)),
+            mb(r.parry_bytes),
+            mb(r.rstar_bytes)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nWhole run: {:.0} s.",
+        started.elapsed().as_secs_f64()
+    );
+    print!("{out}");
+    if !quick() {
+        write_result("auto.md", &out);
+    }
+}
+
+/// Fits the cost model: times box queries on uniform scenes over M and options and solves
+/// for the constants that best predict them (relative least squares, non-negative).
+fn calibrate() {
+    let mut samples: Vec<([f64; 6], f64, String)> = Vec::new();
+    let sizes: &[usize] = if quick() {
+        &[4096]
+    } else {
+        &[4096, 16_384, 65_536, 262_144]
+    };
+    for &p in sizes {
+        let c = uniform_case(p);
+        let summary = Box::new(SceneSummary::from_boxes(&c.boxes));
+        let base = config::choose(&summary, &Workload::BOXES);
+        for options in CANDIDATE_OPTIONS {
+            for m in [4u32, 8, 16, 32, 64, 128, 256] {
+                let cfg = Config {
+                    slices: [m; 3],
+                    options,
+                    ..base
+                };
+                let idx = index(&cfg, &c.boxes);
+                let ns = time_boxes(&idx, &c);
+                let t = config::terms(&summary, &Workload::BOXES, &cfg.slices, &options);
+                samples.push((t.to_array(), ns, format!("p={p} {}", describe(&cfg))));
+            }
+        }
+    }
+    // Columns 0..5 (queries, words, survivors, cold survivors, candidates); bits do not
+    // occur in box queries.
+    let cols = 5;
+    let mut x = [0.0f64; 6];
+    let weight = |ns: f64| 1.0 / ns.max(1.0);
+    // Projected coordinate descent on the weighted normal equations.
+    let mut ata = [[0.0f64; 6]; 6];
+    let mut atb = [0.0f64; 6];
+    for (t, ns, _) in &samples {
+        let w = weight(*ns);
+        for i in 0..cols {
+            atb[i] += w * w * t[i] * ns;
+            for j in 0..cols {
+                ata[i][j] += w * w * t[i] * t[j];
+            }
+        }
+    }
+    for _ in 0..20_000 {
+        for i in 0..cols {
+            if ata[i][i] <= 0.0 {
+                continue;
+            }
+            let r: f64 = atb[i]
+                - (0..cols)
+                    .filter(|&j| j != i)
+                    .map(|j| ata[i][j] * x[j])
+                    .sum::<f64>();
+            x[i] = (r / ata[i][i]).max(0.0);
+        }
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Cost-model calibration\n\nGenerated by `cargo bench -p slicemask-benches --bench auto \
+         -- calibrate`; do not edit by hand. {}\n\nBox queries (edge twice the median object \
+         size, exact test) on uniform scenes, every candidate option × M; the constants minimise \
+         the relative squared error of the model's prediction (non-negative least squares).\n\n| \
+         constant | fitted (ns) |\n|---|---:|",
+        header()
+    );
+    for (name, v) in ["query", "word", "survivor", "survivor_cold", "candidate"]
+        .iter()
+        .zip(x.iter())
+    {
+        let _ = writeln!(out, "| {name} | {v:.4} |");
+    }
+    let _ = writeln!(
+        out,
+        "\n| configuration | measured | predicted | predicted/measured |\n|---|---:|---:|---:|"
+    );
+    for (t, ns, name) in &samples {
+        let pred: f64 = (0..cols).map(|i| t[i] * x[i]).sum();
+        let _ = writeln!(
+            out,
+            "| {name} | {ns:.0} ns | {pred:.0} ns | {:.2} |",
+            pred / ns
+        );
+    }
+    print!("{out}");
+    if !quick() {
+        write_result("auto-calibration.md", &out);
+    }
+}
+
+fn criterion_group_auto(c: &mut Criterion) {
+    // The criterion side of the group: the chosen configuration's box queries on one
+    // uniform scene (what `--test` runs in CI); the tables come from the side-by-side
+    // runs above.
+    let case = uniform_case(4096);
+    let chosen = slicemask_std::auto::choose_for(&case.boxes, &Workload::BOXES);
+    let idx = index(&chosen, &case.boxes);
+    let mut group = c.benchmark_group("auto");
+    group.sample_size(10);
+    group.bench_function("chosen/uniform-p4096/box", |b| {
+        b.iter(|| time_boxes(&idx, &case))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, criterion_group_auto);
+
+fn main() {
+    if calibrating() {
+        calibrate();
+        return;
+    }
+    suite();
+    if quick() {
+        benches();
+    }
+}
