@@ -110,8 +110,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.check_id_map()
     }
 
-    /// With curve ids: every live slot names an id that names it back, no free slot names
-    /// an id, and no id names a free slot.
+    /// With curve ids: every live slot names an id that names it back, and no id names a
+    /// free slot.
     fn check_id_map(&self) -> Result<(), Inconsistency> {
         if !self.options.curve_ids {
             return Ok(());
@@ -123,14 +123,17 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let names_back = map
                 .get(id as usize)
                 .is_some_and(|&v| high(v) as usize == slot);
-            if live != (id != u32::MAX) || (live && !names_back) {
+            // A free slot's low half is only a hint (a free id for the next insert, checked
+            // there), so only live slots must name an id that names them back.
+            if live && (id == u32::MAX || !names_back) {
                 return Err(Inconsistency::IdMap { slot });
             }
             let back = high(w);
             if back != u32::MAX
-                && map
+                && (map
                     .get(back as usize)
                     .is_none_or(|&v| low(v) as usize != slot)
+                    || !crate::index::bit(self.live_mask(), back as usize))
             {
                 return Err(Inconsistency::IdMap {
                     slot: back as usize,

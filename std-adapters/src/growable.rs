@@ -140,6 +140,10 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
             // Ids and slots below the old capacity keep their entries; the rest are free.
             let old = self.inner.capacity();
             storage.id_map[..old].copy_from_slice(&old_map(&self.inner)[..old]);
+            // The new free slots keep the new free ids (the matching inserts read).
+            for (slot, w) in storage.id_map.iter_mut().enumerate().skip(old) {
+                *w = (!0u64 << 32) | slot as u64;
+            }
         }
         let kernel = self.inner.kernel();
         self.inner = BinaryMasks::open(grid, storage, options)?.with_kernel(kernel);

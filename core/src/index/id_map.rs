@@ -1,6 +1,13 @@
 //! The id map of curve-ordered ids: which caller id each slot holds, and which slot each
 //! caller id is in. Word `i` holds, in its low half, the id of slot `i` and, in its high
 //! half, the slot of id `i`; [`NONE`] in a half means "none".
+//!
+//! Free ids without a scan: there are as many free ids as free slots, so the low half of
+//! a *free* slot's word names one free id (a matching of free slots to free ids). An
+//! insert takes the lowest free slot and the id its word names, checked (that id must
+//! name no slot) before use, with the scan as the fallback for maps from older buffers;
+//! a remove hands the freed id to the freed slot. `O(1)` per insert besides the slot
+//! search in the live mask, which plain ids pay too.
 
 use super::ObjectId;
 
@@ -50,9 +57,18 @@ impl<'a> IdMap<'a> {
         self.words.get(slot).map(|&w| low(w))
     }
 
-    /// The lowest id that names no slot.
+    /// The lowest id that names no slot (a scan: the fallback of [`IdMap::free_id_for`]).
     pub(crate) fn free_id(&self) -> Option<usize> {
         self.words.iter().position(|&w| high(w) == NONE)
+    }
+
+    /// A free id for free slot `slot`: the one its word names if that id is free, else
+    /// the lowest free id.
+    pub(crate) fn free_id_for(&self, slot: usize) -> Option<usize> {
+        let named = self.words.get(slot).map(|&w| low(w) as usize);
+        named
+            .filter(|&id| self.words.get(id).is_some_and(|&w| high(w) == NONE))
+            .or_else(|| self.free_id())
     }
 
     /// The ids that name a slot, in increasing order.
@@ -88,19 +104,36 @@ impl<'a> IdMapMut<'a> {
         }
     }
 
-    /// Records that slot `slot` and id `id` are free.
+    /// Records that slot `slot` and id `id` are free; the slot's word keeps the id as the
+    /// free id the next insert into this slot takes.
     pub(crate) fn release(&mut self, slot: usize, id: usize) {
         if let Some(w) = self.words.get_mut(slot) {
-            *w |= LOW;
+            *w = (*w & !LOW) | id as u64;
         }
         if let Some(w) = self.words.get_mut(id) {
             *w |= !LOW;
         }
     }
 
-    /// Marks every slot and id free.
+    /// Marks every slot and id free, slot `i` keeping free id `i`.
     pub(crate) fn clear(&mut self) {
-        self.words.fill(!0);
+        for (i, w) in self.words.iter_mut().enumerate() {
+            *w = !LOW | i as u64;
+        }
+    }
+
+    /// Gives the free slots from `first` on the free ids, in increasing order of both
+    /// (after a rebuild of slots `..first`): the matching [`IdMap::free_id_for`] reads.
+    pub(crate) fn match_free(&mut self, first: usize) {
+        let mut slot = first;
+        for id in 0..self.words.len() {
+            if self.words.get(id).is_some_and(|&w| high(w) == NONE) {
+                if let Some(w) = self.words.get_mut(slot) {
+                    *w = (*w & !LOW) | id as u64;
+                }
+                slot += 1;
+            }
+        }
     }
 
     /// Gathers the ids that name a slot into the low halves of the first words and returns

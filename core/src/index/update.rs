@@ -15,8 +15,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.options.curve_ids {
             return Ok(slot);
         }
-        // As many ids as slots are free, so a free id exists below the capacity.
-        let id = self.ids_map().free_id().unwrap_or(0);
+        // As many ids as slots are free, so a free id exists below the capacity; the free
+        // slot's word names one (see `id_map.rs`).
+        let id = self.ids_map().free_id_for(slot as usize).unwrap_or(0);
         self.map(slot as usize, id);
         Ok(id as ObjectId)
     }
@@ -259,6 +260,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             }
             self.map(slot, id);
         }
+        self.ids_map_mut().match_free(n);
         self.finish_placing();
     }
 
