@@ -6,7 +6,6 @@
 //! box test, and every index must return the same hits (checked before timing).
 
 use std::hint::black_box;
-use std::ops::ControlFlow;
 use std::time::Duration;
 
 use criterion::{criterion_group, BenchmarkId, Criterion, Throughput};
@@ -70,12 +69,7 @@ fn rtree(boxes: &[Aabb<3>]) -> RTree<Entry> {
 }
 
 fn bm_hits(index: &GrowableMasks<3>, boxes: &[Aabb<3>], q: &Aabb<3>) -> usize {
-    let mut n = 0;
-    let _ = index.for_each_overlapping(q, boxes, |_| {
-        n += 1;
-        ControlFlow::Continue(())
-    });
-    n
+    index.overlapping(q).map_or(0, |c| c.exact(boxes).count())
 }
 
 fn rstar_hits(tree: &RTree<Entry>, q: &Aabb<3>) -> usize {

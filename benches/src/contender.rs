@@ -379,21 +379,25 @@ impl<const D: usize, I: MaskIndex<D>> Contender<D> for Bm<D, I> {
         let index = self.index();
         for q in queries {
             let _ = index
-                .for_each_overlapping(q, boxes, |id| {
+                .overlapping(q)
+                .expect("query inside the domain")
+                .exact(boxes)
+                .for_each(|id| {
                     sink.hit(id);
-                    ControlFlow::Continue(())
-                })
-                .expect("query inside the domain");
+                    ControlFlow::<()>::Continue(())
+                });
             sink.end_group();
         }
     }
     fn all_cells(&mut self, sink: &mut Sink) {
         let index = self.index();
         for_each_cell(index.grid(), |cell| {
-            let _ = index.for_each_in_cell(cell, |id| {
-                sink.hit(id);
-                ControlFlow::Continue(())
-            });
+            if let Ok(candidates) = index.cell(cell) {
+                let _ = candidates.for_each(|id| {
+                    sink.hit(id);
+                    ControlFlow::<()>::Continue(())
+                });
+            }
             sink.end_group();
         });
     }
@@ -402,11 +406,9 @@ impl<const D: usize, I: MaskIndex<D>> Contender<D> for Bm<D, I> {
         out.extend(ids.iter().map(|&id| index.cells_of(id).expect("live id")));
     }
     fn pairs(&mut self, boxes: &[Aabb<D>], sink: &mut PairSink) {
-        let _ = self.index().for_each_pair(|a, b| {
-            if boxes[a as usize].intersects(&boxes[b as usize]) {
-                sink.hit(a, b);
-            }
-            ControlFlow::Continue(())
+        let _ = self.index().pairs().exact(boxes).for_each(|a, b| {
+            sink.hit(a, b);
+            ControlFlow::<()>::Continue(())
         });
     }
     fn move_objects(&mut self, ids: &[u32], _from: &[Aabb<D>], to: &[Aabb<D>]) {

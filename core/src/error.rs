@@ -2,9 +2,12 @@
 
 use core::fmt;
 
+use crate::ray::RayError;
+
 /// What was wrong with a call. Every fallible operation checks all of its input before it
 /// changes anything, so on `Err` the index is exactly as it was.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Error {
     /// A coordinate is NaN or infinite.
     NonFinite {
@@ -59,13 +62,76 @@ pub enum Error {
         /// The number of slices on that axis.
         slices: u32,
     },
-    /// A caller-provided buffer of the wrong length.
+    /// A caller's buffer that must have one exact length has another (a result mask of
+    /// `W` words, a buffer for a given storage shape, the ray buffers).
     BufferSize {
-        /// A length that fits (the buffer must be a multiple of it, see the constructor).
+        /// The length needed.
         expected: usize,
         /// The length given.
         got: usize,
     },
+    /// A buffer for [`BufferStorage::new`](crate::storage::BufferStorage::new) that is not
+    /// `W · unit` words for any `W` from 1 to [`MAX_WORDS`](crate::storage::MAX_WORDS).
+    BufferNotMultiple {
+        /// Words per `W`: one live word plus one word per mask.
+        unit: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// A storage whose words per mask `W` is 0 or above
+    /// [`MAX_WORDS`](crate::storage::MAX_WORDS) (ids must fit in `u32`).
+    WordsPerMask {
+        /// The `W` of the storage.
+        words: usize,
+    },
+    /// A storage whose live mask is not `W` words long.
+    LiveMaskLength {
+        /// `W`, the words per mask.
+        expected: usize,
+        /// The live mask's length.
+        got: usize,
+    },
+    /// A storage with fewer summary words than the grid and options need.
+    SummaryWords {
+        /// Summary words needed (`ceil(W/64)` per mask).
+        needed: usize,
+        /// Summary words the storage has.
+        got: usize,
+    },
+    /// A storage with fewer id-map words than curve ids need (`64 · W`).
+    IdMapWords {
+        /// Id-map words needed.
+        needed: usize,
+        /// Id-map words the storage has.
+        got: usize,
+    },
+    /// A slice of boxes that has no box for a live object (`boxes[id]` is object `id`'s).
+    MissingBox {
+        /// The live object without a box.
+        id: u32,
+        /// The number of boxes given.
+        boxes: usize,
+    },
+    /// The id map of curve-ordered ids has no free id although a slot is free: only storage
+    /// reopened from corrupt words does that ([`BinaryMasks::validate`](crate::BinaryMasks::validate)
+    /// names the slot).
+    CorruptIdMap,
+    /// A grid with more cells than memory could hold one entry each for (cell-based
+    /// structures such as a uniform grid need that).
+    TooManyCells {
+        /// The grid's cell count.
+        cells: u64,
+        /// The most cells addressable here.
+        max: u64,
+    },
+    /// A bad ray.
+    Ray(RayError),
+}
+
+impl From<RayError> for Error {
+    fn from(e: RayError) -> Self {
+        Error::Ray(e)
+    }
 }
 
 impl fmt::Display for Error {
@@ -106,12 +172,52 @@ impl fmt::Display for Error {
                 f,
                 "cell index {index} on axis {axis} is out of range (the axis has {slices} slices)"
             ),
-            Error::BufferSize { expected, got } => write!(
+            Error::BufferSize { expected, got } => {
+                write!(f, "buffer holds {got} words, needs exactly {expected}")
+            }
+            Error::BufferNotMultiple { unit, got } => write!(
                 f,
-                "buffer holds {got} words, needs a positive multiple of {expected}"
+                "buffer holds {got} words, needs W·{unit} words for some W from 1 to {}",
+                crate::storage::MAX_WORDS
             ),
+            Error::WordsPerMask { words } => write!(
+                f,
+                "storage has {words} words per mask, needs 1 to {}",
+                crate::storage::MAX_WORDS
+            ),
+            Error::LiveMaskLength { expected, got } => write!(
+                f,
+                "storage live mask holds {got} words, needs {expected} (one per mask word)"
+            ),
+            Error::SummaryWords { needed, got } => write!(
+                f,
+                "storage holds {got} summary words, the grid and options need at least {needed}"
+            ),
+            Error::IdMapWords { needed, got } => write!(
+                f,
+                "storage holds {got} id-map words, curve ids need at least {needed}"
+            ),
+            Error::MissingBox { id, boxes } => write!(
+                f,
+                "object {id} is live but only {boxes} boxes were given (boxes[id] is its box)"
+            ),
+            Error::CorruptIdMap => write!(
+                f,
+                "id map has no free id although a slot is free (corrupt storage; see validate())"
+            ),
+            Error::TooManyCells { cells, max } => {
+                write!(f, "grid has {cells} cells, at most {max} are addressable")
+            }
+            Error::Ray(e) => write!(f, "{e}"),
         }
     }
 }
 
-impl core::error::Error for Error {}
+impl core::error::Error for Error {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            Error::Ray(e) => Some(e),
+            _ => None,
+        }
+    }
+}

@@ -166,11 +166,15 @@ impl<const D: usize> CellRange<D> {
         (0..D).all(|a| self.lo[a] <= other.hi[a] && other.lo[a] <= self.hi[a])
     }
 
-    /// Number of cells in the range.
+    /// Number of cells in the range: 0 if it is inverted (`lo > hi`) on some axis,
+    /// `u64::MAX` if the count does not fit.
     pub fn cell_count(&self) -> u64 {
-        (0..D)
-            .map(|a| u64::from(self.hi[a] - self.lo[a]) + 1)
-            .product()
+        (0..D).fold(1u64, |n, a| {
+            let len = self.hi[a]
+                .checked_sub(self.lo[a])
+                .map_or(0, |d| u64::from(d) + 1);
+            n.saturating_mul(len)
+        })
     }
 
     /// The cells of the range, x fastest.

@@ -5,6 +5,7 @@ use crate::Grid;
 
 /// How the masks of each axis are laid out.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Layout {
     /// The paper's layout: one mask per slice, bit `i` of `S[s]` set iff object `i` covers
     /// slice `s`. `k·M` masks. A box over slices `a..=b` ORs `b - a + 1` masks per axis.

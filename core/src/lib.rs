@@ -11,15 +11,15 @@
 //! queries, `validate()` and the memory report.
 //!
 //! ```
-//! use slicemask::{Aabb, BinaryMasks, Grid, storage::ArrayStorage};
+//! use slicemask::{Aabb, FixedMasks, Grid};
 //!
 //! let grid = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), 8)?;
 //! // Up to 8 slices per axis and 64 objects, in a fixed array.
-//! let mut index = BinaryMasks::new(grid, ArrayStorage::<3, 8, 1>::new())?;
+//! let mut index = FixedMasks::<3, 8, 1>::new(grid, Default::default())?;
 //! let a = index.insert(&Aabb::new([0.1, 0.1, 0.1], [0.2, 0.2, 0.2]))?;
 //! let b = index.insert(&Aabb::new([0.6, 0.6, 0.6], [0.9, 0.9, 0.9]))?;
-//! assert_eq!(index.cell_candidates([0, 0, 0])?.collect::<Vec<_>>(), [a]);
-//! assert_eq!(index.count_in_box(&Aabb::new([0.0; 3], [1.0; 3]))?, 2);
+//! assert_eq!(index.cell([0, 0, 0])?.iter().collect::<Vec<_>>(), [a]);
+//! assert_eq!(index.overlapping(&Aabb::new([0.0; 3], [1.0; 3]))?.count(), 2);
 //! // 0.6..0.9 covers slices 4..=7 on each axis: 4·4·4 cells.
 //! assert_eq!(index.cells_of(b)?.cell_count(), 64);
 //! # Ok::<(), slicemask::Error>(())
@@ -50,3 +50,15 @@ pub use layout::{Layout, Options};
 pub use spatial::{IdVisitor, PairVisitor, SpatialIndex};
 pub use storage::Storage;
 pub use validate::Inconsistency;
+
+pub use query::{BoxSource, CandidateIds, Candidates, ExactCandidates, ExactPairs, Pairs};
+
+/// An index in fixed arrays, no heap: up to `S` masks per axis on each of `D` axes and
+/// `64 · W` objects, plain layout without summaries or curve ids (for those, spell the
+/// [`storage::ArrayStorage`] parameters `SW` and `IW`).
+pub type FixedMasks<const D: usize, const S: usize, const W: usize, K = Scalar> =
+    BinaryMasks<D, storage::ArrayStorage<D, S, W>, K>;
+
+/// An index over a caller's buffer of words ([`storage::BufferStorage`]).
+pub type BufferMasks<'a, const D: usize, K = Scalar> =
+    BinaryMasks<D, storage::BufferStorage<'a>, K>;

@@ -88,20 +88,20 @@ impl<const D: usize, S: Storage, K: Kernel> SpatialIndex<D> for BinaryMasks<D, S
         cell: [u32; D],
         visit: &mut IdVisitor<'_>,
     ) -> Result<ControlFlow<()>, Error> {
-        self.for_each_in_cell(cell, visit)
+        Ok(self.cell(cell)?.for_each(visit))
     }
     fn visit_box(
         &self,
         query: &Aabb<D>,
         visit: &mut IdVisitor<'_>,
     ) -> Result<ControlFlow<()>, Error> {
-        self.for_each_in_box(query, visit)
+        Ok(self.overlapping(query)?.for_each(visit))
     }
     fn cells_of(&self, id: ObjectId) -> Result<CellRange<D>, Error> {
         BinaryMasks::cells_of(self, id)
     }
     fn visit_pairs(&self, visit: &mut PairVisitor<'_>) -> ControlFlow<()> {
-        self.for_each_pair(visit)
+        self.pairs().for_each(visit)
     }
     fn memory_bytes(&self) -> usize {
         (self.mask_words().len() + self.live_mask().len() + self.summary_words().len()) * 8

@@ -194,8 +194,8 @@ impl<'a> BufferStorage<'a> {
         let per_word = masks.saturating_add(1);
         if buf.is_empty() || !buf.len().is_multiple_of(per_word) || buf.len() / per_word > MAX_WORDS
         {
-            return Err(Error::BufferSize {
-                expected: per_word,
+            return Err(Error::BufferNotMultiple {
+                unit: per_word,
                 got: buf.len(),
             });
         }
@@ -214,7 +214,10 @@ impl<'a> BufferStorage<'a> {
     /// Wraps `buf`, which must hold exactly `shape.words()` words.
     pub fn with_shape(buf: &'a mut [u64], shape: Shape) -> Result<Self, Error> {
         let w = shape.words_per_mask;
-        if w == 0 || w > MAX_WORDS || buf.len() != shape.words() {
+        if w == 0 || w > MAX_WORDS {
+            return Err(Error::WordsPerMask { words: w });
+        }
+        if buf.len() != shape.words() {
             return Err(Error::BufferSize {
                 expected: shape.words(),
                 got: buf.len(),

@@ -10,6 +10,7 @@ use crate::{BinaryMasks, Storage};
 
 /// What [`BinaryMasks::validate`] found wrong, naming the object and axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Inconsistency {
     /// A live object is in no slice of this axis (the paper's check: the OR of the axis's
     /// slices must cover every object).

@@ -238,14 +238,14 @@ fn open_problem<const D: usize>(
         0
     };
     if summary_len < summary_words {
-        return Some(Error::BufferSize {
-            expected: summary_words,
+        return Some(Error::SummaryWords {
+            needed: summary_words,
             got: summary_len,
         });
     }
     let id_words = if options.curve_ids { 64 * w } else { 0 };
-    (id_len < id_words).then_some(Error::BufferSize {
-        expected: id_words,
+    (id_len < id_words).then_some(Error::IdMapWords {
+        needed: id_words,
         got: id_len,
     })
 }
@@ -889,8 +889,8 @@ fn run<const D: usize>(input: &Input) {
             buf = vec![input.garbage.unwrap_or(0); len];
             let per = masks.saturating_add(1);
             let ok = len > 0 && len % per == 0 && len / per <= MAX_WORDS;
-            let want = (!ok).then_some(Error::BufferSize {
-                expected: per,
+            let want = (!ok).then_some(Error::BufferNotMultiple {
+                unit: per,
                 got: len,
             });
             let storage = BufferStorage::new(&mut buf, masks);

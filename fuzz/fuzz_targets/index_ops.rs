@@ -677,9 +677,9 @@ impl<'a, const D: usize> Harness<'a, D> {
         for (id, _) in self.live() {
             match boxes.get(id as usize) {
                 None => {
-                    problem = Some(Error::BufferSize {
-                        expected: id as usize + 1,
-                        got: boxes.len(),
+                    problem = Some(Error::MissingBox {
+                        id,
+                        boxes: boxes.len(),
                     })
                 }
                 Some(b) => problem = self.grid.cover(b).err(),

@@ -92,25 +92,25 @@ impl<const D: usize, S: Storage, K: Kernel> BmView<D> for BinaryMasks<D, S, K> {
         BinaryMasks::contains(self, id)
     }
     fn count_in_cell(&self, cell: [u32; D]) -> Result<usize, Error> {
-        BinaryMasks::count_in_cell(self, cell)
+        Ok(BinaryMasks::cell(self, cell)?.count())
     }
     fn any_in_cell(&self, cell: [u32; D]) -> Result<bool, Error> {
-        BinaryMasks::any_in_cell(self, cell)
+        Ok(BinaryMasks::cell(self, cell)?.any())
     }
     fn cell_candidates(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error> {
-        Ok(BinaryMasks::cell_candidates(self, cell)?.collect())
+        Ok(BinaryMasks::cell(self, cell)?.iter().collect())
     }
     fn cell_mask_into(&self, cell: [u32; D], dst: &mut [u64]) -> Result<(), Error> {
-        BinaryMasks::cell_mask_into(self, cell, dst)
+        BinaryMasks::cell(self, cell)?.write_mask(dst)
     }
     fn count_in_box(&self, q: &Aabb<D>) -> Result<usize, Error> {
-        BinaryMasks::count_in_box(self, q)
+        Ok(BinaryMasks::overlapping(self, q)?.count())
     }
     fn any_in_box(&self, q: &Aabb<D>) -> Result<bool, Error> {
-        BinaryMasks::any_in_box(self, q)
+        Ok(BinaryMasks::overlapping(self, q)?.any())
     }
     fn box_mask_into(&self, q: &Aabb<D>, dst: &mut [u64]) -> Result<(), Error> {
-        BinaryMasks::box_mask_into(self, q, dst)
+        BinaryMasks::overlapping(self, q)?.write_mask(dst)
     }
     fn overlapping(
         &self,
@@ -119,14 +119,16 @@ impl<const D: usize, S: Storage, K: Kernel> BmView<D> for BinaryMasks<D, S, K> {
         stop: Option<usize>,
     ) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
         let mut seen = Vec::new();
-        let flow = self.for_each_overlapping(q, boxes, |id| {
-            seen.push(id);
-            stop_check(seen.len(), stop)
-        })?;
+        let flow = BinaryMasks::overlapping(self, q)?
+            .exact(boxes)
+            .for_each(|id| {
+                seen.push(id);
+                stop_check(seen.len(), stop)
+            });
         Ok((seen, flow))
     }
     fn count_pairs(&self) -> usize {
-        BinaryMasks::count_pairs(self)
+        BinaryMasks::pairs(self).count()
     }
     fn memory_report(&self) -> MemoryReport {
         BinaryMasks::memory_report(self)

@@ -26,12 +26,12 @@ pub trait MaskBits<const D: usize> {
 impl<const D: usize, S: Storage, K: Kernel> MaskBits<D> for BinaryMasks<D, S, K> {
     fn cell_bits(&self, cell: [u32; D]) -> Result<BitVec<u64, Lsb0>, Error> {
         let mut words = vec![0; self.words_per_mask()];
-        self.cell_mask_into(cell, &mut words)?;
+        self.cell(cell)?.write_mask(&mut words)?;
         Ok(BitVec::from_vec(words))
     }
     fn box_bits(&self, query: &Aabb<D>) -> Result<BitVec<u64, Lsb0>, Error> {
         let mut words = vec![0; self.words_per_mask()];
-        self.box_mask_into(query, &mut words)?;
+        self.overlapping(query)?.write_mask(&mut words)?;
         Ok(BitVec::from_vec(words))
     }
 }

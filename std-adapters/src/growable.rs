@@ -240,20 +240,20 @@ impl<const D: usize, K: Kernel> slicemask::SpatialIndex<D> for GrowableMasks<D, 
         cell: [u32; D],
         visit: &mut slicemask::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
-        self.inner.for_each_in_cell(cell, visit)
+        Ok(self.inner.cell(cell)?.for_each(visit))
     }
     fn visit_box(
         &self,
         query: &Aabb<D>,
         visit: &mut slicemask::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
-        self.inner.for_each_in_box(query, visit)
+        Ok(self.inner.overlapping(query)?.for_each(visit))
     }
     fn cells_of(&self, id: ObjectId) -> Result<slicemask::CellRange<D>, Error> {
         self.inner.cells_of(id)
     }
     fn visit_pairs(&self, visit: &mut slicemask::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
-        self.inner.for_each_pair(visit)
+        self.inner.pairs().for_each(visit)
     }
     fn memory_bytes(&self) -> usize {
         slicemask::SpatialIndex::memory_bytes(&self.inner)

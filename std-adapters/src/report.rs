@@ -2,7 +2,6 @@
 //! of all four, check the answers agree, and report memory beside the paper's formulas.
 
 use std::fmt;
-use std::ops::ControlFlow;
 
 use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId, SpatialIndex};
 
@@ -163,8 +162,9 @@ fn check_cells<const D: usize>(
         let want = oracle.cell_sorted(cell);
         passed &= indexes.iter().all(|ix| ix.cell_sorted(cell) == want);
         let n = want.as_ref().map_or(0, Vec::len);
-        passed &= bm.count_in_cell(cell) == Ok(n) && bm.any_in_cell(cell) == Ok(n > 0);
-        passed &= bm.cell_candidates(cell).map(|c| c.collect::<Vec<_>>()).ok() == want.clone().ok();
+        let candidates = bm.cell(cell);
+        passed &= candidates.as_ref().map(|c| (c.count(), c.any())) == Ok((n, n > 0));
+        passed &= candidates.map(|c| c.iter().collect::<Vec<_>>()).ok() == want.clone().ok();
         answers += n as u64;
         count += 1;
     }
@@ -193,13 +193,11 @@ fn check_boxes<const D: usize>(
         let want = oracle.box_sorted(q);
         passed &= indexes.iter().all(|ix| ix.box_sorted(q) == want);
         let n = want.as_ref().map_or(0, Vec::len);
-        passed &= bm.count_in_box(q) == Ok(n) && bm.any_in_box(q) == Ok(n > 0);
+        let candidates = bm.overlapping(q);
+        passed &= candidates.as_ref().map(|c| (c.count(), c.any())) == Ok((n, n > 0));
         // The exact filter keeps exactly the boxes that really overlap.
-        let mut exact = Vec::new();
-        let _ = bm.for_each_overlapping(q, boxes, |id| {
-            exact.push(id);
-            ControlFlow::Continue(())
-        });
+        let exact: Vec<ObjectId> =
+            candidates.map_or_else(|_| Vec::new(), |c| c.exact(boxes).iter().collect());
         let truth: Vec<ObjectId> = (0..boxes.len() as ObjectId)
             .filter(|&i| boxes[i as usize].intersects(q))
             .collect();

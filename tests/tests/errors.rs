@@ -47,12 +47,7 @@ fn bad_boxes() {
         rejects(e, |bm| bm.insert(&b).map(drop));
         rejects(e, |bm| bm.move_to(0, &b));
         rejects(e, |bm| bm.build(&[unit(), b]));
-        rejects(e, |bm| bm.count_in_box(&b).map(drop));
-        rejects(e, |bm| bm.any_in_box(&b).map(drop));
-        rejects(e, |bm| {
-            bm.for_each_in_box(&b, |_| std::ops::ControlFlow::Continue(()))
-                .map(drop)
-        });
+        rejects(e, |bm| bm.overlapping(&b).map(drop));
     }
 }
 
@@ -88,19 +83,13 @@ fn cells_out_of_range() {
         index: 4,
         slices: 4,
     };
-    rejects(e, |bm| bm.count_in_cell([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.any_in_cell([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.cell_candidates([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.cell_mask_into([0, 4, 0], &mut [0]));
+    rejects(e, |bm| bm.cell([0, 4, 0]).map(drop));
     let e = Error::CellOutOfRange {
         axis: 2,
         index: u32::MAX,
         slices: 4,
     };
-    rejects(e, |bm| {
-        bm.for_each_in_cell([0, 0, u32::MAX], |_| std::ops::ControlFlow::Continue(()))
-            .map(drop)
-    });
+    rejects(e, |bm| bm.cell([0, 0, u32::MAX]).map(drop));
 }
 
 #[test]
@@ -171,10 +160,7 @@ fn buffers_of_the_wrong_size() {
         let mut buf = vec![0u64; len];
         assert_eq!(
             BufferStorage::new(&mut buf, total).err(),
-            Some(Error::BufferSize {
-                expected: 13,
-                got: len
-            })
+            Some(Error::BufferNotMultiple { unit: 13, got: len })
         );
     }
     let mut buf = vec![0u64; 26];
@@ -182,14 +168,14 @@ fn buffers_of_the_wrong_size() {
     let bm = scene();
     let mut out = [0u64; 2];
     assert_eq!(
-        bm.cell_mask_into([0; 3], &mut out),
+        bm.cell([0; 3]).unwrap().write_mask(&mut out),
         Err(Error::BufferSize {
             expected: 1,
             got: 2
         })
     );
     assert_eq!(
-        bm.box_mask_into(&unit(), &mut []),
+        bm.overlapping(&unit()).unwrap().write_mask(&mut []),
         Err(Error::BufferSize {
             expected: 1,
             got: 0

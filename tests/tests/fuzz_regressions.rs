@@ -131,12 +131,12 @@ fn pairs_never_pair_an_id_with_itself() {
     )
     .unwrap();
     let mut pairs = Vec::new();
-    let _ = bm.for_each_pair(|a, b| {
+    let _ = bm.pairs().for_each(|a, b| {
         pairs.push((a, b));
-        std::ops::ControlFlow::Continue(())
+        std::ops::ControlFlow::<()>::Continue(())
     });
     assert!(pairs.iter().all(|&(a, b)| a < b), "{pairs:?}");
-    assert_eq!(bm.count_pairs(), pairs.len());
+    assert_eq!(bm.pairs().count(), pairs.len());
     assert!(bm.validate().is_err());
 }
 
@@ -156,7 +156,9 @@ fn absurd_shapes_are_refused_not_overflowed() {
     let mut buf = [0u64; 8];
     assert!(matches!(
         BufferStorage::with_shape(&mut buf, shape),
-        Err(Error::BufferSize { .. })
+        Err(Error::WordsPerMask {
+            words: 1_099_511_627_776
+        })
     ));
     assert_eq!(
         BufferStorage::words_needed(usize::MAX, usize::MAX),

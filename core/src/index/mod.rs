@@ -58,9 +58,12 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
         const { assert!(D >= 1 && D <= MAX_DIMS, "an index has 1 to MAX_DIMS axes") };
         let w = storage.words_per_mask();
         let parts = storage.parts();
-        if w == 0 || w > MAX_WORDS || parts.live.len() != w {
-            return Err(Error::BufferSize {
-                expected: w.clamp(1, MAX_WORDS),
+        if w == 0 || w > MAX_WORDS {
+            return Err(Error::WordsPerMask { words: w });
+        }
+        if parts.live.len() != w {
+            return Err(Error::LiveMaskLength {
+                expected: w,
                 got: parts.live.len(),
             });
         }
@@ -85,15 +88,15 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             0
         };
         if parts.summaries.len() < summary_words {
-            return Err(Error::BufferSize {
-                expected: summary_words,
+            return Err(Error::SummaryWords {
+                needed: summary_words,
                 got: parts.summaries.len(),
             });
         }
         let id_words = if options.curve_ids { 64 * w } else { 0 };
         if parts.id_map.len() < id_words {
-            return Err(Error::BufferSize {
-                expected: id_words,
+            return Err(Error::IdMapWords {
+                needed: id_words,
                 got: parts.id_map.len(),
             });
         }

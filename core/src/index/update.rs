@@ -11,12 +11,13 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
-        self.occupy(slot, &range);
         if !self.options.curve_ids {
+            self.occupy(slot, &range);
             return Ok(slot);
         }
-        // As many ids as slots are free, so a free id exists below the capacity.
-        let id = self.ids_map().free_id().unwrap_or(0);
+        // A sound map has as many free ids as free slots; a corrupt reopened one may not.
+        let id = self.ids_map().free_id().ok_or(Error::CorruptIdMap)?;
+        self.occupy(slot, &range);
         self.map(slot as usize, id);
         Ok(id as ObjectId)
     }
@@ -29,8 +30,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn first_free(&self) -> Result<ObjectId, Error> {
         let live = self.live_mask();
         live.iter()
-            .position(|&w| w != !0)
-            .map(|i| (i * 64) as u32 + live[i].trailing_ones())
+            .enumerate()
+            .find(|(_, &w)| w != !0)
+            .map(|(i, w)| (i * 64) as u32 + w.trailing_ones())
             .ok_or(Error::CapacityExhausted {
                 capacity: self.capacity(),
             })
@@ -226,9 +228,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Ok(());
         }
         for id in self.ids() {
-            let b = boxes.get(id as usize).ok_or(Error::BufferSize {
-                expected: id as usize + 1,
-                got: boxes.len(),
+            let b = boxes.get(id as usize).ok_or(Error::MissingBox {
+                id,
+                boxes: boxes.len(),
             })?;
             self.grid.cover(b)?;
         }

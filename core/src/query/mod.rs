@@ -1,13 +1,16 @@
 //! The queries of a [`BinaryMasks`](crate::BinaryMasks) index, all allocation-free: cells
-//! (the paper's Q2), boxes, the cells of one object (Q1) and self candidate pairs. All of
-//! them go through one evaluator, [`plan`].
+//! (the paper's Q2) and boxes give [`Candidates`], the cells of one object (Q1) a
+//! [`CellRange`](crate::CellRange), self candidate pairs [`Pairs`]. All of them go through
+//! one evaluator, [`plan`].
 
 mod boxes;
+mod candidates;
 mod cell;
 mod cells_of;
 mod pairs;
 mod plan;
 mod ray;
 
-pub use cell::CellCandidates;
+pub use candidates::{BoxSource, CandidateIds, Candidates, ExactCandidates};
+pub use pairs::{ExactPairs, Pairs};
 pub use ray::{RayMasks, RayScratch};

@@ -1,20 +1,34 @@
 //! Self candidate pairs, the broad-phase question: every pair of objects whose slice
-//! ranges overlap on every axis, each pair once.
+//! ranges overlap on every axis, each pair once. [`BinaryMasks::pairs`] gives a [`Pairs`]
+//! value; the algorithm behind it is the private [`BinaryMasks::visit_pairs`] and
+//! [`BinaryMasks::count_pair_slots`], so it can be replaced without touching the API.
 
 use core::ops::ControlFlow;
 
+use super::candidates::BoxSource;
 use super::plan::{Count, Visit};
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
 use crate::{BinaryMasks, Storage};
 
+/// The candidate pairs of an index: every two live objects whose slices meet on every axis,
+/// each pair once as `(a, b)` with `a < b`.
+#[derive(Clone, Copy, Debug)]
+pub struct Pairs<'i, const D: usize, S: Storage, K: Kernel> {
+    index: &'i BinaryMasks<D, S, K>,
+}
+
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
-    /// Calls `visit(a, b)` with `a < b` for every candidate pair, until `Break`. For each
-    /// object `a` this is a region query over `a`'s own slices restricted to slots above
-    /// `a`'s, so every pair is found once.
-    pub fn for_each_pair(
+    /// The candidate pairs (the broad phase).
+    pub fn pairs(&self) -> Pairs<'_, D, S, K> {
+        Pairs { index: self }
+    }
+
+    /// For each object `a`: a box query over `a`'s own slices restricted to slots above
+    /// `a`'s, so every pair is found once. Stops at the first `Break`.
+    fn visit_pairs(
         &self,
-        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
+        visit: &mut dyn FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         for a in self.slots() {
             let plan = self.plan(&self.cells_of_live(a as ObjectId));
@@ -29,12 +43,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         ControlFlow::Continue(())
     }
 
-    /// Number of candidate pairs.
-    pub fn count_pairs(&self) -> usize {
+    /// Number of candidate pairs, by popcount where slots are ids.
+    fn count_pair_slots(&self) -> usize {
         if self.options.curve_ids {
-            // Through the ids, so a corrupt map counts exactly what `for_each_pair` visits.
+            // Through the ids, so a corrupt map counts exactly what `visit_pairs` visits.
             let mut n = 0;
-            let _ = self.for_each_pair(|_, _| {
+            let _ = self.visit_pairs(&mut |_, _| {
                 n += 1;
                 ControlFlow::Continue(())
             });
@@ -46,5 +60,72 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let _ = self.run_plan(&plan, a + 1, &mut count);
         }
         count.0 as usize
+    }
+}
+
+impl<'i, const D: usize, S: Storage, K: Kernel> Pairs<'i, D, S, K> {
+    /// Calls `visit(a, b)` with `a < b` for every candidate pair until it returns
+    /// `Break(r)`; returns that `Break(r)`, or `Continue(())` after the last pair.
+    pub fn for_each<R>(
+        &self,
+        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        let mut stopped = None;
+        let _ = self.index.visit_pairs(&mut |a, b| match visit(a, b) {
+            ControlFlow::Continue(()) => ControlFlow::Continue(()),
+            ControlFlow::Break(r) => {
+                stopped = Some(r);
+                ControlFlow::Break(())
+            }
+        });
+        stopped.map_or(ControlFlow::Continue(()), ControlFlow::Break)
+    }
+
+    /// Number of candidate pairs.
+    pub fn count(&self) -> usize {
+        self.index.count_pair_slots()
+    }
+
+    /// The pairs whose boxes, as `boxes` holds them, really overlap (the narrow phase).
+    /// Pairs with an object `boxes` has no box for are left out.
+    pub fn exact<B: BoxSource<D>>(self, boxes: B) -> ExactPairs<'i, D, S, K, B> {
+        ExactPairs { pairs: self, boxes }
+    }
+}
+
+/// The candidate pairs whose exact boxes overlap: see [`Pairs::exact`].
+#[derive(Clone, Copy, Debug)]
+pub struct ExactPairs<'i, const D: usize, S: Storage, K: Kernel, B> {
+    pairs: Pairs<'i, D, S, K>,
+    boxes: B,
+}
+
+impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactPairs<'_, D, S, K, B> {
+    /// Calls `visit(a, b)` with `a < b` for every overlapping pair until `Break(r)`.
+    pub fn for_each<R>(
+        &self,
+        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        self.pairs.for_each(|a, b| {
+            let overlap = self
+                .boxes
+                .get(a)
+                .is_some_and(|box_a| self.boxes.overlaps(b, &box_a));
+            if overlap {
+                visit(a, b)
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+    }
+
+    /// Number of overlapping pairs.
+    pub fn count(&self) -> usize {
+        let mut n = 0usize;
+        let _ = self.for_each(|_, _| -> ControlFlow<()> {
+            n += 1;
+            ControlFlow::Continue(())
+        });
+        n
     }
 }
