@@ -24,8 +24,8 @@ use rayon::prelude::*;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray, WatertightRay};
 use slicemask::Kernel;
-use slicemask_std::ray_grid::{GridRays, GridScratch};
 use slicemask_cli::render::{RayScene, View};
+use slicemask_std::ray_grid::{GridRays, GridScratch};
 use slicemask_std::scene::read_path;
 use slicemask_std::{DefaultKernel, VecStorage};
 

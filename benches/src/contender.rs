@@ -10,11 +10,11 @@ use std::any::Any;
 use std::ops::ControlFlow;
 
 use slicemask::{
-    Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, MemoryReport, ObjectId, Options,
-    SpatialIndex, Storage,
+    Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, MemoryReport, ObjectId, Options, Storage,
 };
 use slicemask_simd::Dispatched;
 use slicemask_std::baseline::{ResidencyMasks, UniformGrid};
+use slicemask_std::SpatialIndex;
 use slicemask_std::{GrowableMasks, VecStorage};
 
 use crate::scene::{Scene, MOVE_SHARES, QUERY_CELLS};

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use criterion::{BenchmarkId, Criterion, SamplingMode};
 use serde_json::{json, Value};
 use slicemask::{Aabb, CellRange};
+use slicemask_std::baseline::PaperFormulas;
 
 use crate::alloc::heap_delta;
 use crate::contender::{bm_variants, rm, ss, BmFacts, Contender, Kind, PairSink, Question, Sink};
@@ -464,6 +465,7 @@ fn check<const D: usize>(scene: &Scene<D>, cs: &mut [Box<dyn Contender<D>>]) -> 
 
 fn bm_json(f: &BmFacts) -> Value {
     let r = &f.report;
+    let formulas = PaperFormulas::of(r);
     json!({
         "masks": f.masks,
         "words_per_mask": f.words_per_mask,
@@ -473,9 +475,9 @@ fn bm_json(f: &BmFacts) -> Value {
         "id_map_bytes": r.bm_id_map_bytes,
         "self_reported": f.self_reported,
         "objects_per_cell": r.objects_per_cell,
-        "formula_bm": r.bm_formula,
-        "formula_ss": r.ss_formula,
-        "formula_rm": r.rm_formula,
+        "formula_bm": formulas.bm,
+        "formula_ss": formulas.ss,
+        "formula_rm": formulas.rm,
     })
 }
 

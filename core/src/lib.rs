@@ -27,26 +27,24 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
-pub mod cost;
 mod error;
 mod geom;
 pub mod grid;
 mod index;
 pub mod kernel;
 mod layout;
+pub mod memory;
 pub mod query;
 pub mod ray;
-mod spatial;
 pub mod storage;
 mod validate;
 
-pub use cost::MemoryReport;
 pub use error::Error;
 pub use geom::Aabb;
 pub use grid::{CellRange, Grid};
 pub use index::{BinaryMasks, ObjectId, MAX_DIMS};
 pub use kernel::{Kernel, Scalar};
 pub use layout::{Layout, Options};
-pub use spatial::{IdVisitor, PairVisitor, SpatialIndex};
+pub use memory::MemoryReport;
 pub use storage::Storage;
 pub use validate::Inconsistency;

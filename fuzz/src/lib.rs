@@ -3,10 +3,8 @@
 
 use std::ops::ControlFlow;
 
-use slicemask::{
-    Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Kernel, MemoryReport, ObjectId,
-    Options, SpatialIndex, Storage,
-};
+use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Kernel, MemoryReport, ObjectId, Options, Storage};
+use slicemask_std::SpatialIndex;
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::GrowableMasks;
 

@@ -210,7 +210,7 @@ impl<const D: usize, K: Kernel> Deref for GrowableMasks<D, K> {
     }
 }
 
-impl<const D: usize, K: Kernel> slicemask::SpatialIndex<D> for GrowableMasks<D, K> {
+impl<const D: usize, K: Kernel> crate::SpatialIndex<D> for GrowableMasks<D, K> {
     fn method(&self) -> &'static str {
         "BM (growable)"
     }
@@ -238,24 +238,24 @@ impl<const D: usize, K: Kernel> slicemask::SpatialIndex<D> for GrowableMasks<D, 
     fn visit_cell(
         &self,
         cell: [u32; D],
-        visit: &mut slicemask::IdVisitor<'_>,
+        visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
         self.inner.for_each_in_cell(cell, visit)
     }
     fn visit_box(
         &self,
         query: &Aabb<D>,
-        visit: &mut slicemask::IdVisitor<'_>,
+        visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
         self.inner.for_each_in_box(query, visit)
     }
     fn cells_of(&self, id: ObjectId) -> Result<slicemask::CellRange<D>, Error> {
         self.inner.cells_of(id)
     }
-    fn visit_pairs(&self, visit: &mut slicemask::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
+    fn visit_pairs(&self, visit: &mut crate::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
         self.inner.for_each_pair(visit)
     }
     fn memory_bytes(&self) -> usize {
-        slicemask::SpatialIndex::memory_bytes(&self.inner)
+        crate::SpatialIndex::memory_bytes(&self.inner)
     }
 }

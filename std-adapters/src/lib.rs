@@ -3,7 +3,8 @@
 //! One dependency for the fast path: the core's [`BinaryMasks`](slicemask::BinaryMasks)
 //! with the runtime-dispatched SIMD kernel of `slicemask-simd`, plus
 //! - [`GrowableMasks`]: capacity and subdivisions chosen at run time, growing on demand;
-//! - [`baseline`]: the paper's SS and RM methods and a brute-force oracle, same trait;
+//! - [`baseline`]: the paper's SS and RM methods and a brute-force oracle behind one
+//!   harness trait, [`SpatialIndex`], which BM implements too;
 //! - [`bits`]: bitvec interop;
 //! - [`scene`]: OBJ, PLY (gzipped too) and NFF readers;
 //! - [`synthetic`]: seeded scenes;
@@ -18,8 +19,11 @@ pub mod ray_grid;
 pub mod scene;
 pub mod synthetic;
 
+pub use baseline::{IdVisitor, PairVisitor, SpatialIndex};
 pub use growable::{GrowableMasks, VecStorage};
-pub use slicemask::*;
+/// The core types a std user builds and queries with, so one dependency suffices for the
+/// fast path; everything else is under [`slicemask`] itself.
+pub use slicemask::{Aabb, BinaryMasks, Error, Grid, Layout, ObjectId, Options};
 
 /// The kernel the std adapters use by default: the best backend the CPU has, detected once.
 pub type DefaultKernel = slicemask_simd::Dispatched;

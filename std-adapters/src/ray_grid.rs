@@ -80,7 +80,7 @@ impl<'g, const D: usize> GridRays<'g, D> {
         mut test: impl FnMut(ObjectId, &Ray<D>) -> Option<f32>,
     ) -> Result<Option<Hit>, Error> {
         let mut best: Option<Hit> = None;
-        let walk = CellWalk::new(slicemask::SpatialIndex::grid(self.grid), ray);
+        let walk = CellWalk::new(crate::SpatialIndex::grid(self.grid), ray);
         let slack = walk.slack();
         scratch.next_ray();
         for cell in walk {
@@ -145,7 +145,7 @@ impl<'g, const D: usize> GridRays<'g, D> {
         mut visit: impl FnMut(ObjectId, &RayCell<D>) -> ControlFlow<()>,
     ) -> Result<ControlFlow<()>, Error> {
         scratch.next_ray();
-        for cell in CellWalk::new(slicemask::SpatialIndex::grid(self.grid), ray) {
+        for cell in CellWalk::new(crate::SpatialIndex::grid(self.grid), ray) {
             scratch.stats.cells += 1;
             for &id in self.grid.cell(cell.cell)? {
                 if !scratch.first_visit(id) {

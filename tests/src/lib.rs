@@ -2,8 +2,9 @@
 //! sorted values so two indexes can be compared with `==`, and scene strategies.
 
 use proptest::prelude::*;
-use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, SpatialIndex};
+use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
 use slicemask_std::baseline::SortedAnswers;
+use slicemask_std::SpatialIndex;
 
 /// Every answer of an index about its current contents and a list of query boxes.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,7 +1,8 @@
 //! Every error case returns its typed error and leaves the index exactly as it was.
 
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, MemoryReport};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency};
+use slicemask_std::baseline::PaperFormulas;
 
 type Fixed = BinaryMasks<3, ArrayStorage<3, 4, 1>>;
 
@@ -284,13 +285,13 @@ fn memory_is_k_m_w_8_exactly() {
         assert_eq!(r.bm_mask_bytes, slices.iter().sum::<usize>() * w * 8);
         assert_eq!(r.bm_live_bytes, w * 8);
         let m = slices.iter().sum::<usize>() as f64;
-        assert_eq!(r.bm_formula, m * cap as f64 / 8.0);
+        assert_eq!(PaperFormulas::of(&r).bm, m * cap as f64 / 8.0);
     }
     // The paper's formulas and ratios, by hand: k = 3, M = 10, p = 800, pq = 2.
-    let r = MemoryReport::formulas(3, 30, 1000, 800, 2.0);
-    assert_eq!(r.ss_formula, 4.0 * 1000.0 * 4.0);
-    assert_eq!(r.rm_formula, 800.0 * 1000.0 / 8.0);
-    assert_eq!(r.bm_formula, 30.0 * 800.0 / 8.0);
+    let r = PaperFormulas::new(30, 1000, 800, 2.0);
+    assert_eq!(r.ss, 4.0 * 1000.0 * 4.0);
+    assert_eq!(r.rm, 800.0 * 1000.0 / 8.0);
+    assert_eq!(r.bm, 30.0 * 800.0 / 8.0);
     assert!((r.nu3() - 100.0 / 3.0).abs() < 1e-9); // M^(k-1) / k
 }
 

@@ -3,9 +3,10 @@
 
 use proptest::prelude::*;
 use slicemask::storage::ArrayStorage;
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Layout, ObjectId, Options, SpatialIndex};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Layout, ObjectId, Options};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::GrowableMasks;
+use slicemask_std::SpatialIndex;
 use slicemask_tests::{answers, any_box, box_in_unit, cell_ids};
 
 #[derive(Clone, Debug)]

@@ -3,10 +3,11 @@
 
 use proptest::prelude::*;
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Grid, Layout, Options, SpatialIndex};
+use slicemask::{Aabb, BinaryMasks, Grid, Layout, Options};
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::GrowableMasks;
+use slicemask_std::SpatialIndex;
 use slicemask_tests::{answers, box_in_unit, Answers};
 
 fn unit<const D: usize>() -> Aabb<D> {

@@ -4,9 +4,12 @@
 use std::fmt;
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId, SpatialIndex};
+use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId};
+use slicemask_std::SpatialIndex;
 
-use slicemask_std::baseline::{BruteForce, ResidencyMasks, SortedAnswers, UniformGrid};
+use slicemask_std::baseline::{
+    BruteForce, PaperFormulas, ResidencyMasks, SortedAnswers, UniformGrid,
+};
 use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
 use slicemask_std::GrowableMasks;
 
@@ -248,6 +251,7 @@ impl fmt::Display for JobReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let c = &self.config;
         let m = &self.memory;
+        let formulas = PaperFormulas::of(m);
         writeln!(
             f,
             "slicemask main job: p = {} boxes, k = {}, M = {} per axis ({} cells), size {}, seed {}",
@@ -268,7 +272,7 @@ impl fmt::Display for JobReport {
             m.slices / m.dims.max(1),
             w,
             m.bm_mask_bytes,
-            m.bm_formula
+            formulas.bm
         )?;
         writeln!(
             f,
@@ -281,7 +285,7 @@ impl fmt::Display for JobReport {
             self.ss_measured.0,
             self.ss_measured.1,
             self.ss_measured.0 + self.ss_measured.1,
-            m.ss_formula
+            formulas.ss
         )?;
         writeln!(
             f,
@@ -291,7 +295,7 @@ impl fmt::Display for JobReport {
         writeln!(
             f,
             "| RM rows | {} | p·M^k/8 | {:.0} |",
-            self.rm_measured.0, m.rm_formula
+            self.rm_measured.0, formulas.rm
         )?;
         writeln!(
             f,
@@ -306,9 +310,9 @@ impl fmt::Display for JobReport {
         );
         writeln!(f, "| ratio | measured | formula |")?;
         writeln!(f, "|---|---:|---:|")?;
-        writeln!(f, "| ν1 = SS/RM | {:.3} | {:.3} |", ss / rm, m.nu1())?;
-        writeln!(f, "| ν2 = SS/BM | {:.2} | {:.2} |", ss / bm, m.nu2())?;
-        writeln!(f, "| ν3 = RM/BM | {:.2} | {:.2} |", rm / bm, m.nu3())?;
+        writeln!(f, "| ν1 = SS/RM | {:.3} | {:.3} |", ss / rm, formulas.nu1())?;
+        writeln!(f, "| ν2 = SS/BM | {:.2} | {:.2} |", ss / bm, formulas.nu2())?;
+        writeln!(f, "| ν3 = RM/BM | {:.2} | {:.2} |", rm / bm, formulas.nu3())?;
         writeln!(f)?;
         writeln!(
             f,

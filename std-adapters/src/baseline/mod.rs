@@ -1,15 +1,20 @@
 //! The two methods the paper compares BM with, as real, updatable indexes behind the same
-//! [`SpatialIndex`](slicemask::SpatialIndex) trait, the same grid and the same boundary rule:
+//! [`SpatialIndex`](crate::SpatialIndex) trait, the same grid and the same boundary rule:
 //! - [`UniformGrid`] (SS): a list of object ids per cell, as in POV-Ray;
 //! - [`ResidencyMasks`] (RM): a bit per cell for every object (Cychosz, Graphics Gems III);
 //!
-//! and [`BruteForce`], the oracle all of them are checked against.
+//! and [`BruteForce`], the oracle all of them are checked against; [`PaperFormulas`], the
+//! paper's memory formulas and ratios ν1, ν2, ν3 the report sets beside measured bytes.
 
 mod brute_force;
+mod formulas;
+mod harness;
 mod residency;
 mod uniform_grid;
 
 pub use brute_force::BruteForce;
+pub use formulas::PaperFormulas;
+pub use harness::{IdVisitor, PairVisitor, SpatialIndex};
 pub use residency::ResidencyMasks;
 pub use uniform_grid::UniformGrid;
 
@@ -52,7 +57,7 @@ impl IdAllocator {
 
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, SpatialIndex};
+use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
 
 /// The number of cells of `grid` as a `usize`, or the error if memory could not hold one
 /// entry per cell.

@@ -2,7 +2,8 @@
 
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, CellRange, Error, Grid, IdVisitor, ObjectId, PairVisitor, SpatialIndex};
+use crate::{IdVisitor, PairVisitor, SpatialIndex};
+use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
 
 use super::IdAllocator;
 

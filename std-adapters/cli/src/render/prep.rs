@@ -2,7 +2,8 @@
 //! the indexes (BM with its ray summaries, SS), and cameras.
 
 use slicemask::ray::{Ray, WatertightRay};
-use slicemask::{Aabb, Error, Grid, ObjectId, SpatialIndex};
+use slicemask::{Aabb, Error, Grid, ObjectId};
+use slicemask_std::SpatialIndex;
 
 use super::shapes::{cross, hit_primitive, normalize, scale, sub};
 use slicemask_std::baseline::UniformGrid;

@@ -1,12 +1,11 @@
-//! [`SpatialIndex`]: the operations BM, SS and RM share, so tests, the fuzzer and the
-//! benchmarks can swap one for another. Answers are visited through `dyn` closures to keep
-//! the trait object-safe.
+//! [`SpatialIndex`]: the test and benchmark harness, the operations BM, SS, RM and the
+//! brute-force oracle share, so tests, the fuzzer and the benchmarks can swap one for
+//! another. Answers are visited through `dyn` closures to keep the trait object-safe. It
+//! lives here, beside the baselines, because the no_std core has no use for it.
 
-use core::ops::ControlFlow;
+use std::ops::ControlFlow;
 
-use crate::index::ObjectId;
-use crate::kernel::Kernel;
-use crate::{Aabb, BinaryMasks, CellRange, Error, Grid, Storage};
+use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, ObjectId, Storage};
 
 /// A visitor of object ids.
 pub type IdVisitor<'a> = dyn FnMut(ObjectId) -> ControlFlow<()> + 'a;

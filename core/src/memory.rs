@@ -1,0 +1,57 @@
+//! The memory report: the bytes this index holds, measured, with the scene figures (`p`,
+//! `k`, slices, cells, objects per cell) the paper's formulas need. The formulas for SS, RM
+//! and BM and the ratios ν1, ν2, ν3 belong to the comparison, in `slicemask-std`'s baselines.
+
+use crate::kernel::Kernel;
+use crate::{BinaryMasks, Storage};
+
+/// Memory of BM measured (bytes), and the figures of the scene it holds. `cells` is `M^k`
+/// (the product of the slices), `slices` is `k·M` (their sum).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemoryReport {
+    /// Live objects, `p`.
+    pub objects: usize,
+    /// Dimension, `k`.
+    pub dims: usize,
+    /// Total slices over all axes, `k·M`.
+    pub slices: usize,
+    /// Cells, `M^k`.
+    pub cells: u64,
+    /// Average objects per cell, `p·q` (each object counted in every cell it touches).
+    pub objects_per_cell: f64,
+    /// Mask bytes this index holds: `k·M·W·8` exactly in the plain layout (twice that
+    /// with prefix/suffix masks).
+    pub bm_mask_bytes: usize,
+    /// Summary bytes: `masks · ceil(W/64) · 8`, or 0 without summaries.
+    pub bm_summary_bytes: usize,
+    /// The id map of curve-ordered ids: `64·W·8`, or 0.
+    pub bm_id_map_bytes: usize,
+    /// The live mask kept beside the slice masks: `W·8`.
+    pub bm_live_bytes: usize,
+}
+
+impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+    /// The memory report for the objects now in the index. `O(p · total slices)`.
+    pub fn memory_report(&self) -> MemoryReport {
+        let touched: u64 = self
+            .slots()
+            .map(|slot| self.cells_of_live(slot as u32).cell_count())
+            .sum();
+        let cells = self.grid.cell_count();
+        MemoryReport {
+            objects: self.len,
+            dims: D,
+            slices: self.grid.total_slices(),
+            cells,
+            objects_per_cell: touched as f64 / cells as f64,
+            bm_mask_bytes: self.mask_count() * self.words_per_mask() * 8,
+            bm_summary_bytes: self.mask_count() * self.summary_words_per_mask() * 8,
+            bm_id_map_bytes: if self.options.curve_ids {
+                self.capacity() * 8
+            } else {
+                0
+            },
+            bm_live_bytes: self.words_per_mask() * 8,
+        }
+    }
+}
