@@ -31,21 +31,77 @@ pub type DefaultKernel = slicemask_simd::Dispatched;
 /// Name of the environment variable that forces a backend (e.g. `SLICEMASK_BACKEND=avx2`).
 pub const BACKEND_ENV: &str = "SLICEMASK_BACKEND";
 
-/// Applies [`BACKEND_ENV`] if set: forces that backend, or says why it cannot.
-pub fn backend_from_env() -> Result<Option<slicemask_simd::Backend>, String> {
+/// Why [`backend_from_env`] could not apply [`BACKEND_ENV`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum BackendError {
+    /// The variable names no backend this library knows.
+    Unknown {
+        /// The value of the variable.
+        name: String,
+    },
+    /// The backend exists but this build or CPU cannot run it.
+    Unavailable(slicemask_simd::UnavailableBackend),
+}
+
+impl std::fmt::Display for BackendError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BackendError::Unknown { name } => {
+                write!(f, "{BACKEND_ENV}={name}: unknown backend (known: ")?;
+                for (i, backend) in slicemask_simd::Backend::ALL.iter().enumerate() {
+                    let comma = if i == 0 { "" } else { ", " };
+                    write!(f, "{comma}{}", backend.name())?;
+                }
+                f.write_str(")")
+            }
+            BackendError::Unavailable(e) => write!(f, "{BACKEND_ENV}={}: {e}", e.0.name()),
+        }
+    }
+}
+
+impl std::error::Error for BackendError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            BackendError::Unavailable(e) => Some(e),
+            BackendError::Unknown { .. } => None,
+        }
+    }
+}
+
+/// Applies [`BACKEND_ENV`] if set: forces that backend and returns it, or says why it
+/// cannot; `Ok(None)` when the variable is unset (the detected backend stays).
+pub fn backend_from_env() -> Result<Option<slicemask_simd::Backend>, BackendError> {
     let Ok(name) = std::env::var(BACKEND_ENV) else {
         return Ok(None);
     };
-    let backend = slicemask_simd::Backend::from_name(&name).ok_or_else(|| {
-        let known: Vec<&str> = slicemask_simd::Backend::ALL
-            .iter()
-            .map(|b| b.name())
-            .collect();
-        format!(
-            "{BACKEND_ENV}={name}: unknown backend (known: {})",
-            known.join(", ")
-        )
-    })?;
-    slicemask_simd::Dispatched::force(backend).map_err(|e| format!("{BACKEND_ENV}={name}: {e}"))?;
+    let backend = slicemask_simd::Backend::from_name(&name)
+        .ok_or_else(|| BackendError::Unknown { name: name.clone() })?;
+    slicemask_simd::Dispatched::force(backend).map_err(BackendError::Unavailable)?;
     Ok(Some(backend))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backend_errors_name_the_value_and_the_choices() {
+        let unknown = BackendError::Unknown {
+            name: "sse9".into(),
+        };
+        let message = unknown.to_string();
+        assert!(message.starts_with("SLICEMASK_BACKEND=sse9: unknown backend"));
+        for backend in slicemask_simd::Backend::ALL {
+            assert!(
+                message.contains(backend.name()),
+                "{message} lists {backend}"
+            );
+        }
+        let scalar = slicemask_simd::Backend::ALL[0];
+        let unavailable = BackendError::Unavailable(slicemask_simd::UnavailableBackend(scalar));
+        assert!(unavailable
+            .to_string()
+            .starts_with(&format!("SLICEMASK_BACKEND={}: ", scalar.name())));
+    }
 }

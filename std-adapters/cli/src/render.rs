@@ -7,6 +7,7 @@
 //! built-in [`sphereflake`]. Rows are traced on all cores (rayon), with a progress bar on
 //! a terminal, and written as an 8-bit RGB PNG.
 
+mod error;
 mod flake;
 mod prep;
 mod shapes;
@@ -23,6 +24,7 @@ use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Ray, RayStats, WatertightRay};
 use slicemask::Kernel;
 
+pub use error::{PrepError, RenderError};
 pub use flake::sphereflake;
 pub use prep::{grid_for, morton_order, RayScene, View};
 pub use shapes::{hit_primitive, normal_at, ray_cone};
@@ -80,16 +82,25 @@ impl Material {
 }
 
 /// Renders as `args` says, writes the PNG, and returns the summary line.
-pub fn run(args: &RenderArgs) -> Result<String, String> {
+pub fn run(args: &RenderArgs) -> Result<String, RenderError> {
     let (scene, name, materials) = load(args)?;
     let n = scene.len();
     let setup = Instant::now();
-    let rs = RayScene::new(&scene.primitives, args.slices)?;
+    let prepare = |source| RenderError::Prepare {
+        scene: name.clone(),
+        source,
+    };
+    let index_error = |what, source| RenderError::Index {
+        scene: name.clone(),
+        what,
+        source,
+    };
+    let rs = RayScene::new(&scene.primitives, args.slices).map_err(prepare)?;
     let materials: Vec<Material> = rs.original.iter().map(|&i| materials[i as usize]).collect();
-    let bm = rs.build_bm().map_err(|e| format!("BM build: {e}"))?;
+    let bm = rs.build_bm().map_err(|e| index_error("BM build", e))?;
     let index = bm.as_inner();
     let mut summary = vec![0u64; RayMasks::words_needed(index)];
-    let rays = RayMasks::new(index, &mut summary).map_err(|e| format!("ray summaries: {e}"))?;
+    let rays = RayMasks::new(index, &mut summary).map_err(|e| index_error("ray summaries", e))?;
     let setup = setup.elapsed();
 
     let default_res = scene
@@ -100,7 +111,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let camera = scene
         .camera
         .unwrap_or_else(|| rs.framing_camera([width, height]));
-    let view = View::new(&camera, width, height)?;
+    let view = View::new(&camera, width, height).map_err(prepare)?;
     let lights = if scene.lights.is_empty() {
         default_lights(&camera)
     } else {
@@ -124,11 +135,10 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     } else {
         ProgressBar::hidden()
     };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows ({eta})")
-            .map_err(|e| e.to_string())?
-            .progress_chars("=> "),
-    );
+    // The template is a constant; were it refused, the plain default bar would do.
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows ({eta})") {
+        bar.set_style(style.progress_chars("=> "));
+    }
     bar.set_message(format!("rendering {name}"));
     let totals = [const { AtomicU64::new(0) }; 4];
     let mut image = vec![0u8; width as usize * height as usize * 3];
@@ -188,7 +198,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
 }
 
 /// The scene, its name for the summary, and a material per primitive (input order).
-fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
+fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), RenderError> {
     match &args.scene {
         None => {
             let (scene, levels) = sphereflake(args.depth);
@@ -218,9 +228,15 @@ fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
             ))
         }
         Some(path) => {
-            let scene = read_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let scene = read_path(path).map_err(|source| RenderError::Read {
+                path: path.clone(),
+                source,
+            })?;
             if scene.is_empty() {
-                return Err(format!("{}: the scene has no geometry", path.display()));
+                return Err(RenderError::Prepare {
+                    scene: path.display().to_string(),
+                    source: PrepError::NoGeometry,
+                });
             }
             let materials = scene
                 .primitives
@@ -336,13 +352,39 @@ impl Shader<'_> {
     }
 }
 
-fn write_png(path: &PathBuf, width: u32, height: u32, rgb: &[u8]) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let file = File::create(path).map_err(|e| err(&e))?;
+fn write_png(path: &PathBuf, width: u32, height: u32, rgb: &[u8]) -> Result<(), RenderError> {
+    let io_error = |source| RenderError::Write {
+        path: path.clone(),
+        source,
+    };
+    let png_error = |e: png::EncodingError| io_error(std::io::Error::other(e));
+    let file = File::create(path).map_err(io_error)?;
     let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(|e| err(&e))?;
-    writer.write_image_data(rgb).map_err(|e| err(&e))?;
-    writer.finish().map_err(|e| err(&e))
+    let mut writer = enc.write_header().map_err(png_error)?;
+    writer.write_image_data(rgb).map_err(png_error)?;
+    writer.finish().map_err(png_error)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_scene_file_is_named() {
+        let path = PathBuf::from("no/such/dir/scene.obj");
+        let args = RenderArgs {
+            scene: Some(path.clone()),
+            output: PathBuf::from("never-written.png"),
+            width: Some(2),
+            height: Some(2),
+            slices: None,
+            depth: 0,
+            no_shadows: true,
+        };
+        let err = run(&args).unwrap_err();
+        assert!(matches!(&err, RenderError::Read { path: p, .. } if *p == path));
+        assert!(err.to_string().starts_with("no/such/dir/scene.obj: "));
+    }
 }

@@ -81,14 +81,47 @@ impl JobReport {
     }
 }
 
+/// Why the main job could not run.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum JobError {
+    /// The main job runs in 2 or 3 dimensions only.
+    Dimension {
+        /// The `k` asked for.
+        dims: usize,
+    },
+    /// An index refused the configuration (the grid, a capacity, a box).
+    Index(Error),
+}
+
+impl fmt::Display for JobError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            JobError::Dimension { dims } => {
+                write!(f, "k = {dims}: the main job runs k = 2 or k = 3")
+            }
+            JobError::Index(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for JobError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            JobError::Index(e) => Some(e),
+            JobError::Dimension { .. } => None,
+        }
+    }
+}
+
 /// Runs the main job. Fails, saying why, on a configuration the grid refuses.
-pub fn run(config: JobConfig) -> Result<JobReport, String> {
+pub fn run(config: JobConfig) -> Result<JobReport, JobError> {
     let result = match config.dims {
         2 => run_dims::<2>(config),
         3 => run_dims::<3>(config),
-        k => return Err(format!("k = {k}: the main job runs k = 2 or k = 3")),
+        dims => return Err(JobError::Dimension { dims }),
     };
-    result.map_err(|e| e.to_string())
+    result.map_err(JobError::Index)
 }
 
 fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
@@ -340,5 +373,33 @@ impl fmt::Display for JobReport {
             "SOME CHECKS FAILED"
         };
         write!(f, "{verdict}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn other_dimensions_are_refused_by_name() {
+        for dims in [0, 1, 4] {
+            let config = JobConfig {
+                dims,
+                ..JobConfig::default()
+            };
+            let err = run(config).unwrap_err();
+            assert_eq!(err, JobError::Dimension { dims });
+            assert!(err.to_string().starts_with(&format!("k = {dims}:")));
+        }
+    }
+
+    #[test]
+    fn a_refused_grid_is_an_index_error() {
+        let config = JobConfig {
+            slices: 0,
+            objects: 10,
+            ..JobConfig::default()
+        };
+        assert!(matches!(run(config), Err(JobError::Index(_))));
     }
 }

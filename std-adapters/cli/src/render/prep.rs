@@ -5,6 +5,7 @@ use slicemask::ray::{Ray, WatertightRay};
 use slicemask::{Aabb, Error, Grid, ObjectId};
 use slicemask_std::SpatialIndex;
 
+use super::error::PrepError;
 use super::shapes::{cross, hit_primitive, normalize, scale, sub};
 use slicemask_std::baseline::UniformGrid;
 use slicemask_std::scene::{Camera, Primitive};
@@ -32,13 +33,13 @@ impl RayScene {
     /// Numbers `primitives` along a Morton curve and sizes a grid for them: the long axis
     /// of the bounds gets `long_slices` slices (default `2·cbrt(N)`), the others as many as
     /// keeps cells near-cubic.
-    pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, String> {
+    pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, PrepError> {
         let boxes: Vec<Aabb<3>> = primitives.iter().map(Primitive::aabb).collect();
         let bounds = boxes
             .iter()
             .copied()
             .reduce(|a, b| a.union(&b))
-            .ok_or("the scene has no geometry")?;
+            .ok_or(PrepError::NoGeometry)?;
         let grid = grid_for(&bounds, boxes.len(), long_slices)?;
         let order = morton_order(&boxes, &bounds);
         Ok(Self {
@@ -108,7 +109,7 @@ impl RayScene {
 
 /// A grid over `bounds` (flat axes padded) with `long` slices on its longest axis
 /// (default `ceil(2·cbrt(n))`) and the others scaled to the aspect, at most 2^24 cells.
-pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>, String> {
+pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>, PrepError> {
     let ext = sub(bounds.hi, bounds.lo);
     let longest = ext.iter().copied().fold(0.0f32, f32::max);
     let pad = if longest > 0.0 { 1e-3 * longest } else { 1.0 };
@@ -126,7 +127,7 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
         let slices = ext.map(|e| ((m_long as f32 * e / longest).round() as usize).max(1));
         let cells: u64 = slices.iter().map(|&m| m as u64).product();
         if cells <= MAX_CELLS || m_long <= 1 {
-            return Grid::new(domain, slices).map_err(|e| format!("grid: {e}"));
+            return Grid::new(domain, slices).map_err(PrepError::Grid);
         }
         m_long = m_long * 9 / 10;
     }
@@ -183,13 +184,13 @@ pub struct View {
 impl View {
     /// The view of `camera` for an image of `width × height`; the camera's angle spans the
     /// shorter image side (the NFF convention for square images).
-    pub fn new(camera: &Camera, width: u32, height: u32) -> Result<Self, String> {
+    pub fn new(camera: &Camera, width: u32, height: u32) -> Result<Self, PrepError> {
         let forward = normalize(sub(camera.at, camera.from));
         let right = normalize(cross(forward, camera.up));
         let up = cross(right, forward);
         let finite = |v: [f32; 3]| v.iter().all(|x| x.is_finite());
         if !finite(forward) || !finite(right) || forward == [0.0; 3] || right == [0.0; 3] {
-            return Err("the camera's from, at and up do not make a view".into());
+            return Err(PrepError::DegenerateCamera);
         }
         let half = (0.5 * camera.angle_deg.clamp(1.0, 170.0))
             .to_radians()
@@ -248,5 +249,36 @@ mod tests {
         assert_eq!(g.slices(), [20, 10, 1]);
         let g = grid_for(&Aabb::new([0.0; 3], [1.0; 3]), 1000, Some(7)).unwrap();
         assert_eq!(g.slices(), [7, 7, 7]);
+    }
+
+    #[test]
+    fn unusable_scenes_and_cameras_are_named_errors() {
+        assert_eq!(RayScene::new(&[], None).unwrap_err(), PrepError::NoGeometry);
+        // Bounds the grid refuses (not finite).
+        let infinite = Aabb::new([0.0; 3], [f32::INFINITY, 1.0, 1.0]);
+        assert!(matches!(
+            grid_for(&infinite, 10, None),
+            Err(PrepError::Grid(_))
+        ));
+        let camera = |from: [f32; 3], at: [f32; 3], up: [f32; 3]| Camera {
+            from,
+            at,
+            up,
+            angle_deg: 45.0,
+            hither: 0.0,
+            resolution: [4, 4],
+        };
+        let good = camera([0.0, 0.0, 5.0], [0.0; 3], [0.0, 1.0, 0.0]);
+        assert!(View::new(&good, 4, 4).is_ok());
+        for bad in [
+            camera([1.0; 3], [1.0; 3], [0.0, 1.0, 0.0]),
+            camera([0.0, 0.0, 5.0], [0.0; 3], [0.0, 0.0, 1.0]),
+            camera([f32::NAN, 0.0, 5.0], [0.0; 3], [0.0, 1.0, 0.0]),
+        ] {
+            assert_eq!(
+                View::new(&bad, 4, 4).unwrap_err(),
+                PrepError::DegenerateCamera
+            );
+        }
     }
 }
