@@ -5,7 +5,6 @@
 //! - [`GrowableMasks`]: capacity and subdivisions chosen at run time, growing on demand;
 //! - [`baseline`]: the paper's SS and RM methods and a brute-force oracle behind one
 //!   harness trait, [`SpatialIndex`], which BM implements too;
-//! - [`bits`]: bitvec interop;
 //! - [`scene`]: OBJ, PLY (gzipped too) and NFF readers;
 //! - [`synthetic`]: seeded scenes;
 //! - [`ray_grid`]: rays through SS (3D-DDA with mailboxing), to compare with BM's rays;
@@ -13,7 +12,6 @@
 //! The `slicemask` command line (main job, report, `render`) is the `slicemask-cli` crate.
 
 pub mod baseline;
-pub mod bits;
 mod growable;
 pub mod ray_grid;
 pub mod scene;
