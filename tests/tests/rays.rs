@@ -490,27 +490,24 @@ fn ties_go_to_the_lowest_id() {
 
 // ---- the real meshes --------------------------------------------------------------------
 
-fn mesh(rel: &str) -> Option<PathBuf> {
+/// A mesh of the shared data folder, which CI always has: a missing file fails the test
+/// (naming the path) rather than letting it pass without checking anything.
+fn mesh(rel: &str) -> PathBuf {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/data/meshes")
         .join(rel);
-    if path.is_file() {
-        Some(path)
-    } else {
-        println!(
-            "skipping {rel}: not found at {} (the shared data folder is absent)",
-            path.display()
-        );
-        None
-    }
+    assert!(
+        path.is_file(),
+        "required test data missing: {} (put the shared data folder at ../shared/data)",
+        path.display()
+    );
+    path
 }
 
 #[test]
 fn real_meshes_match_brute_force() {
     for (rel, size) in [("dragon_vrip_res4.ply.gz", 24), ("bunny-3674.obj", 32)] {
-        let Some(path) = mesh(rel) else {
-            continue;
-        };
+        let path = mesh(rel);
         let scene = read_path(&path).unwrap();
         let rs = RayScene::new(&scene.primitives, None).unwrap();
         let bm = rs.build_bm().unwrap();
