@@ -22,7 +22,8 @@ fn words(bm: &Fixed) -> Vec<u64> {
     [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat()
 }
 
-/// Runs `f` on a copy of the scene, checks it fails with `want` and changes no word.
+/// Runs the update `f` on a copy of the scene, checks it fails with `want`, changes no
+/// word, and that the message names what was wrong.
 fn rejects(want: Error, f: impl FnOnce(&mut Fixed) -> Result<(), Error>) {
     let mut bm = scene();
     let before = words(&bm);
@@ -30,7 +31,73 @@ fn rejects(want: Error, f: impl FnOnce(&mut Fixed) -> Result<(), Error>) {
     assert_eq!(words(&bm), before, "{want} changed the index");
     assert_eq!(bm.len(), 2);
     bm.validate().unwrap();
-    assert!(!want.to_string().is_empty());
+    names_what_was_wrong(&want);
+}
+
+/// Runs the query `f` (it borrows the index shared, so it cannot change it) and checks it
+/// fails with `want`, with a message naming what was wrong.
+fn refuses(want: Error, f: impl FnOnce(&Fixed) -> Result<(), Error>) {
+    assert_eq!(f(&scene()), Err(want));
+    names_what_was_wrong(&want);
+}
+
+/// Every number the error carries (axis, id, index, lengths) appears in its message, an
+/// axis as "axis N", so the message points at the bad input.
+fn names_what_was_wrong(e: &Error) {
+    let message = e.to_string();
+    let debug = format!("{e:?}");
+    let fields = debug
+        .split(['{', '}', ','])
+        .filter_map(|field| field.split_once(':'))
+        .map(|(name, value)| (name.trim(), value.trim()));
+    let mut numbers = 0;
+    for (name, value) in fields {
+        assert!(
+            value.parse::<u64>().is_ok(),
+            "{debug}: field {name} is not a number"
+        );
+        numbers += 1;
+        let wanted = if name == "axis" {
+            format!("axis {value}")
+        } else {
+            value.to_string()
+        };
+        assert!(
+            message.contains(&wanted),
+            "the message of {debug} does not name {name}: {message:?}"
+        );
+    }
+    assert!(numbers > 0, "{debug} carries nothing to name");
+}
+
+#[test]
+fn messages_name_the_bad_input() {
+    for e in [
+        Error::NonFinite { axis: 2 },
+        Error::InvertedBox { axis: 1 },
+        Error::OutsideDomain { axis: 0 },
+        Error::EmptyDomain { axis: 2 },
+        Error::ZeroSubdivisions { axis: 1 },
+        Error::TooManySubdivisions {
+            axis: 2,
+            requested: 70,
+            max: 64,
+        },
+        Error::CapacityExhausted { capacity: 128 },
+        Error::UnknownId { id: 77 },
+        Error::CellOutOfRange {
+            axis: 1,
+            index: 9,
+            slices: 8,
+        },
+    ] {
+        names_what_was_wrong(&e);
+    }
+    // Different axes give different messages.
+    assert_ne!(
+        Error::NonFinite { axis: 0 }.to_string(),
+        Error::NonFinite { axis: 1 }.to_string()
+    );
 }
 
 #[test]
@@ -48,9 +115,9 @@ fn bad_boxes() {
         rejects(e, |bm| bm.insert(&b).map(drop));
         rejects(e, |bm| bm.move_to(0, &b));
         rejects(e, |bm| bm.build(&[unit(), b]));
-        rejects(e, |bm| bm.count_in_box(&b).map(drop));
-        rejects(e, |bm| bm.any_in_box(&b).map(drop));
-        rejects(e, |bm| {
+        refuses(e, |bm| bm.count_in_box(&b).map(drop));
+        refuses(e, |bm| bm.any_in_box(&b).map(drop));
+        refuses(e, |bm| {
             bm.for_each_in_box(&b, |_| std::ops::ControlFlow::Continue(()))
                 .map(drop)
         });
@@ -72,7 +139,7 @@ fn unknown_ids() {
     for id in [2, 3, 63, 64, 1 << 31, u32::MAX] {
         rejects(Error::UnknownId { id }, |bm| bm.remove(id));
         rejects(Error::UnknownId { id }, |bm| bm.move_to(id, &unit()));
-        rejects(Error::UnknownId { id }, |bm| bm.cells_of(id).map(drop));
+        refuses(Error::UnknownId { id }, |bm| bm.cells_of(id).map(drop));
     }
     // Already removed.
     let mut bm = scene();
@@ -89,16 +156,16 @@ fn cells_out_of_range() {
         index: 4,
         slices: 4,
     };
-    rejects(e, |bm| bm.count_in_cell([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.any_in_cell([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.cell_candidates([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.cell_mask_into([0, 4, 0], &mut [0]));
+    refuses(e, |bm| bm.count_in_cell([0, 4, 0]).map(drop));
+    refuses(e, |bm| bm.any_in_cell([0, 4, 0]).map(drop));
+    refuses(e, |bm| bm.cell_candidates([0, 4, 0]).map(drop));
+    refuses(e, |bm| bm.cell_mask_into([0, 4, 0], &mut [0]));
     let e = Error::CellOutOfRange {
         axis: 2,
         index: u32::MAX,
         slices: 4,
     };
-    rejects(e, |bm| {
+    refuses(e, |bm| {
         bm.for_each_in_cell([0, 0, u32::MAX], |_| std::ops::ControlFlow::Continue(()))
             .map(drop)
     });
