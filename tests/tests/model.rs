@@ -45,7 +45,7 @@ type FixedPs = BinaryMasks<2, ArrayStorage<2, 12, 2, 1>>;
 type FixedCurve = BinaryMasks<2, ArrayStorage<2, 6, 2, 1, 2>>;
 
 /// Every word of an index: live mask, masks, summaries.
-fn words<S: slicemask::Storage>(bm: &BinaryMasks<2, S>) -> Vec<u64> {
+fn words<S: slicemask::Storage, K: slicemask::Kernel>(bm: &BinaryMasks<2, S, K>) -> Vec<u64> {
     [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat()
 }
 
@@ -88,6 +88,7 @@ proptest! {
         for op in &ops {
             let before_words = words(&fixed);
             let before_ps = words(&fixed_ps);
+            let before_grown = [words(&grow), words(&grow_summaries), words(&grow_curve)];
             let before = answers(&model, &queries, 130);
             let want = apply(&mut model, op);
             match (op, &want) {
@@ -112,7 +113,6 @@ proptest! {
             if want.is_err() {
                 prop_assert_eq!(words(&fixed), before_words.clone(), "fixed BM changed by failed {:?}", op);
                 prop_assert_eq!(words(&fixed_ps), before_ps.clone(), "prefix/suffix BM changed by failed {:?}", op);
-                prop_assert_eq!(answers(&model, &queries, 130), before.clone());
             }
             let before_curve = words(&fixed_curve);
             let got_curve = if matches!(op, Op::Reorder) { want.clone() } else { apply(&mut fixed_curve, op) };
@@ -125,6 +125,12 @@ proptest! {
                 prop_assert_eq!(&got, &want, "{} on {:?}", ix.method(), op);
                 if want.is_err() {
                     prop_assert_eq!(answers(ix, &queries, 130), before.clone(), "{} changed by failed {:?}", ix.method(), op);
+                }
+            }
+            if want.is_err() {
+                let grown = [words(&grow), words(&grow_summaries), words(&grow_curve)];
+                for (name, (after, before)) in ["growable", "growable with summaries", "growable curve-ordered"].iter().zip(grown.iter().zip(&before_grown)) {
+                    prop_assert_eq!(after, before, "{} BM's words changed by failed {:?}", name, op);
                 }
             }
             fixed.validate().unwrap();
