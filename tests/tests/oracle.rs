@@ -71,15 +71,34 @@ fn check_all<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], queries: &[A
     }
 }
 
-/// Both layouts, with and without summaries.
-const ALL_OPTIONS: [Options; 4] = [
-    Options::PLAIN,
-    Options::PLAIN.with_summaries(true),
-    Options::PLAIN.with_layout(Layout::PrefixSuffix),
-    Options::PLAIN
-        .with_layout(Layout::PrefixSuffix)
-        .with_summaries(true),
-];
+/// Both layouts, with and without summaries, with and without curve-ordered ids.
+const ALL_OPTIONS: [Options; 8] = {
+    let mut all = [Options::PLAIN; 8];
+    let mut i = 0;
+    while i < 8 {
+        let layout = if i & 1 == 0 {
+            Layout::Slices
+        } else {
+            Layout::PrefixSuffix
+        };
+        all[i] = Options::PLAIN
+            .with_layout(layout)
+            .with_summaries(i & 2 != 0)
+            .with_curve_ids(i & 4 != 0);
+        i += 1;
+    }
+    all
+};
+
+#[test]
+fn all_options_are_distinct() {
+    for (i, a) in ALL_OPTIONS.iter().enumerate() {
+        for b in &ALL_OPTIONS[i + 1..] {
+            assert_ne!(a, b);
+        }
+    }
+    assert!(ALL_OPTIONS.iter().any(|o| o.curve_ids && o.summaries));
+}
 
 /// Fixed arrays with W = 1 (64 objects) and W = 3 (192).
 fn check_arrays_3d(slices: [usize; 3], boxes: &[Aabb<3>], queries: &[Aabb<3>]) {
