@@ -27,6 +27,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod config;
 mod error;
 mod geom;
 pub mod grid;

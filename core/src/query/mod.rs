@@ -7,7 +7,6 @@ mod cell;
 mod cells_of;
 mod pairs;
 mod plan;
-mod ray;
 
+pub use crate::ray::{RayMasks, RayScratch};
 pub use cell::CellCandidates;
-pub use ray::{RayMasks, RayScratch};
