@@ -28,6 +28,7 @@
 #![forbid(unsafe_code)]
 
 pub mod config;
+pub mod curve;
 mod error;
 mod geom;
 pub mod grid;

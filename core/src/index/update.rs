@@ -2,9 +2,10 @@
 
 use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
+use crate::curve::morton_key;
 use crate::kernel::Kernel;
 use crate::layout::Layout;
-use crate::{Aabb, CellRange, Error, Grid, Storage};
+use crate::{Aabb, CellRange, Error, Storage};
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Adds an object with box `b` and returns its id: the lowest free one.
@@ -248,7 +249,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         // by curve position, ties by id.
         for w in map[..n].iter_mut() {
             let id = low(*w) as usize;
-            *w = (u64::from(curve_key(&grid, &boxes[id])) << 32) | id as u64;
+            *w = (u64::from(morton_key(grid.domain(), &boxes[id])) << 32) | id as u64;
         }
         map[..n].sort_unstable();
         map[..n].iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
@@ -291,24 +292,4 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         parts.summaries[..summaries].fill(0);
         self.len = 0;
     }
-}
-
-/// The top 32 bits of the Morton code of the box centre, quantised to the domain.
-fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
-    let bits = (32 / D as u32).max(1);
-    let domain = grid.domain();
-    let mut q = [0u32; D];
-    for axis in 0..D {
-        let (lo, hi) = (f64::from(domain.lo[axis]), f64::from(domain.hi[axis]));
-        let c = 0.5 * (f64::from(b.lo[axis]) + f64::from(b.hi[axis]));
-        let t = ((c - lo) / (hi - lo)).clamp(0.0, 1.0);
-        q[axis] = (t * ((1u64 << bits) - 1) as f64) as u32;
-    }
-    let mut key = 0u32;
-    for bit in (0..bits).rev() {
-        for &qa in &q {
-            key = (key << 1) | ((qa >> bit) & 1);
-        }
-    }
-    key
 }

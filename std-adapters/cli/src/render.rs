@@ -21,7 +21,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use slicemask::query::{RayMasks, RayScratch};
-use slicemask::ray::{Ray, RayStats, WatertightRay};
+use slicemask::ray::{cross, dot, sub, Ray, RayStats, WatertightRay};
 use slicemask::Kernel;
 
 pub use error::{PrepError, RenderError};
@@ -29,8 +29,9 @@ pub use flake::sphereflake;
 pub use prep::{grid_for, morton_order, RayScene, View};
 pub use shapes::{hit_primitive, normal_at, ray_cone};
 
-use shapes::{add, dot, normalize, scale, sub};
 use slicemask_std::scene::{read_path, Light, Primitive, Scene};
+
+use shapes::{add, normalize, scale};
 
 /// Options of `slicemask render`.
 #[derive(clap::Args, Clone, Debug)]
@@ -263,8 +264,8 @@ fn default_lights(camera: &slicemask_std::scene::Camera) -> Vec<Light> {
     let back = sub(camera.from, camera.at);
     let dist = dot(back, back).sqrt();
     let fwd = normalize(scale(back, -1.0));
-    let right = normalize(shapes::cross(fwd, camera.up));
-    let up = shapes::cross(right, fwd);
+    let right = normalize(cross(fwd, camera.up));
+    let up = cross(right, fwd);
     let place = |r: f32, u: f32, b: f32| {
         add(
             camera.at,

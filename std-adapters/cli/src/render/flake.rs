@@ -2,9 +2,10 @@
 //! sphere carries nine children a third of its radius, six around its equator and three
 //! above it, relative to the direction it grew in; on a square floor, with three lights.
 
+use slicemask::ray::{cross, dot};
 use slicemask_std::scene::{Camera, Light, Primitive, Scene, Sphere, Triangle};
 
-use super::shapes::{add, cross, dot, normalize, scale};
+use super::shapes::{add, normalize, scale};
 
 /// The sphereflake of `depth` levels (`depth = 0`: one sphere; `9^depth` spheres at the
 /// last level, `(9^(depth+1) - 1) / 8` in all) plus a floor of two triangles. Also returns

@@ -1,15 +1,15 @@
 //! Getting a scene ready for rays: ids along a Morton curve, a grid sized to the scene,
 //! the indexes (BM with its ray summaries, SS), and cameras.
 
-use slicemask::ray::{Ray, WatertightRay};
+use slicemask::curve::morton_key;
+use slicemask::ray::{cross, sub, Ray, WatertightRay};
 use slicemask::{Aabb, Error, Grid, ObjectId};
-use slicemask_std::SpatialIndex;
-
-use super::error::PrepError;
-use super::shapes::{cross, hit_primitive, normalize, scale, sub};
 use slicemask_std::baseline::UniformGrid;
 use slicemask_std::scene::{Camera, Primitive};
-use slicemask_std::GrowableMasks;
+use slicemask_std::{GrowableMasks, SpatialIndex};
+
+use super::error::PrepError;
+use super::shapes::{hit_primitive, normalize, scale};
 
 /// The most cells the chosen grid may have (SS keeps a list header per cell).
 const MAX_CELLS: u64 = 1 << 24;
@@ -133,41 +133,16 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
     }
 }
 
-/// The permutation sorting `boxes` by the Morton code of their centres (10 bits per axis
-/// over `bounds`), ties by input order.
+/// The permutation sorting `boxes` by the Morton code of their centres over `bounds`
+/// (the core's curve, [`morton_key`]), ties by input order.
 pub fn morton_order(boxes: &[Aabb<3>], bounds: &Aabb<3>) -> Vec<u32> {
-    let ext = sub(bounds.hi, bounds.lo);
     let mut keyed: Vec<(u32, u32)> = boxes
         .iter()
         .enumerate()
-        .map(|(i, b)| {
-            let c = b.center();
-            let q = |a: usize| {
-                let x = if ext[a] > 0.0 {
-                    (c[a] - bounds.lo[a]) / ext[a]
-                } else {
-                    0.0
-                };
-                ((x * 1024.0) as u32).min(1023)
-            };
-            (
-                spread(q(0)) | spread(q(1)) << 1 | spread(q(2)) << 2,
-                i as u32,
-            )
-        })
+        .map(|(i, b)| (morton_key(bounds, b), i as u32))
         .collect();
     keyed.sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
-}
-
-/// The low 10 bits of `x`, two zero bits after each.
-fn spread(x: u32) -> u32 {
-    let mut x = x & 0x3ff;
-    x = (x | x << 16) & 0x030000ff;
-    x = (x | x << 8) & 0x0300f00f;
-    x = (x | x << 4) & 0x030c30c3;
-    x = (x | x << 2) & 0x09249249;
-    x
 }
 
 /// A pinhole camera: primary rays through pixel centres, unit-length directions.
@@ -240,7 +215,6 @@ mod tests {
         let boxes = [b(1.0, 1.0, 1.0), b(0.0, 0.0, 0.0), b(1.0, 0.0, 0.0)];
         let bounds = Aabb::new([0.0; 3], [1.0; 3]);
         assert_eq!(morton_order(&boxes, &bounds), [1, 2, 0]);
-        assert_eq!(spread(0b11), 0b1001);
     }
 
     #[test]

@@ -1,15 +1,8 @@
-//! Exact ray tests and surface normals for the scene primitives, and the small vector
-//! helpers the renderer uses.
+//! Exact ray tests and surface normals for the scene primitives, and the vector helpers
+//! the core's ray primitives (`sub`, `dot`, `cross`) leave to the renderer.
 
-use slicemask::ray::{ray_sphere, Ray, WatertightRay};
-
+use slicemask::ray::{cross, dot, ray_sphere, sub, Ray, WatertightRay};
 use slicemask_std::scene::{Cone, Primitive};
-
-/// `a - b`.
-#[inline(always)]
-pub fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 
 /// `a + b`.
 #[inline(always)]
@@ -21,22 +14,6 @@ pub fn add(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 #[inline(always)]
 pub fn scale(a: [f32; 3], s: f32) -> [f32; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
-}
-
-/// Dot product.
-#[inline(always)]
-pub fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-/// Cross product.
-#[inline(always)]
-pub fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// `a / |a|` (`a` itself when it has zero length).
