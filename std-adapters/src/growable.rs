@@ -214,7 +214,7 @@ impl<const D: usize, K: Kernel> Deref for GrowableMasks<D, K> {
     }
 }
 
-impl<const D: usize, K: Kernel> slicemask::SpatialIndex<D> for GrowableMasks<D, K> {
+impl<const D: usize, K: Kernel> crate::SpatialIndex<D> for GrowableMasks<D, K> {
     fn method(&self) -> &'static str {
         "BM (growable)"
     }
@@ -242,24 +242,24 @@ impl<const D: usize, K: Kernel> slicemask::SpatialIndex<D> for GrowableMasks<D, 
     fn visit_cell(
         &self,
         cell: [u32; D],
-        visit: &mut slicemask::IdVisitor<'_>,
+        visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
         Ok(self.inner.cell(cell)?.for_each(visit))
     }
     fn visit_box(
         &self,
         query: &Aabb<D>,
-        visit: &mut slicemask::IdVisitor<'_>,
+        visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
         Ok(self.inner.overlapping(query)?.for_each(visit))
     }
     fn cells_of(&self, id: ObjectId) -> Result<slicemask::CellRange<D>, Error> {
         self.inner.cells_of(id)
     }
-    fn visit_pairs(&self, visit: &mut slicemask::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
+    fn visit_pairs(&self, visit: &mut crate::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
         self.inner.pairs().for_each(visit)
     }
     fn memory_bytes(&self) -> usize {
-        slicemask::SpatialIndex::memory_bytes(&self.inner)
+        crate::SpatialIndex::memory_bytes(&self.inner)
     }
 }
