@@ -16,11 +16,6 @@ pub enum Error {
         /// The first axis where `lo > hi`.
         axis: usize,
     },
-    /// A box lies wholly outside the grid's domain (one partly outside is clamped).
-    OutsideDomain {
-        /// The first axis on which the box misses the domain.
-        axis: usize,
-    },
     /// A domain with `lo >= hi` on an axis.
     EmptyDomain {
         /// The degenerate axis.
@@ -66,6 +61,14 @@ pub enum Error {
         /// The length given.
         got: usize,
     },
+    /// The grid has more cells (the product of its slices) than a `u64`, or this
+    /// machine's `usize`, can count: a structure with one entry per cell cannot exist.
+    TooManyCells,
+    /// Memory for a structure of a user-given size could not be reserved.
+    AllocationFailed {
+        /// The bytes asked for (saturated at `usize::MAX`).
+        bytes: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -73,9 +76,6 @@ impl fmt::Display for Error {
         match *self {
             Error::NonFinite { axis } => write!(f, "coordinate on axis {axis} is NaN or infinite"),
             Error::InvertedBox { axis } => write!(f, "box is inverted on axis {axis} (lo > hi)"),
-            Error::OutsideDomain { axis } => {
-                write!(f, "box lies wholly outside the grid domain on axis {axis}")
-            }
             Error::EmptyDomain { axis } => {
                 write!(
                     f,
@@ -110,6 +110,13 @@ impl fmt::Display for Error {
                 f,
                 "buffer holds {got} words, needs a positive multiple of {expected}"
             ),
+            Error::TooManyCells => write!(
+                f,
+                "the grid has more cells than a u64 (or this machine's usize) can count"
+            ),
+            Error::AllocationFailed { bytes } => {
+                write!(f, "could not reserve {bytes} bytes of memory")
+            }
         }
     }
 }

@@ -17,28 +17,31 @@ impl<const D: usize> Aabb<D> {
         Self { lo, hi }
     }
 
-    /// The smallest box holding both points, in any order.
+    /// The smallest box holding both points, in any order. A NaN coordinate stays NaN in
+    /// both corners (so [`Aabb::check`] and every insert reject the box), where `f32::min`
+    /// would silently drop it.
     pub fn from_points(a: [f32; D], b: [f32; D]) -> Self {
-        let mut lo = a;
-        let mut hi = b;
-        for axis in 0..D {
-            lo[axis] = a[axis].min(b[axis]);
-            hi[axis] = a[axis].max(b[axis]);
+        let mut out = Self { lo: a, hi: b };
+        for ((lo, hi), (&x, &y)) in out
+            .lo
+            .iter_mut()
+            .zip(out.hi.iter_mut())
+            .zip(a.iter().zip(&b))
+        {
+            *lo = min_keeping_nan(x, y);
+            *hi = max_keeping_nan(x, y);
         }
-        Self { lo, hi }
+        out
     }
 
     /// `Ok` if every coordinate is finite and `lo <= hi` on every axis.
     pub fn check(&self) -> Result<(), Error> {
-        for axis in 0..D {
-            if !self.lo[axis].is_finite() || !self.hi[axis].is_finite() {
-                return Err(Error::NonFinite { axis });
-            }
+        let axes = || self.lo.iter().zip(&self.hi).enumerate();
+        if let Some((axis, _)) = axes().find(|(_, (lo, hi))| !lo.is_finite() || !hi.is_finite()) {
+            return Err(Error::NonFinite { axis });
         }
-        for axis in 0..D {
-            if self.lo[axis] > self.hi[axis] {
-                return Err(Error::InvertedBox { axis });
-            }
+        if let Some((axis, _)) = axes().find(|(_, (lo, hi))| lo > hi) {
+            return Err(Error::InvertedBox { axis });
         }
         Ok(())
     }
@@ -46,25 +49,69 @@ impl<const D: usize> Aabb<D> {
     /// The exact closed-box overlap test (the paper's `DET_TEST` for boxes).
     #[inline]
     pub fn intersects(&self, other: &Self) -> bool {
-        (0..D).all(|a| self.lo[a] <= other.hi[a] && other.lo[a] <= self.hi[a])
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .zip(other.lo.iter().zip(&other.hi))
+            .all(|((lo, hi), (other_lo, other_hi))| lo <= other_hi && other_lo <= hi)
     }
 
     /// The box's centre.
     pub fn center(&self) -> [f32; D] {
         let mut c = self.lo;
-        for (a, c) in c.iter_mut().enumerate() {
-            *c = 0.5 * (self.lo[a] + self.hi[a]);
+        for (c, &hi) in c.iter_mut().zip(&self.hi) {
+            *c = 0.5 * (*c + hi);
         }
         c
     }
 
-    /// The smallest box holding both.
+    /// The smallest box holding both. NaN in either box stays NaN (see
+    /// [`Aabb::from_points`]).
     pub fn union(&self, other: &Self) -> Self {
         let mut out = *self;
-        for a in 0..D {
-            out.lo[a] = self.lo[a].min(other.lo[a]);
-            out.hi[a] = self.hi[a].max(other.hi[a]);
+        for (lo, &other_lo) in out.lo.iter_mut().zip(&other.lo) {
+            *lo = min_keeping_nan(*lo, other_lo);
+        }
+        for (hi, &other_hi) in out.hi.iter_mut().zip(&other.hi) {
+            *hi = max_keeping_nan(*hi, other_hi);
         }
         out
+    }
+}
+
+/// The smaller of two floats, NaN if either is NaN.
+#[inline]
+fn min_keeping_nan(a: f32, b: f32) -> f32 {
+    if a.is_nan() || b.is_nan() {
+        f32::NAN
+    } else {
+        a.min(b)
+    }
+}
+
+/// The larger of two floats, NaN if either is NaN.
+#[inline]
+fn max_keeping_nan(a: f32, b: f32) -> f32 {
+    if a.is_nan() || b.is_nan() {
+        f32::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nan_is_kept() {
+        let b = Aabb::from_points([1.0, f32::NAN], [0.0, 2.0]);
+        assert_eq!(b.lo[0], 0.0);
+        assert_eq!(b.hi[0], 1.0);
+        assert!(b.lo[1].is_nan() && b.hi[1].is_nan());
+        assert_eq!(b.check(), Err(Error::NonFinite { axis: 1 }));
+        let u = Aabb::new([0.0; 2], [1.0; 2]).union(&b);
+        assert!(u.lo[1].is_nan() && u.hi[1].is_nan());
+        assert_eq!(u.lo[0], 0.0);
     }
 }

@@ -633,6 +633,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
                     range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m - 1);
                     range.hi[axis] = partition_point(m, in_high).saturating_sub(1);
+                    // Garbage reopened storage can put the last slice before the first:
+                    // never hand out an inverted range (validate() reports the damage).
+                    range.hi[axis] = range.hi[axis].max(range.lo[axis]);
                 }
             }
         }

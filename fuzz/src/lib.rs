@@ -308,27 +308,22 @@ pub fn lowest_free(live: &[u64]) -> Option<ObjectId> {
 // Which errors an input justifies (the documented meaning of each variant).
 
 /// `Ok(())` if `b` is a valid box for `grid`, else every error the documentation would
-/// allow for it (`NonFinite`, `InvertedBox`, `OutsideDomain`, each on an axis where it holds).
+/// allow for it (`NonFinite`, `InvertedBox`, each on an axis where it holds; a box outside
+/// the domain is valid: it clamps to the edge slices).
 pub fn box_problems<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> Vec<Error> {
     let mut out = Vec::new();
-    let d = grid.domain();
     for axis in 0..D {
         if !b.lo[axis].is_finite() || !b.hi[axis].is_finite() {
             out.push(Error::NonFinite { axis });
         }
     }
     if !out.is_empty() {
-        // An inverted or outside test on a NaN is meaningless: only NonFinite fits.
+        // An inverted test on a NaN is meaningless: only NonFinite fits.
         return out;
     }
     for axis in 0..D {
         if b.lo[axis] > b.hi[axis] {
             out.push(Error::InvertedBox { axis });
-        }
-    }
-    for axis in 0..D {
-        if b.hi[axis] < d.lo[axis] || b.lo[axis] > d.hi[axis] {
-            out.push(Error::OutsideDomain { axis });
         }
     }
     out

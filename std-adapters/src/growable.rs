@@ -17,7 +17,8 @@ pub struct VecStorage {
 }
 
 impl VecStorage {
-    /// Zeroed storage of the given shape.
+    /// Zeroed storage of the given shape. Aborts the process if memory cannot hold it;
+    /// [`VecStorage::try_new`] reports that as an error instead.
     pub fn new(shape: Shape) -> Self {
         let w = shape.words_per_mask.max(1);
         Self {
@@ -27,6 +28,32 @@ impl VecStorage {
             id_map: vec![!0; shape.id_map_words()],
         }
     }
+
+    /// Zeroed storage of the given shape, or [`Error::AllocationFailed`] when its size
+    /// overflows or memory cannot be reserved for it.
+    pub fn try_new(shape: Shape) -> Result<Self, Error> {
+        let w = shape.words_per_mask.max(1);
+        let words = |per: usize| per.checked_mul(shape.masks);
+        let overflow = Error::AllocationFailed { bytes: usize::MAX };
+        Ok(Self {
+            live: try_filled(w, 0)?,
+            masks: try_filled(words(w).ok_or(overflow)?, 0)?,
+            summaries: try_filled(words(shape.summary_words_per_mask()).ok_or(overflow)?, 0)?,
+            id_map: try_filled(shape.id_map_words(), !0)?,
+        })
+    }
+}
+
+/// A vector of `n` copies of `value`, or [`Error::AllocationFailed`] if memory cannot be
+/// reserved for it: the one way a user-given size reaches an allocation here.
+pub(crate) fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>, Error> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| Error::AllocationFailed {
+            bytes: n.saturating_mul(size_of::<T>()),
+        })?;
+    v.resize(n, value);
+    Ok(v)
 }
 
 impl Storage for VecStorage {
@@ -93,7 +120,7 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         kernel: K,
     ) -> Result<Self, Error> {
         check_capacity(capacity)?;
-        let storage = VecStorage::new(options.shape(&grid, capacity));
+        let storage = VecStorage::try_new(options.shape(&grid, capacity))?;
         let inner = BinaryMasks::with_options(grid, storage, options)?.with_kernel(kernel);
         Ok(Self { inner })
     }
@@ -115,7 +142,7 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         let (grid, options) = (*self.inner.grid(), self.inner.options());
         let old_shape = options.shape(&grid, 64 * w);
         let shape = options.shape(&grid, 64 * new_w);
-        let mut storage = VecStorage::new(shape);
+        let mut storage = VecStorage::try_new(shape)?;
         storage.live[..w].copy_from_slice(self.inner.live_mask());
         // Mask by mask: the old words and summaries, then zeros for the new ids.
         for (old, new) in self

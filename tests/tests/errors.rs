@@ -37,12 +37,10 @@ fn bad_boxes() {
     let nan = Aabb::new([0.1, f32::NAN, 0.1], [0.2; 3]);
     let inf = Aabb::new([0.1; 3], [0.2, 0.2, f32::INFINITY]);
     let inverted = Aabb::new([0.1, 0.5, 0.1], [0.2, 0.4, 0.2]);
-    let outside = Aabb::new([0.1, 0.1, 1.5], [0.2, 0.2, 2.0]);
     for (b, e) in [
         (nan, Error::NonFinite { axis: 1 }),
         (inf, Error::NonFinite { axis: 2 }),
         (inverted, Error::InvertedBox { axis: 1 }),
-        (outside, Error::OutsideDomain { axis: 2 }),
     ] {
         rejects(e, |bm| bm.insert(&b).map(drop));
         rejects(e, |bm| bm.move_to(0, &b));

@@ -57,7 +57,7 @@ use core::ops::ControlFlow;
 use super::{CellWalk, Hit, Ray, RayCell, RayStats};
 use crate::index::{ObjectId, SliceFactors};
 use crate::kernel::Kernel;
-use crate::{BinaryMasks, Error, Storage};
+use crate::{Aabb, BinaryMasks, Error, Storage};
 
 /// Words of level 1 for `w` mask words, and of level 2 for those.
 #[inline]
@@ -90,6 +90,8 @@ pub struct RayMasks<'i, 'b, const D: usize, S: Storage, K: Kernel> {
     row_base: [usize; D],
     l2_start: usize,
     prefix_start: usize,
+    /// A box said to hold every object: the walk stops at it (see [`CellWalk::within`]).
+    bounds: Option<Aabb<D>>,
 }
 
 /// The candidates of one cell word by word: what [`RayMasks::visit_cell`] needs of the
@@ -221,7 +223,19 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
             row_base,
             l2_start,
             prefix_start,
+            bounds: None,
         })
+    }
+
+    /// The same, with rays walked only inside `bounds` and the domain: pass a box that
+    /// holds every object's box (for a scene, its bounds) to skip the edge cells a ray
+    /// crosses after it has left every object behind. Without it rays walk their whole
+    /// range, which is exact for objects anywhere. A box with NaN, infinite or inverted
+    /// coordinates is an error.
+    pub fn with_object_bounds(mut self, bounds: Aabb<D>) -> Result<Self, Error> {
+        bounds.check()?;
+        self.bounds = Some(bounds);
+        Ok(self)
     }
 
     /// The index.
@@ -368,7 +382,10 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
             ..
         } = scratch;
         mailbox.clear();
-        let walk = CellWalk::new(&self.index.grid, ray);
+        let walk = match &self.bounds {
+            Some(bounds) => CellWalk::within(&self.index.grid, ray, bounds),
+            None => CellWalk::new(&self.index.grid, ray),
+        };
         let slack = walk.slack();
         let mut cache = Level2Cache::<D>::new();
         for cell in walk {

@@ -4,13 +4,12 @@
 //! A [`Ray`] is an origin, a direction (any non-zero length; `t` is measured in units of
 //! it) and a range `[t_min, t_max]` of accepted distances. Bad input is a [`RayError`].
 //!
-//! [`CellWalk`] is the Amanatides–Woo walk: the ray is first clipped to the grid's domain,
-//! then visits the cells in order of distance, one axis changing per step, each with the
-//! distances where the ray enters and leaves it. Cells follow the grid's boundary rule: for
-//! every `t` of the clipped range, the cell [`Grid::slice_of`] gives for the point at `t` is
-//! visited. Where the ray crosses several boundaries at once (an edge or a corner), the
-//! axes moving up step before those moving down, so the cell holding the crossing point
-//! itself is visited too (the boundary belongs to the slice above it).
+//! [`CellWalk`] is the Amanatides–Woo walk: it visits the cells in order of distance, one
+//! axis changing per step, each with the distances where the ray enters and leaves it.
+//! Cells follow the grid's boundary rule, clamping included: for every `t` of the ray's
+//! range, the cell [`Grid::slice_of`](crate::Grid::slice_of) gives for the point at `t` is
+//! visited, so outside the domain the walk runs along the edge cells, where objects that
+//! stick out are (see [`CellWalk`]).
 //!
 //! The exact tests return the nearest `t` in the ray's range at which the ray meets the
 //! object, or `None`. [`RayTest`] is the trait the search helpers use; callers with other
@@ -86,7 +85,6 @@ impl core::error::Error for RayError {}
 pub struct Ray<const D: usize> {
     origin: [f32; D],
     dir: [f32; D],
-    inv_dir: [f32; D],
     t_min: f32,
     t_max: f32,
 }
@@ -111,7 +109,6 @@ impl<const D: usize> Ray<D> {
         Ok(Self {
             origin,
             dir: direction,
-            inv_dir: direction.map(|d| 1.0 / d),
             t_min: 0.0,
             t_max: f32::INFINITY,
         })
@@ -166,26 +163,39 @@ impl<const D: usize> Ray<D> {
 
     /// The part `[t0, t1]` of the accepted range inside the closed box `b`, or `None`.
     /// The slab test: an axis with zero direction constrains nothing when the origin lies
-    /// within the box's extent on it, and misses otherwise.
+    /// within the box's extent on it, and misses otherwise. Computed in `f64` by division
+    /// (no rounded reciprocal), so a ray that touches the box along an edge or at a corner
+    /// keeps its zero-width interval, and subnormal directions stay finite.
     #[inline]
     pub fn clip(&self, b: &Aabb<D>) -> Option<(f32, f32)> {
-        let (mut t0, mut t1) = (self.t_min, self.t_max);
-        for a in 0..D {
-            let o = self.origin[a];
-            if self.dir[a] == 0.0 {
-                if o < b.lo[a] || o > b.hi[a] {
+        self.clip_f64(b).map(|(t0, t1)| (t0 as f32, t1 as f32))
+    }
+
+    /// [`Ray::clip`] in `f64`.
+    pub(crate) fn clip_f64(&self, b: &Aabb<D>) -> Option<(f64, f64)> {
+        let (mut t0, mut t1) = (f64::from(self.t_min), f64::from(self.t_max));
+        let boxes = b.lo.iter().zip(&b.hi);
+        for ((&o, &d), (&lo, &hi)) in self.origin.iter().zip(&self.dir).zip(boxes) {
+            let (o, d, lo, hi) = (f64::from(o), f64::from(d), f64::from(lo), f64::from(hi));
+            if d == 0.0 {
+                // NaN bounds miss too.
+                if !(o >= lo && o <= hi) {
                     return None;
                 }
                 continue;
             }
-            let inv = self.inv_dir[a];
-            let (mut near, mut far) = ((b.lo[a] - o) * inv, (b.hi[a] - o) * inv);
+            let (mut near, mut far) = ((lo - o) / d, (hi - o) / d);
             if near > far {
                 core::mem::swap(&mut near, &mut far);
             }
-            t0 = t0.max(near);
-            t1 = t1.min(far);
-            if t0 > t1 {
+            if near > t0 {
+                t0 = near;
+            }
+            if far < t1 {
+                t1 = far;
+            }
+            // Also false for NaN (a NaN box): a miss.
+            if !(t0 <= t1) {
                 return None;
             }
         }

@@ -1,16 +1,17 @@
 //! The cell walk: the grid cells a ray crosses, in order.
 
 use super::Ray;
-use crate::Grid;
+use crate::{Aabb, Grid};
 
 /// One cell of a [`CellWalk`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayCell<const D: usize> {
     /// The cell.
     pub cell: [u32; D],
-    /// Distance where the ray enters it (the clipped start for the first cell).
+    /// Distance where the ray enters it (the range start for the first cell).
     pub t_enter: f32,
-    /// Distance where the ray leaves it (the clipped end for the last cell).
+    /// Distance where the ray leaves it (the range end for the last cell, `∞` for a ray
+    /// without end).
     pub t_exit: f32,
     /// The axis whose slice changed from the previous cell; `D` for the first cell.
     pub changed: usize,
@@ -18,15 +19,32 @@ pub struct RayCell<const D: usize> {
 
 /// The cells a ray crosses, in order (Amanatides–Woo), with their entry and exit distances.
 ///
+/// # Which cells
+/// For every `t` of the walked range, the cell [`Grid::slice_of`] gives for the point at
+/// `t` is visited: the boundary rule with its clamping. Outside the domain the point's
+/// cell is the edge cell it clamps to, which is where an object sticking out of the domain
+/// is registered, so a ray meets every object it hits in some visited cell whatever the
+/// object's position. Only boundaries between slices are steps (an axis at its edge slice
+/// stays there), so a walk has at most `1 + Σ (M_a - 1)` cells, however long the ray.
+///
+/// [`CellWalk::new`] walks the ray's whole accepted range. [`CellWalk::within`] walks only
+/// the part inside a box known to hold every object (and the domain), to skip the edge
+/// cells a ray crosses after it left every object behind.
+///
+/// Where the ray crosses several boundaries at once (an edge or a corner), the axes moving
+/// up step before those moving down (the boundary belongs to the slice above it), so the
+/// cell holding the crossing point itself is visited, as a cell of zero width.
+///
 /// Boundary distances are computed afresh in `f64` from the slice index at every step, so
-/// long walks do not drift.
+/// long walks do not drift, and a subnormal direction component stays finite.
 #[derive(Clone, Debug)]
 pub struct CellWalk<const D: usize> {
     cell: [u32; D],
-    slices: [u32; D],
+    /// The last slice per axis.
+    last: [u32; D],
     /// +1, -1 or 0 per axis.
     step: [i8; D],
-    /// Distance of the next boundary per axis (`∞` on an axis the ray does not move on).
+    /// Distance of the next boundary between slices per axis (`∞` when there is none).
     t_next: [f64; D],
     origin: [f64; D],
     inv_dir: [f64; D],
@@ -40,17 +58,36 @@ pub struct CellWalk<const D: usize> {
 }
 
 impl<const D: usize> CellWalk<D> {
-    /// The walk of `ray`'s accepted range, clipped to the grid's domain. Empty when the ray
-    /// misses the domain.
+    /// The walk of `ray`'s whole accepted range (see the type's documentation).
     pub fn new(grid: &Grid<D>, ray: &Ray<D>) -> Self {
+        Self::over(
+            grid,
+            ray,
+            Some((f64::from(ray.t_min()), f64::from(ray.t_max()))),
+        )
+    }
+
+    /// The walk of the part of `ray`'s range inside the smallest box holding `bounds` and
+    /// the domain, padded by a rounding allowance (a millionth of its extent per axis).
+    /// Exact when `bounds` holds every object searched; empty when the ray misses it.
+    pub fn within(grid: &Grid<D>, ray: &Ray<D>, bounds: &Aabb<D>) -> Self {
+        let mut reach = grid.domain().union(bounds);
+        for (lo, hi) in reach.lo.iter_mut().zip(reach.hi.iter_mut()) {
+            let pad = 1e-6 * (*hi - *lo) + f32::MIN_POSITIVE;
+            *lo -= pad;
+            *hi += pad;
+        }
+        Self::over(grid, ray, ray.clip_f64(&reach))
+    }
+
+    fn over(grid: &Grid<D>, ray: &Ray<D>, range: Option<(f64, f64)>) -> Self {
         let domain = grid.domain();
-        let slices = grid.slices();
         let mut walk = CellWalk {
             cell: [0; D],
-            slices,
+            last: grid.slices().map(|m| m.saturating_sub(1)),
             step: [0; D],
             t_next: [f64::INFINITY; D],
-            origin: ray.origin.map(f64::from),
+            origin: ray.origin().map(f64::from),
             inv_dir: [0.0; D],
             lo: domain.lo.map(f64::from),
             width: [0.0; D],
@@ -60,47 +97,82 @@ impl<const D: usize> CellWalk<D> {
             done: true,
             slack: 0.0,
         };
-        let Some((t0, t1)) = ray.clip(domain) else {
+        let Some((t0, t1)) = range else {
             return walk;
         };
+        let dir = ray.direction();
         let mut extent_sum = 0.0f64;
         let mut dir_max = 0.0f64;
-        for a in 0..D {
-            let extent = f64::from(domain.hi[a]) - walk.lo[a];
-            walk.width[a] = extent / f64::from(slices[a]);
+        let axes = walk.width.iter_mut().zip(&domain.hi).zip(&walk.lo);
+        for (((width, &hi), &lo), (&m, &d)) in axes.zip(grid.slices().iter().zip(&dir)) {
+            let extent = f64::from(hi) - lo;
+            *width = extent / f64::from(m);
             extent_sum += extent;
-            dir_max = dir_max.max(f64::from(ray.dir[a].abs()));
+            dir_max = dir_max.max(f64::from(d.abs()));
         }
         // Rounding allowance for stopping a closest-hit search, in units of t: a small
         // fraction of the time the ray needs to cross the domain (sum of the extents over
         // the largest direction component bounds the diagonal over the length from above).
         walk.slack = (1e-5 * extent_sum / dir_max) as f32;
-        walk.t_enter = f64::from(t0);
-        walk.t_end = f64::from(t1);
-        for a in 0..D {
-            let d = f64::from(ray.dir[a]);
-            let x = walk.origin[a] + walk.t_enter * d;
-            walk.cell[a] = grid.slice_of(a, x as f32);
-            if ray.dir[a] > 0.0 {
-                walk.step[a] = 1;
-            } else if ray.dir[a] < 0.0 {
-                walk.step[a] = -1;
+        walk.t_enter = t0;
+        walk.t_end = t1;
+        for axis in 0..D {
+            let (Some(&d), Some(&o)) = (dir.get(axis), walk.origin.get(axis)) else {
+                continue;
+            };
+            let d = f64::from(d);
+            let cell = grid.slice_of_f64(axis, o + t0 * d);
+            let step: i8 = if d > 0.0 {
+                1
+            } else if d < 0.0 {
+                -1
+            } else {
+                0
+            };
+            if let (Some(c), Some(s), Some(inv)) = (
+                walk.cell.get_mut(axis),
+                walk.step.get_mut(axis),
+                walk.inv_dir.get_mut(axis),
+            ) {
+                *c = cell;
+                *s = step;
+                // In f64 the reciprocal of a subnormal f32 is finite.
+                *inv = if step == 0 { 0.0 } else { 1.0 / d };
             }
-            if walk.step[a] != 0 {
-                walk.inv_dir[a] = 1.0 / d;
-                walk.t_next[a] = walk.boundary(a);
+            let next = walk.boundary(axis);
+            if let Some(t) = walk.t_next.get_mut(axis) {
+                *t = next;
             }
         }
         walk.done = false;
         walk
     }
 
-    /// Distance of the next boundary on `axis` from the current cell (axis moving).
+    /// Distance of the next boundary between slices on `axis` from the current cell, `∞`
+    /// when the ray does not move on it or has reached the edge slice it moves towards.
     #[inline(always)]
     fn boundary(&self, axis: usize) -> f64 {
-        let s = self.cell[axis] + u32::from(self.step[axis] > 0);
-        let x = self.lo[axis] + self.width[axis] * f64::from(s);
-        (x - self.origin[axis]) * self.inv_dir[axis]
+        let (Some(&c), Some(&last), Some(&step)) = (
+            self.cell.get(axis),
+            self.last.get(axis),
+            self.step.get(axis),
+        ) else {
+            return f64::INFINITY;
+        };
+        let s = match step {
+            1 if c < last => c + 1,
+            -1 if c > 0 => c,
+            _ => return f64::INFINITY,
+        };
+        let (Some(&lo), Some(&w), Some(&o), Some(&inv)) = (
+            self.lo.get(axis),
+            self.width.get(axis),
+            self.origin.get(axis),
+            self.inv_dir.get(axis),
+        ) else {
+            return f64::INFINITY;
+        };
+        (lo + w * f64::from(s) - o) * inv
     }
 
     /// A distance allowance for rounding: a closest-hit search that has a hit at `t` may
@@ -122,14 +194,14 @@ impl<const D: usize> Iterator for CellWalk<D> {
         // The axis that crosses first; on a tie, one moving up before one moving down
         // (the shared boundary point belongs to the slice above), else the lowest axis.
         let mut axis = 0;
-        for a in 1..D {
-            let (ta, tb) = (self.t_next[a], self.t_next[axis]);
-            if ta < tb || (ta == tb && self.step[a] > 0 && self.step[axis] < 0) {
-                axis = a;
+        let mut next = f64::INFINITY;
+        let mut up = false;
+        for (a, (&t, &step)) in self.t_next.iter().zip(&self.step).enumerate() {
+            if t < next || (t == next && step > 0 && !up) {
+                (axis, next, up) = (a, t, step > 0);
             }
         }
-        // Plain comparisons: no NaN can arise here, and f64::min/max cost more.
-        let next = self.t_next[axis];
+        // Plain comparisons: f64::min/max cost more.
         let mut t_exit = if next < self.t_end { next } else { self.t_end };
         if t_exit < self.t_enter {
             t_exit = self.t_enter;
@@ -140,27 +212,27 @@ impl<const D: usize> Iterator for CellWalk<D> {
             t_exit: t_exit as f32,
             changed: self.changed,
         };
-        if self.t_next[axis] > self.t_end {
+        // No boundary left (`∞`, also when the range has no end), or past the end; NaN
+        // cannot arise, and would end the walk too.
+        if next == f64::INFINITY || !(next <= self.t_end) {
             self.done = true;
             return Some(out);
         }
-        let c = self.cell[axis];
-        if self.step[axis] > 0 {
-            if c + 1 >= self.slices[axis] {
-                self.done = true;
-                return Some(out);
-            }
-            self.cell[axis] = c + 1;
+        // A finite boundary means the axis can step that way.
+        let (Some(c), Some(&step)) = (self.cell.get_mut(axis), self.step.get(axis)) else {
+            self.done = true;
+            return Some(out);
+        };
+        *c = if step > 0 {
+            c.saturating_add(1)
         } else {
-            if c == 0 {
-                self.done = true;
-                return Some(out);
-            }
-            self.cell[axis] = c - 1;
-        }
+            c.saturating_sub(1)
+        };
         self.t_enter = t_exit;
         let b = self.boundary(axis);
-        self.t_next[axis] = if b > t_exit { b } else { t_exit };
+        if let Some(t) = self.t_next.get_mut(axis) {
+            *t = if b > t_exit { b } else { t_exit };
+        }
         self.changed = axis;
         Some(out)
     }
@@ -199,9 +271,19 @@ mod tests {
         // Axis-parallel along a grid line: the upper slice on the boundary.
         let (c, n) = cells([-2.0, 2.0], [1.0, 0.0]);
         assert_eq!(&c[..n], &[[0, 2], [1, 2], [2, 2], [3, 2]]);
-        // Missing the domain, and pointing away.
-        assert_eq!(cells([-1.0, 5.0], [1.0, 0.0]).1, 0);
-        assert_eq!(cells([-1.0, 1.0], [-1.0, 0.0]).1, 0);
+        // Passing above the domain: the edge cells it clamps to. Pointing away: the one
+        // clamped cell of its origin.
+        let (c, n) = cells([-1.0, 5.0], [1.0, 0.0]);
+        assert_eq!(&c[..n], &[[0, 3], [1, 3], [2, 3], [3, 3]]);
+        let (c, n) = cells([-1.0, 1.0], [-1.0, 0.0]);
+        assert_eq!(&c[..n], &[[0, 1]]);
+        // Within the domain as the bounds, those rays walk nothing.
+        let walk = |o: [f32; 2], d: [f32; 2]| {
+            CellWalk::within(&grid, &Ray::new(o, d).unwrap(), grid.domain()).count()
+        };
+        assert_eq!(walk([-1.0, 5.0], [1.0, 0.0]), 0);
+        assert_eq!(walk([-1.0, 1.0], [-1.0, 0.0]), 0);
+        assert_eq!(walk([-1.0, -1.0], [1.0, 1.0]), 7);
         // Starting inside, going down.
         let (c, n) = cells([2.5, 2.5], [0.0, -1.0]);
         assert_eq!(&c[..n], &[[2, 2], [2, 1], [2, 0]]);

@@ -54,14 +54,12 @@ use std::ops::ControlFlow;
 
 use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, SpatialIndex};
 
-/// The number of cells of `grid` as a `usize`, or the error if memory could not hold one
-/// entry per cell.
+/// The number of cells of `grid` as a `usize`, or [`Error::TooManyCells`] if it does not
+/// fit (then no structure can hold one entry per cell).
 pub(crate) fn addressable_cells<const D: usize>(grid: &Grid<D>) -> Result<usize, Error> {
-    usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
-        axis: 0,
-        requested: grid.slices()[0] as usize,
-        max: 0,
-    })
+    grid.checked_cell_count()
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or(Error::TooManyCells)
 }
 
 /// The cell range of every box, or the first box's error: `build` checks all before it

@@ -20,7 +20,8 @@ pub struct ResidencyMasks<const D: usize> {
 }
 
 impl<const D: usize> ResidencyMasks<D> {
-    /// An empty index. Fails if a row would not be addressable.
+    /// An empty index. Fails if the cells cannot be counted in a `usize`
+    /// ([`Error::TooManyCells`]); rows too big for memory fail at insert.
     pub fn new(grid: Grid<D>) -> Result<Self, Error> {
         let cells = super::addressable_cells(&grid)?;
         Ok(Self {
@@ -50,6 +51,21 @@ impl<const D: usize> ResidencyMasks<D> {
     fn has(&self, id: ObjectId, cell: u64) -> bool {
         let word = self.rows[id as usize * self.row_words + (cell / 64) as usize];
         word >> (cell % 64) & 1 == 1
+    }
+
+    /// Reserves memory for `rows` rows (a row is `M^k` bits, so a few objects on a fine
+    /// grid may not fit), or [`Error::AllocationFailed`] with nothing changed.
+    fn make_room(&mut self, rows: usize) -> Result<(), Error> {
+        let failed = |words: usize| Error::AllocationFailed {
+            bytes: words.saturating_mul(8),
+        };
+        let words = rows.checked_mul(self.row_words).ok_or(failed(usize::MAX))?;
+        self.rows
+            .try_reserve(words.saturating_sub(self.rows.len()))
+            .map_err(|_| failed(words))?;
+        self.live
+            .try_reserve(rows.saturating_sub(self.live.len()))
+            .map_err(|_| failed(rows))
     }
 
     fn write_row(&mut self, id: ObjectId, range: Option<&CellRange<D>>) {
@@ -86,6 +102,7 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
     }
     fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
+        self.make_room(self.live.len() + 1)?;
         let id = self.ids.next();
         self.write_row(id, Some(&range));
         self.len += 1;
@@ -106,6 +123,7 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
     }
     fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
         let ranges = super::cover_all(&self.grid, boxes)?;
+        self.make_room(boxes.len())?;
         self.clear();
         for (id, range) in ranges.iter().enumerate() {
             self.write_row(id as ObjectId, Some(range));

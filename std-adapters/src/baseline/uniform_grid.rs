@@ -20,12 +20,13 @@ pub struct UniformGrid<const D: usize> {
 }
 
 impl<const D: usize> UniformGrid<D> {
-    /// An empty grid. Fails if the grid has more cells than memory can address.
+    /// An empty grid. Fails if the grid has more cells than memory can address
+    /// ([`Error::TooManyCells`]) or hold ([`Error::AllocationFailed`]).
     pub fn new(grid: Grid<D>) -> Result<Self, Error> {
         let cells = super::addressable_cells(&grid)?;
         Ok(Self {
             grid,
-            cells: vec![Vec::new(); cells],
+            cells: crate::growable::try_filled(cells, Vec::new())?,
             ranges: Vec::new(),
             ids: IdAllocator::default(),
             len: 0,
