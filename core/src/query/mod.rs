@@ -2,11 +2,11 @@
 //! (the paper's Q2), boxes, the cells of one object (Q1) and self candidate pairs. All of
 //! them go through one evaluator, [`plan`].
 
+mod boxes;
 mod cell;
 mod cells_of;
 mod pairs;
 mod plan;
-mod region;
 
 pub use crate::ray::{RayMasks, RayScratch};
 pub use cell::CellCandidates;
