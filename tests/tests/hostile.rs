@@ -311,13 +311,10 @@ fn memory_report_on_a_huge_grid_is_finite() {
 #[test]
 fn ss_and_rm_refuse_grids_memory_cannot_hold() {
     let huge = Grid::uniform(Aabb::new([0.0; 8], [1.0; 8]), 256).unwrap();
-    assert!(matches!(
-        UniformGrid::new(huge),
-        Err(Error::TooManyCells { .. })
-    ));
+    assert!(matches!(UniformGrid::new(huge), Err(Error::TooManyCells)));
     assert!(matches!(
         ResidencyMasks::new(huge),
-        Err(Error::TooManyCells { .. })
+        Err(Error::TooManyCells)
     ));
     // 65536^3 = 2^48 cells: counted, but SS cannot allocate a list per cell.
     let big = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), 65536).unwrap();

@@ -14,9 +14,9 @@ use proptest::prelude::*;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray, RayError, RayTest, Sphere, Triangle, WatertightRay};
 use slicemask::{Aabb, Error, Grid, Layout, ObjectId, Options, SpatialIndex};
+use slicemask_cli::render::RayScene;
 use slicemask_std::baseline::UniformGrid;
 use slicemask_std::ray_grid::{GridRays, GridScratch};
-use slicemask_cli::render::RayScene;
 use slicemask_std::scene::read_path;
 use slicemask_std::GrowableMasks;
 

@@ -179,7 +179,7 @@ impl<const D: usize> Ray<D> {
             let (o, d, lo, hi) = (f64::from(o), f64::from(d), f64::from(lo), f64::from(hi));
             if d == 0.0 {
                 // NaN bounds miss too.
-                if !(o >= lo && o <= hi) {
+                if !(lo..=hi).contains(&o) {
                     return None;
                 }
                 continue;
@@ -195,7 +195,7 @@ impl<const D: usize> Ray<D> {
                 t1 = far;
             }
             // Also false for NaN (a NaN box): a miss.
-            if !(t0 <= t1) {
+            if t0.partial_cmp(&t1).is_none_or(|o| o.is_gt()) {
                 return None;
             }
         }

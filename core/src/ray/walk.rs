@@ -214,7 +214,7 @@ impl<const D: usize> Iterator for CellWalk<D> {
         };
         // No boundary left (`∞`, also when the range has no end), or past the end; NaN
         // cannot arise, and would end the walk too.
-        if next == f64::INFINITY || !(next <= self.t_end) {
+        if next == f64::INFINITY || next.partial_cmp(&self.t_end).is_none_or(|o| o.is_gt()) {
             self.done = true;
             return Some(out);
         }

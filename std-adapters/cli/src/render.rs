@@ -27,8 +27,8 @@ pub use flake::sphereflake;
 pub use prep::{grid_for, morton_order, RayScene, View};
 pub use shapes::{hit_primitive, normal_at, ray_cone};
 
-use slicemask_std::scene::{read_path, Light, Primitive, Scene};
 use shapes::{add, dot, normalize, scale, sub};
+use slicemask_std::scene::{read_path, Light, Primitive, Scene};
 
 /// Options of `slicemask render`.
 #[derive(clap::Args, Clone, Debug)]
