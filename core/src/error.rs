@@ -19,11 +19,6 @@ pub enum Error {
         /// The first axis where `lo > hi`.
         axis: usize,
     },
-    /// A box lies wholly outside the grid's domain (one partly outside is clamped).
-    OutsideDomain {
-        /// The first axis on which the box misses the domain.
-        axis: usize,
-    },
     /// A domain with `lo >= hi` on an axis.
     EmptyDomain {
         /// The degenerate axis.
@@ -116,13 +111,13 @@ pub enum Error {
     /// reopened from corrupt words does that ([`BinaryMasks::validate`](crate::BinaryMasks::validate)
     /// names the slot).
     CorruptIdMap,
-    /// A grid with more cells than memory could hold one entry each for (cell-based
-    /// structures such as a uniform grid need that).
-    TooManyCells {
-        /// The grid's cell count.
-        cells: u64,
-        /// The most cells addressable here.
-        max: u64,
+    /// The grid has more cells (the product of its slices) than a `u64`, or this
+    /// machine's `usize`, can count: a structure with one entry per cell cannot exist.
+    TooManyCells,
+    /// Memory for a structure of a user-given size could not be reserved.
+    AllocationFailed {
+        /// The bytes asked for (saturated at `usize::MAX`).
+        bytes: usize,
     },
     /// A bad ray.
     Ray(RayError),
@@ -139,9 +134,6 @@ impl fmt::Display for Error {
         match *self {
             Error::NonFinite { axis } => write!(f, "coordinate on axis {axis} is NaN or infinite"),
             Error::InvertedBox { axis } => write!(f, "box is inverted on axis {axis} (lo > hi)"),
-            Error::OutsideDomain { axis } => {
-                write!(f, "box lies wholly outside the grid domain on axis {axis}")
-            }
             Error::EmptyDomain { axis } => {
                 write!(
                     f,
@@ -205,10 +197,14 @@ impl fmt::Display for Error {
                 f,
                 "id map has no free id although a slot is free (corrupt storage; see validate())"
             ),
-            Error::TooManyCells { cells, max } => {
-                write!(f, "grid has {cells} cells, at most {max} are addressable")
-            }
             Error::Ray(e) => write!(f, "{e}"),
+            Error::TooManyCells => write!(
+                f,
+                "the grid has more cells than a u64 (or this machine's usize) can count"
+            ),
+            Error::AllocationFailed { bytes } => {
+                write!(f, "could not reserve {bytes} bytes of memory")
+            }
         }
     }
 }
