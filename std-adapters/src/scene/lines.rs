@@ -1,22 +1,27 @@
 //! Line and token readers shared by the text formats, and the small parsing helpers.
 
-use std::io::BufRead;
+use std::io::{self, BufRead};
 
-use super::{Primitive, Scene, SceneError, Triangle};
+use super::limits::Budget;
+use super::triangulate::triangulate;
+use super::{LimitKind, Limits, Position, Primitive, Scene, SceneError};
 
-/// Reads a text file line by line, counting lines and rejecting invalid UTF-8.
+/// Reads a text file line by line without ever buffering more than the line limit, counting
+/// lines, skipping a UTF-8 byte-order mark and refusing UTF-16.
 pub(crate) struct LineReader<R> {
-    inner: R,
-    text: String,
+    inner: Budget<R>,
+    bytes: Vec<u8>,
     line: usize,
+    limits: Limits,
 }
 
 impl<R: BufRead> LineReader<R> {
-    pub(crate) fn new(inner: R) -> Self {
+    pub(crate) fn new(inner: R, limits: &Limits) -> Self {
         Self {
-            inner,
-            text: String::new(),
+            inner: Budget::new(inner, limits.max_decompressed_bytes),
+            bytes: Vec::new(),
             line: 0,
+            limits: *limits,
         }
     }
 
@@ -25,27 +30,90 @@ impl<R: BufRead> LineReader<R> {
         self.line
     }
 
-    /// The text of the line last returned (empty before the first).
-    pub(crate) fn text(&self) -> &str {
-        &self.text
+    /// The input after the lines returned so far (for a binary body after a text header).
+    pub(crate) fn rest(&mut self) -> &mut Budget<R> {
+        &mut self.inner
     }
 
-    /// The next line and its number; the text keeps its line terminator. `None` at the end of
+    /// The bytes of the next line, terminator included, and its number; `None` at the end of
     /// the input.
-    pub(crate) fn next_line(&mut self) -> Result<Option<(usize, &str)>, SceneError> {
-        let mut bytes = std::mem::take(&mut self.text).into_bytes();
-        bytes.clear();
-        if self.inner.read_until(b'\n', &mut bytes)? == 0 {
+    pub(crate) fn next_bytes(&mut self) -> Result<Option<(usize, &[u8])>, SceneError> {
+        self.bytes.clear();
+        let number = self.line.saturating_add(1);
+        loop {
+            let available = match self.inner.fill_buf() {
+                Ok(a) => a,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(at_line(e.into(), number)),
+            };
+            if available.is_empty() {
+                break;
+            }
+            let (take, done) = match available.iter().position(|&b| b == b'\n') {
+                Some(at) => (at + 1, true),
+                None => (available.len(), false),
+            };
+            if self.bytes.len().saturating_add(take) > self.limits.max_line_bytes {
+                return Err(self
+                    .limits
+                    .exceeded(LimitKind::LineBytes, Position::Line(number)));
+            }
+            self.bytes.extend_from_slice(&available[..take]);
+            self.inner.consume(take);
+            if done {
+                break;
+            }
+        }
+        if self.bytes.is_empty() {
             return Ok(None);
         }
-        self.line += 1;
-        match String::from_utf8(bytes) {
-            Ok(text) => {
-                self.text = text;
-                Ok(Some((self.line, &self.text)))
+        self.line = number;
+        if number == 1 {
+            if self.bytes.starts_with(&[0xef, 0xbb, 0xbf]) {
+                self.bytes.drain(..3);
+            } else if self.bytes.starts_with(&[0xff, 0xfe]) || self.bytes.starts_with(&[0xfe, 0xff])
+            {
+                return Err(SceneError::Unsupported {
+                    message: "the file is UTF-16 text (it starts with a UTF-16 byte-order mark); \
+                              save it as UTF-8 or ASCII"
+                        .to_string(),
+                });
             }
-            Err(_) => Err(parse_error(self.line, "line is not valid UTF-8 text")),
         }
+        Ok(Some((self.line, &self.bytes)))
+    }
+
+    /// The next line as text and its number; the text keeps its line terminator. `None` at the
+    /// end of the input.
+    pub(crate) fn next_line(&mut self) -> Result<Option<(usize, &str)>, SceneError> {
+        match self.next_bytes()? {
+            None => Ok(None),
+            Some((line, bytes)) => match std::str::from_utf8(bytes) {
+                Ok(text) => Ok(Some((line, text))),
+                Err(_) => Err(parse_error(line, "line is not valid UTF-8 text")),
+            },
+        }
+    }
+
+    /// The bytes of the line last returned (empty before the first).
+    pub(crate) fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+}
+
+/// An input-budget error from the I/O layer, placed at `line`.
+fn at_line(e: SceneError, line: usize) -> SceneError {
+    match e {
+        SceneError::Limit {
+            kind: LimitKind::DecompressedBytes,
+            limit,
+            ..
+        } => SceneError::Limit {
+            at: Position::Line(line),
+            kind: LimitKind::DecompressedBytes,
+            limit,
+        },
+        other => other,
     }
 }
 
@@ -64,44 +132,42 @@ impl<R: BufRead> TokenReader<R> {
         }
     }
 
-    /// The next token and its line, or `None` at the end of the input.
-    pub(crate) fn next_token(&mut self) -> Result<Option<(usize, &str)>, SceneError> {
-        Ok(self
-            .advance()?
-            .map(|(start, end)| (self.lines.line, &self.lines.text[start..end])))
+    /// Number of the line the last token came from.
+    pub(crate) fn line(&self) -> usize {
+        self.lines.line
     }
 
-    /// The next token and its line; at the end of the input, the error `on_eof` makes from the
-    /// number of the last line.
-    pub(crate) fn expect_token(
-        &mut self,
-        on_eof: impl FnOnce(usize) -> SceneError,
-    ) -> Result<(usize, &str), SceneError> {
+    /// The next token and its line, or `None` at the end of the input.
+    pub(crate) fn next_token(&mut self) -> Result<Option<(usize, &str)>, SceneError> {
         match self.advance()? {
-            Some((start, end)) => Ok((self.lines.line, &self.lines.text[start..end])),
-            None => Err(on_eof(self.lines.line)),
+            None => Ok(None),
+            Some((start, end)) => Ok(Some((self.lines.line, self.token(start, end)?))),
         }
+    }
+
+    fn token(&self, start: usize, end: usize) -> Result<&str, SceneError> {
+        let bytes = self.lines.bytes().get(start..end).unwrap_or_default();
+        std::str::from_utf8(bytes)
+            .map_err(|_| parse_error(self.lines.line, "line is not valid UTF-8 text"))
     }
 
     /// Moves to the next token and returns its byte span in the current line.
     fn advance(&mut self) -> Result<Option<(usize, usize)>, SceneError> {
         loop {
-            let bytes = self.lines.text.as_bytes();
+            let bytes = self.lines.bytes();
             let mut start = self.pos.min(bytes.len());
-            while start < bytes.len() && bytes[start].is_ascii_whitespace() {
+            while bytes.get(start).is_some_and(u8::is_ascii_whitespace) {
                 start += 1;
             }
             if start < bytes.len() {
                 let mut end = start;
-                while end < bytes.len() && !bytes[end].is_ascii_whitespace() {
+                while bytes.get(end).is_some_and(|b| !b.is_ascii_whitespace()) {
                     end += 1;
                 }
                 self.pos = end;
-                // ASCII whitespace bytes and the ends of the line are char boundaries, so the
-                // span can be sliced out of the text.
                 return Ok(Some((start, end)));
             }
-            if self.lines.next_line()?.is_none() {
+            if self.lines.next_bytes()?.is_none() {
                 self.pos = usize::MAX;
                 return Ok(None);
             }
@@ -178,15 +244,15 @@ pub(crate) fn push_checked(
     }
 }
 
-/// Splits a polygon (at least three vertices) into a fan of triangles around its first vertex.
-pub(crate) fn push_fan(scene: &mut Scene, poly: &[[f32; 3]]) {
-    if let Some((&a, rest)) = poly.split_first() {
-        for pair in rest.windows(2) {
-            scene.primitives.push(Primitive::Triangle(Triangle {
-                a,
-                b: pair[0],
-                c: pair[1],
-            }));
-        }
-    }
+/// Splits a polygon (at least three vertices) into triangles by ear clipping in its dominant
+/// plane (see [`triangulate`]) and appends them, after checking the primitive limit.
+pub(crate) fn push_polygon(
+    scene: &mut Scene,
+    poly: &[[f32; 3]],
+    limits: &Limits,
+    at: Position,
+) -> Result<(), SceneError> {
+    limits.check_primitives(scene.primitives.len(), poly.len().saturating_sub(2), at)?;
+    triangulate(poly, |t| scene.primitives.push(Primitive::Triangle(t)));
+    Ok(())
 }

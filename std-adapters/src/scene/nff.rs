@@ -3,8 +3,8 @@
 use std::io::BufRead;
 
 use super::{
-    parse_error, parse_exact, push_checked, push_fan, quote, Camera, Cone, Light, LineReader,
-    Primitive, Scene, SceneError, Sphere, PREALLOC_CAP,
+    parse_error, parse_exact, push_checked, push_polygon, quote, Camera, Cone, Light, LimitKind,
+    Limits, LineReader, Position, Primitive, Scene, SceneError, Sphere, PREALLOC_CAP,
 };
 
 /// Reads an NFF scene (as written by the SPD generators).
@@ -20,9 +20,15 @@ use super::{
 /// - `p n` and then `n` lines `x y z`, or `pp n` and then `n` lines `x y z nx ny nz` → a polygon,
 ///   split into a triangle fan (normals are dropped).
 ///
-/// Radii must be `>= 0`, polygons need at least three vertices, and unknown entities are errors.
+/// Radii must be `>= 0`, polygons need at least three vertices (and are ear-clipped into
+/// triangles), and unknown entities are errors. Uses the default [`Limits`].
 pub fn read_nff(r: impl BufRead) -> Result<Scene, SceneError> {
-    let mut lines = Lines(LineReader::new(r));
+    read_nff_with(r, &Limits::default())
+}
+
+/// [`read_nff`] with the given limits.
+pub fn read_nff_with(r: impl BufRead, limits: &Limits) -> Result<Scene, SceneError> {
+    let mut lines = Lines(LineReader::new(r, limits));
     let mut scene = Scene::default();
     let mut poly: Vec<[f32; 3]> = Vec::new();
     while let Some((line, tokens)) = lines.next()? {
@@ -72,6 +78,7 @@ pub fn read_nff(r: impl BufRead) -> Result<Scene, SceneError> {
                     center: [x, y, z],
                     radius,
                 };
+                limits.check_primitives(scene.len(), 1, Position::Line(line))?;
                 push_checked(&mut scene, Primitive::Sphere(sphere), line)?;
             }
             "c" => {
@@ -93,6 +100,7 @@ pub fn read_nff(r: impl BufRead) -> Result<Scene, SceneError> {
                     apex: [v[4], v[5], v[6]],
                     apex_radius: v[7],
                 };
+                limits.check_primitives(scene.len(), 1, Position::Line(line))?;
                 push_checked(&mut scene, Primitive::Cone(cone), line)?;
             }
             "p" | "pp" => {
@@ -111,6 +119,9 @@ pub fn read_nff(r: impl BufRead) -> Result<Scene, SceneError> {
                         format!("polygon needs at least 3 vertices, found {n}"),
                     ));
                 }
+                if n > limits.max_face_vertices as u64 {
+                    return Err(limits.exceeded(LimitKind::FaceVertices, Position::Line(line)));
+                }
                 let with_normals = keyword == "pp";
                 poly.clear();
                 poly.reserve(usize::try_from(n).map_or(PREALLOC_CAP, |n| n.min(PREALLOC_CAP)));
@@ -124,7 +135,7 @@ pub fn read_nff(r: impl BufRead) -> Result<Scene, SceneError> {
                     };
                     poly.push(v);
                 }
-                push_fan(&mut scene, &poly);
+                push_polygon(&mut scene, &poly, limits, Position::Line(line))?;
             }
             k => {
                 return Err(parse_error(
@@ -151,7 +162,9 @@ impl<R: BufRead> Lines<R> {
                 break;
             }
         }
-        let tokens = uncomment(self.0.text()).split_ascii_whitespace().collect();
+        // already checked to be UTF-8 by `next_line`
+        let text = std::str::from_utf8(self.0.bytes()).unwrap_or_default();
+        let tokens = uncomment(text).split_ascii_whitespace().collect();
         Ok(Some((self.0.line(), tokens)))
     }
 
@@ -267,7 +280,7 @@ fn read_view<R: BufRead>(lines: &mut Lines<R>, start: usize) -> Result<Camera, S
 
 #[cfg(test)]
 mod tests {
-    use super::super::Triangle;
+    use super::super::{LimitKind, Position, Triangle};
     use super::*;
     use slicemask::Aabb;
 
@@ -410,8 +423,15 @@ mod tests {
         parse_err("p 3\n0 0 0\n1 0\n0 1 0\n", 3);
         parse_err("p 3\n0 0 0\n1 0 0 1\n0 1 0\n", 3);
         parse_err("pp 3\n0 0 0 0 0 1\n1 0 0\n0 1 0 0 0 1\n", 3);
-        // huge counts only run out of input
-        parse_err("p 18446744073709551615\n0 0 0\n", 2);
+        // huge counts hit the corner limit before reading on; unparsable ones are errors
+        match read("p 18446744073709551615\n0 0 0\n") {
+            Err(SceneError::Limit {
+                at: Position::Line(1),
+                kind: LimitKind::FaceVertices,
+                limit: 4096,
+            }) => {}
+            other => panic!("{other:?}"),
+        }
         parse_err("p 99999999999999999999\n", 1);
     }
 

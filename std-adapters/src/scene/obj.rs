@@ -1,8 +1,11 @@
-//! Wavefront OBJ: `v` and `f` statements; everything else a mesh file usually carries is skipped.
+//! Wavefront OBJ: `v` and `f` statements; everything else a mesh file carries is skipped.
 
 use std::io::BufRead;
 
-use super::{parse_error, parse_f32, push_fan, quote, LineReader, Scene, SceneError};
+use super::{
+    parse_error, parse_f32, push_polygon, quote, LimitKind, Limits, LineReader, Position, Scene,
+    SceneError,
+};
 
 /// Statements that are valid OBJ but carry nothing these readers use: other vertex data,
 /// grouping and display attributes, points and lines, and free-form geometry.
@@ -16,34 +19,66 @@ const IGNORED: &[&str] = &[
     "end", "con", "ctech", "stech",
 ];
 
-/// Reads a Wavefront OBJ mesh.
+/// Reads a Wavefront OBJ mesh with the default [`Limits`].
 ///
 /// Uses `v x y z [w]` vertices and `f` faces of any number (at least three) of vertex references,
 /// each `v`, `v/vt`, `v//vn` or `v/vt/vn` with `v` 1-based or negative (relative to the vertices
-/// read so far); faces are split into triangle fans. Normals, texture coordinates, groups,
-/// materials, smoothing groups, lines, free-form geometry and `#` comments are skipped; any other
-/// statement is an error. A face may only refer to vertices defined above it.
+/// read so far); faces are ear-clipped into triangles. Normals, texture coordinates, groups,
+/// materials, smoothing groups, lines, free-form geometry and `#` comments are skipped without a
+/// look at their bytes (a Latin-1 material name is fine); any other statement is skipped and
+/// counted in [`Scene::warnings`]. A line ending in `\` continues on the next line. A face may
+/// only refer to vertices defined above it.
 pub fn read_obj(r: impl BufRead) -> Result<Scene, SceneError> {
-    let mut lines = LineReader::new(r);
+    read_obj_with(r, &Limits::default())
+}
+
+/// [`read_obj`] with the given limits.
+pub fn read_obj_with(r: impl BufRead, limits: &Limits) -> Result<Scene, SceneError> {
+    let mut lines = LineReader::new(r, limits);
     let mut scene = Scene::default();
     let mut vertices: Vec<[f32; 3]> = Vec::new();
     let mut poly: Vec<[f32; 3]> = Vec::new();
-    while let Some((line, text)) = lines.next_line()? {
-        let text = match text.find('#') {
-            Some(at) => &text[..at],
-            None => text,
+    let mut statement: Vec<u8> = Vec::new();
+    while let Some((line, bytes)) = lines.next_bytes()? {
+        statement.clear();
+        statement.extend_from_slice(bytes);
+        // `\` at the end of a line joins the next one
+        while let Some(cut) = continued(&statement) {
+            statement.truncate(cut);
+            statement.push(b' ');
+            let Some((next, more)) = lines.next_bytes()? else {
+                break;
+            };
+            if statement.len().saturating_add(more.len()) > limits.max_line_bytes {
+                return Err(limits.exceeded(LimitKind::LineBytes, Position::Line(next)));
+            }
+            statement.extend_from_slice(more);
+        }
+        let content = match statement.iter().position(|&b| b == b'#') {
+            Some(at) => statement.get(..at).unwrap_or_default(),
+            None => &statement,
         };
-        let mut tokens = text.split_ascii_whitespace();
-        let Some(keyword) = tokens.next() else {
+        let Some(keyword) = content
+            .split(u8::is_ascii_whitespace)
+            .find(|w| !w.is_empty())
+        else {
             continue;
         };
+        if IGNORED.iter().any(|k| k.as_bytes() == keyword) {
+            continue;
+        }
+        let Ok(text) = std::str::from_utf8(content) else {
+            return Err(parse_error(line, "line is not valid UTF-8 text"));
+        };
+        let mut tokens = text.split_ascii_whitespace();
+        let keyword = tokens.next().unwrap_or_default();
         match keyword {
             "v" => {
                 let mut xyz = [0.0f32; 3];
                 let mut n = 0;
                 for t in tokens {
-                    if n < 3 {
-                        xyz[n] = parse_f32(t, line)?;
+                    if let Some(slot) = xyz.get_mut(n) {
+                        *slot = parse_f32(t, line)?;
                     } else if n < 7 {
                         // w, or the r g b some writers append: must be numbers, otherwise unused
                         t.parse::<f32>().map_err(|_| {
@@ -59,6 +94,9 @@ pub fn read_obj(r: impl BufRead) -> Result<Scene, SceneError> {
                         line,
                         format!("vertex needs 3 coordinates, found {n}"),
                     ));
+                }
+                if vertices.len() >= limits.max_vertices {
+                    return Err(limits.exceeded(LimitKind::Vertices, Position::Line(line)));
                 }
                 vertices.push(xyz);
             }
@@ -76,8 +114,15 @@ pub fn read_obj(r: impl BufRead) -> Result<Scene, SceneError> {
                     } else {
                         None
                     };
-                    match resolved {
-                        Some(i) => poly.push(vertices[i]),
+                    match resolved.and_then(|i| vertices.get(i)) {
+                        Some(&p) => {
+                            if poly.len() >= limits.max_face_vertices {
+                                return Err(
+                                    limits.exceeded(LimitKind::FaceVertices, Position::Line(line))
+                                );
+                            }
+                            poly.push(p);
+                        }
                         None => {
                             return Err(SceneError::IndexOutOfRange {
                                 line,
@@ -93,18 +138,28 @@ pub fn read_obj(r: impl BufRead) -> Result<Scene, SceneError> {
                         format!("face needs at least 3 vertices, found {}", poly.len()),
                     ));
                 }
-                push_fan(&mut scene, &poly);
+                push_polygon(&mut scene, &poly, limits, Position::Line(line))?;
             }
-            k if IGNORED.contains(&k) => {}
-            k => {
-                return Err(parse_error(
-                    line,
-                    format!("unknown OBJ statement {}", quote(k)),
-                ))
-            }
+            k => scene.warnings.add(
+                Position::Line(line),
+                format!("unknown OBJ statement {} ignored", quote(k)),
+            ),
         }
     }
     Ok(scene)
+}
+
+/// Where a line ending in a `\` continuation mark (before its terminator and trailing
+/// blanks) is to be cut, or `None` when it does not continue.
+fn continued(line: &[u8]) -> Option<usize> {
+    let end = line
+        .iter()
+        .rposition(|b| !b.is_ascii_whitespace())
+        .map_or(0, |at| at + 1);
+    match line.get(..end) {
+        Some([.., b'\\']) => Some(end - 1),
+        _ => None,
+    }
 }
 
 /// The vertex index of a face reference `v`, `v/vt`, `v//vn` or `v/vt/vn`.
@@ -125,7 +180,7 @@ fn vertex_ref(token: &str, line: usize) -> Result<i64, SceneError> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Primitive, Triangle};
+    use super::super::{Position, Primitive, Triangle};
     use super::*;
 
     fn read(text: &str) -> Result<Scene, SceneError> {
@@ -268,9 +323,17 @@ mod tests {
 
     #[test]
     fn other_errors() {
-        let m = parse_err("v 0 0 0\nply\n", 2);
-        assert!(m.contains("'ply'"), "{m}");
-        parse_err("v 0 0 0\n\u{a0}v 1 1 1\n", 2);
+        // an unknown statement is a warning naming it and its line
+        let s = read("v 0 0 0\nply\nv 1 1 1\nfrobnicate 1 2\n").unwrap();
+        assert_eq!(s.warnings.count, 2);
+        assert_eq!(s.warnings.first[0].0, Position::Line(2));
+        assert!(s.warnings.first[0].1.contains("'ply'"), "{:?}", s.warnings);
+        assert_eq!(s.warnings.first[1].0, Position::Line(4));
+        let s = read("v 0 0 0\n\u{a0}v 1 1 1\n").unwrap();
+        assert_eq!(
+            (s.warnings.count, s.warnings.first[0].0),
+            (1, Position::Line(2))
+        );
         match read_obj(&b"v 0 0 0\nv 1 1 \xff\n"[..]) {
             Err(SceneError::Parse { line: 2, message }) => assert!(message.contains("UTF-8")),
             other => panic!("{other:?}"),

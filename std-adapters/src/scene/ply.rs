@@ -1,10 +1,12 @@
-//! ASCII PLY (Stanford polygon files): vertex positions and face index lists.
+//! PLY (Stanford polygon files), ASCII and binary of either byte order: vertex positions and
+//! face index lists.
 
-use std::io::BufRead;
+use std::io::{self, BufRead, Read};
 
+use super::limits::Budget;
 use super::{
-    parse_error, parse_f32, push_fan, quote, LineReader, Scene, SceneError, TokenReader,
-    PREALLOC_CAP,
+    parse_error, parse_f32, push_polygon, quote, LimitKind, Limits, LineReader, Position, Scene,
+    SceneError, TokenReader, PREALLOC_CAP,
 };
 
 /// A PLY scalar type.
@@ -47,6 +49,16 @@ impl Ty {
             Ty::F32 | Ty::F64 => return None,
         })
     }
+
+    /// Size of one binary value in bytes.
+    fn size(self) -> usize {
+        match self {
+            Ty::I8 | Ty::U8 => 1,
+            Ty::I16 | Ty::U16 => 2,
+            Ty::I32 | Ty::U32 | Ty::F32 => 4,
+            Ty::F64 => 8,
+        }
+    }
 }
 
 #[derive(Debug)]
@@ -69,24 +81,273 @@ struct Element {
     props: Vec<Property>,
 }
 
-/// Reads an ASCII PLY mesh.
-///
-/// The header must start with `ply` and `format ascii 1.0` (binary PLY is reported as
-/// [`SceneError::Unsupported`]). The `vertex` element must have `x`, `y` and `z` properties (of
-/// any type); its other properties are skipped. The `face` element must have a list property
-/// named `vertex_indices` or `vertex_index` (any integer count and index types) holding 0-based
-/// indices of at least three vertices; polygons are split into triangle fans. Other elements and
-/// properties are read and discarded, and `comment`/`obj_info` lines are ignored. Tokens may be
-/// spread over lines in any way; data after the last element is an error.
-pub fn read_ply(r: impl BufRead) -> Result<Scene, SceneError> {
-    let mut lines = LineReader::new(r);
-    let elements = read_header(&mut lines)?;
-    let mut tokens = TokenReader::new(lines);
-    let mut scene = Scene::default();
-    let mut vertices: Vec<[f32; 3]> = Vec::new();
-    let mut poly: Vec<[f32; 3]> = Vec::new();
+/// How the body is stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    Ascii,
+    LittleEndian,
+    BigEndian,
+}
 
-    for el in &elements {
+/// Reads a PLY mesh (ASCII, `binary_little_endian` or `binary_big_endian`) with the default
+/// [`Limits`].
+///
+/// The header must start with `ply` and a `format` line of version 1.0. The `vertex` element
+/// must have `x`, `y` and `z` properties (of any type); its other properties are skipped. The
+/// `face` element must have a list property named `vertex_indices` or `vertex_index` (any
+/// integer count and index types) holding 0-based indices of at least three vertices; polygons
+/// are ear-clipped into triangles. The two elements may come in either order, among any number
+/// of other elements, whose data is read and discarded. `comment` and `obj_info` lines are
+/// ignored; any other unknown header line is counted in [`Scene::warnings`]. In ASCII bodies
+/// tokens may be spread over lines in any way and data after the last element is an error; in
+/// binary bodies trailing bytes are a warning. A UTF-8 byte-order mark is skipped.
+pub fn read_ply(r: impl BufRead) -> Result<Scene, SceneError> {
+    read_ply_with(r, &Limits::default())
+}
+
+/// [`read_ply`] with the given limits.
+pub fn read_ply_with(r: impl BufRead, limits: &Limits) -> Result<Scene, SceneError> {
+    let mut lines = LineReader::new(r, limits);
+    let mut scene = Scene::default();
+    let (encoding, elements) = read_header(&mut lines, &mut scene)?;
+    let mut mesh = Mesh::new(*limits);
+    match encoding {
+        Encoding::Ascii => {
+            let mut source = Ascii(TokenReader::new(lines));
+            read_body(&elements, &mut source, &mut mesh)?;
+            if let Some((line, tok)) = source.0.next_token()? {
+                return Err(parse_error(
+                    line,
+                    format!("unexpected data {} after the last element", quote(tok)),
+                ));
+            }
+        }
+        Encoding::LittleEndian | Encoding::BigEndian => {
+            let mut source = Binary {
+                input: lines.rest(),
+                big_endian: encoding == Encoding::BigEndian,
+                last: 0,
+            };
+            read_body(&elements, &mut source, &mut mesh)?;
+            let at = source.position();
+            if !source.input.fill_buf()?.is_empty() {
+                scene
+                    .warnings
+                    .add(at, "data after the last element ignored");
+            }
+        }
+    }
+    mesh.finish(&mut scene)?;
+    Ok(scene)
+}
+
+/// Vertices and faces as read; faces are resolved once every element has been read, since
+/// the face element may come before the vertex element.
+struct Mesh {
+    limits: Limits,
+    vertices: Vec<[f32; 3]>,
+    /// Where each face was found and how many corners it has.
+    faces: Vec<(Position, u32)>,
+    /// Every face's corner indices, one after the other.
+    indices: Vec<u32>,
+    /// Triangles the faces read so far will make.
+    triangles: usize,
+}
+
+impl Mesh {
+    fn new(limits: Limits) -> Self {
+        Mesh {
+            limits,
+            vertices: Vec::new(),
+            faces: Vec::new(),
+            indices: Vec::new(),
+            triangles: 0,
+        }
+    }
+
+    fn finish(self, scene: &mut Scene) -> Result<(), SceneError> {
+        scene.primitives.reserve(self.triangles.min(PREALLOC_CAP));
+        let mut poly: Vec<[f32; 3]> = Vec::new();
+        let mut rest = self.indices.as_slice();
+        for &(at, n) in &self.faces {
+            let (face, tail) = rest.split_at(usize::try_from(n).unwrap_or(0).min(rest.len()));
+            rest = tail;
+            poly.clear();
+            for &index in face {
+                let Some(p) = usize::try_from(index)
+                    .ok()
+                    .and_then(|i| self.vertices.get(i))
+                else {
+                    return Err(index_error(at, index.into(), self.vertices.len()));
+                };
+                poly.push(*p);
+            }
+            push_polygon(scene, &poly, &self.limits, at)?;
+        }
+        Ok(())
+    }
+}
+
+/// Where the values of a body come from.
+trait Values {
+    /// Where the next value starts (in text: the line of the last token read).
+    fn position(&self) -> Position;
+    /// Where the last value read started.
+    fn last(&self) -> Position;
+    /// The next value of type `ty` (integers checked to be in range), `None` at the end of
+    /// the input.
+    fn number(&mut self, ty: Ty) -> Result<Option<f64>, SceneError>;
+    /// The next value as a vertex coordinate: finite, rounded once to `f32`.
+    fn coordinate(&mut self, ty: Ty) -> Result<Option<f32>, SceneError>;
+}
+
+struct Ascii<R>(TokenReader<R>);
+
+impl<R: BufRead> Values for Ascii<R> {
+    fn position(&self) -> Position {
+        Position::Line(self.0.line())
+    }
+
+    fn last(&self) -> Position {
+        Position::Line(self.0.line())
+    }
+
+    fn number(&mut self, ty: Ty) -> Result<Option<f64>, SceneError> {
+        match self.0.next_token()? {
+            None => Ok(None),
+            Some((line, tok)) => value(tok, ty, line).map(Some),
+        }
+    }
+
+    fn coordinate(&mut self, ty: Ty) -> Result<Option<f32>, SceneError> {
+        match self.0.next_token()? {
+            None => Ok(None),
+            // parsed straight to f32 so the decimal is rounded once
+            Some((line, tok)) if ty.int_range().is_none() => parse_f32(tok, line).map(Some),
+            Some((line, tok)) => value(tok, ty, line).map(|v| Some(v as f32)),
+        }
+    }
+}
+
+struct Binary<'a, R> {
+    input: &'a mut Budget<R>,
+    big_endian: bool,
+    /// Offset of the last value read.
+    last: u64,
+}
+
+impl<R: BufRead> Binary<'_, R> {
+    /// The next `ty.size()` bytes, `None` if the input ends first.
+    fn raw(&mut self, ty: Ty) -> Result<Option<[u8; 8]>, SceneError> {
+        self.last = self.input.offset();
+        let mut bytes = [0u8; 8];
+        let want = bytes.get_mut(..ty.size()).unwrap_or_default();
+        let mut got = 0;
+        while got < want.len() {
+            match self.input.read(want.get_mut(got..).unwrap_or_default()) {
+                Ok(0) => return Ok(None),
+                Ok(n) => got += n,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
+        Ok(Some(bytes))
+    }
+}
+
+impl<R: BufRead> Values for Binary<'_, R> {
+    fn position(&self) -> Position {
+        Position::Byte(self.input.offset())
+    }
+
+    fn last(&self) -> Position {
+        Position::Byte(self.last)
+    }
+
+    fn number(&mut self, ty: Ty) -> Result<Option<f64>, SceneError> {
+        let Some(b) = self.raw(ty)? else {
+            return Ok(None);
+        };
+        let big = self.big_endian;
+        macro_rules! decode {
+            ($t:ty, $n:expr) => {{
+                let mut a = [0u8; $n];
+                a.copy_from_slice(&b[..$n]);
+                f64::from(if big {
+                    <$t>::from_be_bytes(a)
+                } else {
+                    <$t>::from_le_bytes(a)
+                })
+            }};
+        }
+        Ok(Some(match ty {
+            Ty::I8 => decode!(i8, 1),
+            Ty::U8 => decode!(u8, 1),
+            Ty::I16 => decode!(i16, 2),
+            Ty::U16 => decode!(u16, 2),
+            Ty::I32 => decode!(i32, 4),
+            Ty::U32 => decode!(u32, 4),
+            Ty::F32 => decode!(f32, 4),
+            Ty::F64 => decode!(f64, 8),
+        }))
+    }
+
+    fn coordinate(&mut self, ty: Ty) -> Result<Option<f32>, SceneError> {
+        let at = self.position();
+        let Some(v) = self.number(ty)? else {
+            return Ok(None);
+        };
+        // f32 values convert exactly; f64 ones round once
+        let v = v as f32;
+        if v.is_finite() {
+            Ok(Some(v))
+        } else {
+            Err(non_finite(at))
+        }
+    }
+}
+
+/// A `NonFinite` error at a line, or a binary-data error at a byte.
+fn non_finite(at: Position) -> SceneError {
+    match at {
+        Position::Line(line) => SceneError::NonFinite { line },
+        at => SceneError::Binary {
+            at,
+            message: "non-finite coordinate (NaN, infinity or overflow)".to_string(),
+        },
+    }
+}
+
+/// A vertex index out of range, at a line or a byte.
+fn index_error(at: Position, index: i64, vertices: usize) -> SceneError {
+    match at {
+        Position::Line(line) => SceneError::IndexOutOfRange {
+            line,
+            index,
+            vertices,
+        },
+        at => SceneError::Binary {
+            at,
+            message: format!("vertex index {index} out of range ({vertices} vertices available)"),
+        },
+    }
+}
+
+/// Malformed data at a line or a byte.
+fn data_error(at: Position, message: String) -> SceneError {
+    match at {
+        Position::Line(line) => parse_error(line, message),
+        at => SceneError::Binary { at, message },
+    }
+}
+
+/// Reads every element's records into `mesh`.
+fn read_body(
+    elements: &[Element],
+    source: &mut impl Values,
+    mesh: &mut Mesh,
+) -> Result<(), SceneError> {
+    for el in elements {
         if el.props.is_empty() {
             // nothing to read, however large the count
             continue;
@@ -95,6 +356,7 @@ pub fn read_ply(r: impl BufRead) -> Result<Scene, SceneError> {
         // nowhere
         let mut axis_of = vec![None; el.props.len()];
         let mut index_list = None;
+        let is_vertex = el.name == "vertex";
         match el.name.as_str() {
             "vertex" => {
                 for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
@@ -104,15 +366,17 @@ pub fn read_ply(r: impl BufRead) -> Result<Scene, SceneError> {
                             format!("the vertex element has no '{name}' property"),
                         ));
                     };
-                    if !matches!(el.props[at].kind, Kind::Scalar(_)) {
+                    if !matches!(el.props.get(at).map(|p| &p.kind), Some(Kind::Scalar(_))) {
                         return Err(parse_error(
                             el.line,
                             format!("vertex property '{name}' is a list"),
                         ));
                     }
-                    axis_of[at] = Some(axis);
+                    if let Some(slot) = axis_of.get_mut(at) {
+                        *slot = Some(axis);
+                    }
                 }
-                vertices.reserve(clamp(el.count));
+                mesh.vertices.reserve(clamp(el.count));
             }
             "face" => {
                 let at = el
@@ -125,7 +389,7 @@ pub fn read_ply(r: impl BufRead) -> Result<Scene, SceneError> {
                     .ok_or_else(|| {
                         parse_error(el.line, "the face element has no vertex_indices list")
                     })?;
-                if let Kind::List { item, .. } = el.props[at].kind {
+                if let Some(Kind::List { item, .. }) = el.props.get(at).map(|p| &p.kind) {
                     if item.int_range().is_none() {
                         return Err(parse_error(
                             el.line,
@@ -134,96 +398,97 @@ pub fn read_ply(r: impl BufRead) -> Result<Scene, SceneError> {
                     }
                 }
                 index_list = Some(at);
-                scene.primitives.reserve(clamp(el.count));
+                mesh.faces.reserve(clamp(el.count));
             }
             _ => {}
         }
 
-        let truncated = |i: u64| {
-            move |line: usize| {
-                parse_error(
-                    line,
-                    format!(
-                        "unexpected end of file in element '{}' (number {} of {})",
-                        el.name,
-                        i + 1,
-                        el.count
-                    ),
-                )
-            }
+        let truncated = |i: u64, at: Position| {
+            data_error(
+                at,
+                format!(
+                    "unexpected end of file in element '{}' (number {} of {})",
+                    el.name,
+                    i + 1,
+                    el.count
+                ),
+            )
         };
         for i in 0..el.count {
             let mut xyz = [0.0f32; 3];
             for (pi, prop) in el.props.iter().enumerate() {
                 match prop.kind {
                     Kind::Scalar(ty) => {
-                        let (line, tok) = tokens.expect_token(truncated(i))?;
-                        match axis_of[pi] {
-                            Some(axis) if ty.int_range().is_none() => {
-                                xyz[axis] = parse_f32(tok, line)?;
+                        match axis_of.get(pi).copied().flatten() {
+                            Some(axis) => {
+                                let Some(v) = source.coordinate(ty)? else {
+                                    return Err(truncated(i, source.position()));
+                                };
+                                if let Some(slot) = xyz.get_mut(axis) {
+                                    *slot = v;
+                                }
                             }
-                            Some(axis) => xyz[axis] = value(tok, ty, line)? as f32,
                             None => {
-                                value(tok, ty, line)?;
+                                if source.number(ty)?.is_none() {
+                                    return Err(truncated(i, source.position()));
+                                }
                             }
-                        }
+                        };
                     }
                     Kind::List { count, item } => {
-                        let (line, tok) = tokens.expect_token(truncated(i))?;
-                        let n = value(tok, count, line)?;
+                        let Some(n) = source.number(count)? else {
+                            return Err(truncated(i, source.position()));
+                        };
+                        let at = source.last();
                         if n < 0.0 {
-                            return Err(parse_error(
-                                line,
-                                format!("negative list length {}", quote(tok)),
-                            ));
+                            return Err(data_error(at, format!("negative list length {n}")));
                         }
+                        // integer-typed, so `n` is an exact integer below 2^32
                         let n = n as u64;
                         let is_index = index_list == Some(pi);
                         if is_index {
                             if n < 3 {
-                                return Err(parse_error(
-                                    line,
+                                return Err(data_error(
+                                    at,
                                     format!("face needs at least 3 vertices, found {n}"),
                                 ));
                             }
-                            poly.clear();
+                            if n > mesh.limits.max_face_vertices as u64 {
+                                return Err(mesh.limits.exceeded(LimitKind::FaceVertices, at));
+                            }
+                            let more = usize::try_from(n - 2).unwrap_or(usize::MAX);
+                            mesh.triangles = match mesh.triangles.checked_add(more) {
+                                Some(t) if t <= mesh.limits.max_primitives => t,
+                                _ => return Err(mesh.limits.exceeded(LimitKind::Primitives, at)),
+                            };
+                            mesh.faces.push((at, u32::try_from(n).unwrap_or(u32::MAX)));
                         }
                         for _ in 0..n {
-                            let (line, tok) = tokens.expect_token(truncated(i))?;
-                            let v = value(tok, item, line)?;
+                            let Some(v) = source.number(item)? else {
+                                return Err(truncated(i, source.position()));
+                            };
+                            let item_at = source.last();
                             if is_index {
                                 // integer-typed, so `v` is an exact integer within i64
                                 let index = v as i64;
-                                let Some(p) =
-                                    usize::try_from(index).ok().and_then(|k| vertices.get(k))
-                                else {
-                                    return Err(SceneError::IndexOutOfRange {
-                                        line,
-                                        index,
-                                        vertices: vertices.len(),
-                                    });
+                                let Ok(index) = u32::try_from(index) else {
+                                    return Err(index_error(item_at, index, mesh.vertices.len()));
                                 };
-                                poly.push(*p);
+                                mesh.indices.push(index);
                             }
-                        }
-                        if is_index {
-                            push_fan(&mut scene, &poly);
                         }
                     }
                 }
             }
-            if el.name == "vertex" {
-                vertices.push(xyz);
+            if is_vertex {
+                if mesh.vertices.len() >= mesh.limits.max_vertices {
+                    return Err(mesh.limits.exceeded(LimitKind::Vertices, source.position()));
+                }
+                mesh.vertices.push(xyz);
             }
         }
     }
-    if let Some((line, tok)) = tokens.next_token()? {
-        return Err(parse_error(
-            line,
-            format!("unexpected data {} after the last element", quote(tok)),
-        ));
-    }
-    Ok(scene)
+    Ok(())
 }
 
 fn clamp(count: u64) -> usize {
@@ -252,52 +517,61 @@ fn value(tok: &str, ty: Ty, line: usize) -> Result<f64, SceneError> {
 }
 
 /// Reads the header up to and including `end_header`.
-fn read_header<R: BufRead>(lines: &mut LineReader<R>) -> Result<Vec<Element>, SceneError> {
-    match lines.next_line()? {
-        Some((_, text)) if text.trim_ascii() == "ply" => {}
+fn read_header<R: BufRead>(
+    lines: &mut LineReader<R>,
+    scene: &mut Scene,
+) -> Result<(Encoding, Vec<Element>), SceneError> {
+    match lines.next_bytes()? {
+        Some((_, text)) if text.trim_ascii() == b"ply" => {}
         Some((line, _)) => return Err(parse_error(line, "not a PLY file (no 'ply' line)")),
         None => return Err(parse_error(1, "empty input, expected a PLY header")),
     }
-    let mut format_seen = false;
+    let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
     loop {
-        let Some((line, text)) = lines.next_line()? else {
+        let Some((line, bytes)) = lines.next_bytes()? else {
             return Err(parse_error(
                 lines.line(),
                 "unexpected end of file in the PLY header (no end_header)",
             ));
         };
-        let mut words = text.split_ascii_whitespace();
-        let Some(keyword) = words.next() else {
+        let first = bytes.split(u8::is_ascii_whitespace).find(|w| !w.is_empty());
+        let Some(first) = first else {
             continue;
         };
+        if first == b"comment" || first == b"obj_info" {
+            // free text, in whatever encoding the writer used
+            continue;
+        }
+        let Ok(text) = std::str::from_utf8(bytes) else {
+            scene.warnings.add(
+                Position::Line(line),
+                "header line that is not UTF-8 text ignored",
+            );
+            continue;
+        };
+        let mut words = text.split_ascii_whitespace();
+        let keyword = words.next().unwrap_or_default();
         let words: Vec<&str> = words.collect();
         match keyword {
-            "comment" | "obj_info" => {}
             "format" => {
-                if format_seen {
+                if encoding.is_some() {
                     return Err(parse_error(line, "second format line"));
                 }
-                format_seen = true;
                 let [kind, version] = words[..] else {
                     return Err(parse_error(line, "expected 'format <kind> <version>'"));
                 };
-                match kind {
-                    "ascii" => {}
-                    "binary_little_endian" | "binary_big_endian" => {
-                        return Err(SceneError::Unsupported {
-                            message: format!(
-                                "binary PLY ({kind}, line {line}); only ASCII PLY is read"
-                            ),
-                        })
-                    }
+                encoding = Some(match kind {
+                    "ascii" => Encoding::Ascii,
+                    "binary_little_endian" => Encoding::LittleEndian,
+                    "binary_big_endian" => Encoding::BigEndian,
                     _ => {
                         return Err(parse_error(
                             line,
                             format!("unknown PLY format {}", quote(kind)),
                         ))
                     }
-                }
+                });
                 if version != "1.0" {
                     return Err(SceneError::Unsupported {
                         message: format!("PLY version {} (line {line})", quote(version)),
@@ -305,7 +579,7 @@ fn read_header<R: BufRead>(lines: &mut LineReader<R>) -> Result<Vec<Element>, Sc
                 }
             }
             "element" => {
-                if !format_seen {
+                if encoding.is_none() {
                     return Err(parse_error(line, "element before the format line"));
                 }
                 let [name, count] = words[..] else {
@@ -374,45 +648,40 @@ fn read_header<R: BufRead>(lines: &mut LineReader<R>) -> Result<Vec<Element>, Sc
                 break;
             }
             k => {
-                return Err(parse_error(
-                    line,
-                    format!("unknown PLY header line {}", quote(k)),
-                ))
+                // Blender writes "Created by Blender3D ..." without `comment`; such lines
+                // carry nothing the reader needs
+                scene.warnings.add(
+                    Position::Line(line),
+                    format!("unknown PLY header line {} ignored", quote(k)),
+                );
             }
         }
     }
-    if !format_seen {
+    let Some(encoding) = encoding else {
         return Err(parse_error(
             lines.line(),
             "PLY header without a format line",
         ));
-    }
+    };
     let vertex_at = elements.iter().position(|e| e.name == "vertex");
-    let face_at = elements.iter().position(|e| e.name == "face");
-    if let Some(f) = face_at {
-        match vertex_at {
-            Some(v) if v < f => {}
-            Some(_) => {
-                return Err(SceneError::Unsupported {
-                    message: "PLY face element before the vertex element".to_string(),
-                })
-            }
-            None => {
-                return Err(parse_error(
-                    elements[f].line,
-                    "a face element without a vertex element",
-                ))
-            }
-        }
+    if let (Some(face), None) = (elements.iter().find(|e| e.name == "face"), vertex_at) {
+        return Err(parse_error(
+            face.line,
+            "a face element without a vertex element",
+        ));
     }
     for (i, e) in elements.iter().enumerate() {
         if (e.name == "vertex" || e.name == "face")
-            && elements[..i].iter().any(|o| o.name == e.name)
+            && elements
+                .get(..i)
+                .unwrap_or_default()
+                .iter()
+                .any(|o| o.name == e.name)
         {
             return Err(parse_error(e.line, format!("second '{}' element", e.name)));
         }
     }
-    Ok(elements)
+    Ok((encoding, elements))
 }
 
 #[cfg(test)]
@@ -601,19 +870,17 @@ mod tests {
 
     #[test]
     fn unsupported_files() {
-        let m = unsupported("ply\nformat binary_little_endian 1.0\nelement vertex 1\n\x01\x02");
-        assert!(m.contains("binary"), "{m}");
+        let m = unsupported("ply\nformat ascii 2.0\nend_header\n");
+        assert!(m.contains("'2.0'"), "{m}");
+        // binary data after the last element is a warning, not an error
         let mut bytes = b"ply\nformat binary_big_endian 1.0\nend_header\n".to_vec();
         bytes.extend([0xff, 0xfe, 0x00, 0x80]);
-        assert!(matches!(
-            read_ply(&bytes[..]),
-            Err(SceneError::Unsupported { .. })
-        ));
-        unsupported("ply\nformat ascii 2.0\nend_header\n");
-        unsupported(
-            "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\n\
-             element vertex 0\nproperty float x\nproperty float y\nproperty float z\n\
-             end_header\n",
+        let s = read_ply(&bytes[..]).unwrap();
+        assert!(s.is_empty());
+        assert_eq!(s.warnings.count, 1);
+        assert_eq!(
+            s.warnings.first[0].0,
+            Position::Byte(bytes.len() as u64 - 4)
         );
     }
 

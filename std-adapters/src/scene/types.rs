@@ -2,6 +2,31 @@
 
 use slicemask::Aabb;
 
+use super::Position;
+
+/// Things a reader skipped that a user may want to know about (unknown statements, unknown
+/// header lines, trailing binary data): a count and the first few messages.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Warnings {
+    /// How many warnings there were.
+    pub count: u64,
+    /// The first [`Warnings::KEPT`] of them, with where they were found.
+    pub first: Vec<(Position, String)>,
+}
+
+impl Warnings {
+    /// How many messages are kept.
+    pub const KEPT: usize = 8;
+
+    /// Records a warning at `at`.
+    pub(crate) fn add(&mut self, at: Position, message: impl Into<String>) {
+        self.count = self.count.saturating_add(1);
+        if self.first.len() < Self::KEPT {
+            self.first.push((at, message.into()));
+        }
+    }
+}
+
 /// A triangle given by its three corners.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Triangle {
@@ -159,6 +184,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Background colour (NFF only).
     pub background: Option<[f32; 3]>,
+    /// What the reader skipped.
+    pub warnings: Warnings,
 }
 
 impl Scene {

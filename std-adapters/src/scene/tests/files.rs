@@ -47,20 +47,19 @@ fn read_path_picks_reader_and_gunzips() {
     assert_eq!(read(ply.as_bytes(), Format::Ply).unwrap().len(), 2);
     assert_eq!(read(nff.as_bytes(), Format::Nff).unwrap().len(), 3);
 
-    std::fs::write(dir.join("g.stl"), obj).unwrap();
-    assert!(matches!(
-        read_path(&dir.join("g.stl")),
-        Err(SceneError::Unsupported { .. })
-    ));
-    assert!(matches!(
-        read_path(&dir.join("missing.obj")),
-        Err(SceneError::Io(_))
-    ));
+    // every error names the file
+    std::fs::write(dir.join("g.xyz"), obj).unwrap();
+    let e = read_path(&dir.join("g.xyz")).unwrap_err();
+    assert!(matches!(e.inner(), SceneError::Unsupported { .. }), "{e:?}");
+    assert!(e.to_string().contains("g.xyz"), "{e}");
+    let e = read_path(&dir.join("missing.obj")).unwrap_err();
+    assert!(matches!(e.inner(), SceneError::Io(_)), "{e:?}");
+    assert!(e.to_string().contains("missing.obj"), "{e}");
     // not gzip at all, and a gzip stream cut short
     std::fs::write(dir.join("h.obj.gz"), obj).unwrap();
     assert!(matches!(
-        read_path(&dir.join("h.obj.gz")),
-        Err(SceneError::Io(_))
+        read_path(&dir.join("h.obj.gz")).unwrap_err().inner(),
+        SceneError::Io(_)
     ));
     let mut cut = gz(&obj.repeat(50));
     cut.truncate(cut.len() / 2);
@@ -68,10 +67,12 @@ fn read_path_picks_reader_and_gunzips() {
     assert!(read_path(&dir.join("i.obj.gz")).is_err());
     // the wrong reader for the content fails cleanly
     std::fs::write(dir.join("j.ply"), obj).unwrap();
-    assert!(matches!(
-        read_path(&dir.join("j.ply")),
-        Err(SceneError::Parse { line: 1, .. })
-    ));
+    let e = read_path(&dir.join("j.ply")).unwrap_err();
+    assert!(
+        matches!(e.inner(), SceneError::Parse { line: 1, .. }),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("j.ply: line 1: "), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -153,10 +153,13 @@ fn cone_boxes_are_conservative_and_tight() {
 fn scene_helpers() {
     let mut s = Scene::default();
     assert!(s.is_empty() && s.bounds().is_none() && s.aabbs().is_empty());
-    push_fan(
+    push_polygon(
         &mut s,
         &[[0.0; 3], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
-    );
+        &Limits::default(),
+        Position::Line(1),
+    )
+    .unwrap();
     s.primitives.push(Primitive::Sphere(Sphere {
         center: [5.0, 0.0, 0.0],
         radius: 1.0,
@@ -247,7 +250,9 @@ fn formats_from_paths() {
     assert_eq!(f("d.ply.gz"), Some((Format::Ply, true)));
     assert_eq!(f("x.tar.nff"), Some((Format::Nff, false)));
     assert_eq!(f("x.nff.gz"), Some((Format::Nff, true)));
-    for p in ["x.gz", "x.stl", "obj", "x.obj.zip", "", "/"] {
+    assert_eq!(f("part.STL"), Some((Format::Stl, false)));
+    assert_eq!(f("part.stl.gz"), Some((Format::Stl, true)));
+    for p in ["x.gz", "x.stla", "obj", "x.obj.zip", "", "/"] {
         assert_eq!(f(p), None, "{p}");
     }
 }
