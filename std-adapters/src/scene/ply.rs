@@ -166,7 +166,13 @@ impl Mesh {
     }
 
     fn finish(self, scene: &mut Scene) -> Result<(), SceneError> {
-        scene.primitives.reserve(self.triangles.min(PREALLOC_CAP));
+        // the faces are all read, so this is what the scene will hold, not a claim of the header
+        scene
+            .primitives
+            .try_reserve_exact(self.triangles)
+            .map_err(|_| SceneError::Unsupported {
+                message: format!("out of memory for {} triangles", self.triangles),
+            })?;
         let mut poly: Vec<[f32; 3]> = Vec::new();
         let mut rest = self.indices.as_slice();
         for &(at, n) in &self.faces {

@@ -35,7 +35,8 @@ pub fn read_stl_with(r: impl BufRead, limits: &Limits) -> Result<Scene, SceneErr
         .read_to_end(&mut head)?;
     let text_start = head.strip_prefix(&[0xef, 0xbb, 0xbf]).unwrap_or(&head);
     let is_text = |b: &u8| matches!(b, b'\t' | b'\n' | b'\r' | 0x0c | b' '..=b'~');
-    let ascii = text_start.trim_ascii_start().starts_with(b"solid") && head.iter().all(is_text);
+    let ascii =
+        text_start.trim_ascii_start().starts_with(b"solid") && text_start.iter().all(is_text);
     if ascii {
         read_ascii(Cursor::new(head).chain(input), limits)
     } else {
@@ -67,7 +68,7 @@ fn read_binary<R: BufRead>(
     scene.primitives.reserve(count.min(PREALLOC_CAP));
     let mut record = [0u8; RECORD];
     for k in 0..count {
-        let at = BINARY_HEAD as u64 + input.offset();
+        let at = input.offset();
         let mut got = 0;
         while got < RECORD {
             match input.read(record.get_mut(got..).unwrap_or_default()) {
@@ -107,7 +108,7 @@ fn read_binary<R: BufRead>(
             .primitives
             .push(Primitive::Triangle(Triangle { a, b, c }));
     }
-    let end = BINARY_HEAD as u64 + input.offset();
+    let end = input.offset();
     if !input.fill_buf()?.is_empty() {
         scene
             .warnings

@@ -1,4 +1,6 @@
 //! Unit tests of the shared scene types and of the readers on whole files.
 
+pub(crate) mod convert;
 mod files;
+mod regressions;
 mod types;
