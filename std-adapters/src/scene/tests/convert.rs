@@ -10,7 +10,8 @@ pub fn ascii_ply_to_binary(text: &str, big_endian: bool) -> Vec<u8> {
     let header = &text[..body_start];
     let mut out = Vec::with_capacity(text.len());
     // (is a list, count type, item type) per property, per element with its count
-    let mut elements: Vec<(u64, Vec<(bool, String, String)>)> = Vec::new();
+    type Props = Vec<(bool, String, String)>;
+    let mut elements: Vec<(u64, Props)> = Vec::new();
     for line in header.lines() {
         let words: Vec<&str> = line.split_whitespace().collect();
         match words.as_slice() {

@@ -189,8 +189,10 @@ fn obj_line_continuation() {
     }
     assert_eq!(read_obj("v 0 0 0 \\".as_bytes()).unwrap().len(), 0);
     // joined lines count against the line limit together
-    let mut limits = Limits::default();
-    limits.max_line_bytes = 12;
+    let limits = Limits {
+        max_line_bytes: 12,
+        ..Limits::default()
+    };
     match read_obj_with("v 0 0 \\\n0 \\\n0 0\n".as_bytes(), &limits) {
         Err(SceneError::Limit {
             at: Position::Line(3),
@@ -228,8 +230,10 @@ fn huge_line_is_a_limit_error_in_every_text_format() {
         }
         other => panic!("{other:?}"),
     }
-    let mut limits = Limits::default();
-    limits.max_line_bytes = 18;
+    let limits = Limits {
+        max_line_bytes: 18,
+        ..Limits::default()
+    };
     let long = "s 0 0 0 1.00000000000001\n";
     for (format, text, line) in [
         (Format::Obj, "v 0 0 0\nv 0.0000000000000001 0 0\n", 2),
@@ -307,8 +311,10 @@ fn decompressed_byte_limit_counts_what_the_reader_sees() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("t.obj.gz");
     std::fs::write(&path, &compressed).unwrap();
-    let mut limits = Limits::default();
-    limits.max_decompressed_bytes = text.len() as u64;
+    let mut limits = Limits {
+        max_decompressed_bytes: text.len() as u64,
+        ..Limits::default()
+    };
     assert_eq!(read_path_with(&path, &limits).unwrap().len(), 1);
     limits.max_decompressed_bytes = 20;
     let e = read_path_with(&path, &limits).unwrap_err();
@@ -332,27 +338,35 @@ fn every_limit_names_its_place() {
         Err(SceneError::Limit { at, kind, limit }) => assert_eq!((at, kind, limit), want),
         other => panic!("{other:?}"),
     };
-    let mut l = Limits::default();
-    l.max_vertices = 3;
+    let l = Limits {
+        max_vertices: 3,
+        ..Limits::default()
+    };
     check(
         read_obj_with(obj.as_bytes(), &l),
         (Position::Line(4), LimitKind::Vertices, 3),
     );
-    let mut l = Limits::default();
-    l.max_primitives = 2;
+    let l = Limits {
+        max_primitives: 2,
+        ..Limits::default()
+    };
     check(
         read_obj_with(obj.as_bytes(), &l),
         (Position::Line(6), LimitKind::Primitives, 2),
     );
-    let mut l = Limits::default();
-    l.max_face_vertices = 3;
+    let l = Limits {
+        max_face_vertices: 3,
+        ..Limits::default()
+    };
     check(
         read_obj_with(obj.as_bytes(), &l),
         (Position::Line(6), LimitKind::FaceVertices, 3),
     );
     let nff = "s 0 0 0 1\ns 1 1 1 1\np 4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
-    let mut l = Limits::default();
-    l.max_primitives = 1;
+    let mut l = Limits {
+        max_primitives: 1,
+        ..Limits::default()
+    };
     check(
         read_nff_with(nff.as_bytes(), &l),
         (Position::Line(2), LimitKind::Primitives, 1),
@@ -370,20 +384,26 @@ fn every_limit_names_its_place() {
         false,
     );
     let body = ply.len() as u64 - 4 * 12 - 17;
-    let mut l = Limits::default();
-    l.max_vertices = 2;
+    let l = Limits {
+        max_vertices: 2,
+        ..Limits::default()
+    };
     check(
         read_ply_with(&ply[..], &l),
         (Position::Byte(body + 36), LimitKind::Vertices, 2),
     );
-    let mut l = Limits::default();
-    l.max_face_vertices = 3;
+    let l = Limits {
+        max_face_vertices: 3,
+        ..Limits::default()
+    };
     check(
         read_ply_with(&ply[..], &l),
         (Position::Byte(body + 48), LimitKind::FaceVertices, 3),
     );
-    let mut l = Limits::default();
-    l.max_primitives = 1;
+    let l = Limits {
+        max_primitives: 1,
+        ..Limits::default()
+    };
     check(
         read_ply_with(&ply[..], &l),
         (Position::Byte(body + 48), LimitKind::Primitives, 1),
@@ -391,8 +411,10 @@ fn every_limit_names_its_place() {
     // binary STL
     let tri = [[0.0f32; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     let stl = binary_stl(b"x", &[tri, tri, tri]);
-    let mut l = Limits::default();
-    l.max_primitives = 2;
+    let l = Limits {
+        max_primitives: 2,
+        ..Limits::default()
+    };
     check(
         read_stl_with(&stl[..], &l),
         (Position::Byte(84 + 100), LimitKind::Primitives, 2),
