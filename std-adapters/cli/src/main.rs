@@ -44,7 +44,7 @@ struct Args {
 /// Subcommands; without one, the main job runs.
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Ray-trace a scene (OBJ/PLY/NFF) or the built-in sphereflake to a PNG with BM.
+    /// Ray-trace a scene (OBJ/PLY/NFF/STL) or the built-in sphereflake to a PNG with BM.
     Render(slicemask_cli::render::RenderArgs),
 }
 

@@ -27,13 +27,13 @@ pub use flake::sphereflake;
 pub use prep::{grid_for, morton_order, RayScene, View};
 pub use shapes::{hit_primitive, normal_at, ray_cone};
 
-use slicemask_std::scene::{read_path, Light, Primitive, Scene};
 use shapes::{add, dot, normalize, scale, sub};
+use slicemask_std::scene::{read_path_with, Light, Limits, Primitive, Scene};
 
 /// Options of `slicemask render`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct RenderArgs {
-    /// Scene file (.obj, .ply, .nff, optionally .gz); none renders the built-in sphereflake.
+    /// Scene file (.obj, .ply, .nff, .stl, optionally .gz); none renders the built-in sphereflake.
     pub scene: Option<PathBuf>,
     /// Output PNG.
     #[arg(short = 'o', long, default_value = "render.png")]
@@ -53,6 +53,42 @@ pub struct RenderArgs {
     /// No shadow rays.
     #[arg(long)]
     pub no_shadows: bool,
+    /// Limits of the scene readers.
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// The scene readers' [`Limits`] as flags (defaults: `Limits::default()`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct LimitArgs {
+    /// Longest line of a text scene file, in bytes.
+    #[arg(long, default_value_t = Limits::default().max_line_bytes)]
+    pub max_line_bytes: usize,
+    /// Most primitives (triangles, spheres, cones) in a scene.
+    #[arg(long, default_value_t = Limits::default().max_primitives)]
+    pub max_primitives: usize,
+    /// Most vertices in a mesh.
+    #[arg(long, default_value_t = Limits::default().max_vertices)]
+    pub max_vertices: usize,
+    /// Most corners of one polygon.
+    #[arg(long, default_value_t = Limits::default().max_face_vertices)]
+    pub max_face_vertices: usize,
+    /// Most bytes read from a scene file, counted after decompression.
+    #[arg(long, default_value_t = Limits::default().max_decompressed_bytes)]
+    pub max_decompressed_bytes: u64,
+}
+
+impl LimitArgs {
+    /// The reader limits these flags name.
+    pub fn limits(&self) -> Limits {
+        let mut limits = Limits::default();
+        limits.max_line_bytes = self.max_line_bytes;
+        limits.max_primitives = self.max_primitives;
+        limits.max_vertices = self.max_vertices;
+        limits.max_face_vertices = self.max_face_vertices;
+        limits.max_decompressed_bytes = self.max_decompressed_bytes;
+        limits
+    }
 }
 
 /// What a primitive looks like.
@@ -79,8 +115,18 @@ impl Material {
     }
 }
 
-/// Renders as `args` says, writes the PNG, and returns the summary line.
+/// Renders as `args` says, writes the PNG, and returns the summary line. Every error about a
+/// scene file starts with the file's name.
 pub fn run(args: &RenderArgs) -> Result<String, String> {
+    render(args).map_err(|e| match &args.scene {
+        Some(path) if !e.starts_with(&path.display().to_string()) => {
+            format!("{}: {e}", path.display())
+        }
+        _ => e,
+    })
+}
+
+fn render(args: &RenderArgs) -> Result<String, String> {
     let (scene, name, materials) = load(args)?;
     let n = scene.len();
     let setup = Instant::now();
@@ -97,10 +143,14 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         .map_or([768, 576], |c| c.resolution.map(|x| x.max(1)));
     let width = args.width.unwrap_or(default_res[0]);
     let height = args.height.unwrap_or(default_res[1]);
-    let camera = scene
-        .camera
-        .unwrap_or_else(|| rs.framing_camera([width, height]));
-    let view = View::new(&camera, width, height)?;
+    let camera = match scene.camera {
+        Some(camera) => camera,
+        None => rs.try_framing_camera([width, height])?,
+    };
+    let view = View::new(&camera, width, height).map_err(|e| match scene.camera {
+        Some(_) => format!("the file's view: {e}"),
+        None => format!("no view in the file, and the framing camera failed: {e}"),
+    })?;
     let lights = if scene.lights.is_empty() {
         default_lights(&camera)
     } else {
@@ -218,7 +268,8 @@ fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
             ))
         }
         Some(path) => {
-            let scene = read_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            // the reader's errors name the file already
+            let scene = read_path_with(path, &args.limits.limits()).map_err(|e| e.to_string())?;
             if scene.is_empty() {
                 return Err(format!("{}: the scene has no geometry", path.display()));
             }
@@ -345,4 +396,92 @@ fn write_png(path: &PathBuf, width: u32, height: u32, rgb: &[u8]) -> Result<(), 
     let mut writer = enc.write_header().map_err(|e| err(&e))?;
     writer.write_image_data(rgb).map_err(|e| err(&e))?;
     writer.finish().map_err(|e| err(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        render: RenderArgs,
+    }
+
+    fn args(extra: &[&str]) -> RenderArgs {
+        let mut argv = vec!["render"];
+        argv.extend_from_slice(extra);
+        Cli::parse_from(argv).render
+    }
+
+    /// A scratch file holding `text`.
+    fn scratch(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("slicemask-render-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn limit_flags_reach_the_reader() {
+        let a = args(&[]);
+        assert_eq!(a.limits.limits(), Limits::default());
+        let a = args(&[
+            "--max-line-bytes",
+            "10",
+            "--max-primitives",
+            "11",
+            "--max-vertices",
+            "12",
+            "--max-face-vertices",
+            "13",
+            "--max-decompressed-bytes",
+            "14",
+        ]);
+        let l = a.limits.limits();
+        assert_eq!(
+            (
+                l.max_line_bytes,
+                l.max_primitives,
+                l.max_vertices,
+                l.max_face_vertices,
+                l.max_decompressed_bytes
+            ),
+            (10, 11, 12, 13, 14)
+        );
+        let path = scratch("long.obj", "v 0 0 0\nv 1 0 0 # a long comment\n");
+        let mut a = args(&["--max-line-bytes", "16"]);
+        a.scene = Some(path.clone());
+        let e = run(&a).unwrap_err();
+        let want = format!("{}: line 2: ", path.display());
+        assert!(
+            e.starts_with(&want) && e.contains("--max-line-bytes"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn every_scene_error_names_the_file() {
+        // issue 15 item 14: spheres at ±3e38, and a radius of 3.4e38 with no camera in the file
+        for (name, text) in [
+            ("far.nff", "s 0 -3e38 0 1\ns 0 3e38 0 1\n"),
+            ("huge.nff", "s 0 0 0 3.4e38\n"),
+        ] {
+            let path = scratch(name, text);
+            let mut a = args(&[]);
+            a.scene = Some(path.clone());
+            a.output = path.with_extension("png");
+            let e = run(&a).unwrap_err();
+            assert!(e.starts_with(&path.display().to_string()), "{e}");
+            assert!(e.contains("overflows f32"), "{e}");
+            assert!(!e.contains("camera"), "{e}");
+        }
+        let path = scratch("empty.obj", "# nothing\n");
+        let mut a = args(&[]);
+        a.scene = Some(path.clone());
+        let e = run(&a).unwrap_err();
+        assert!(e.starts_with(&path.display().to_string()), "{e}");
+    }
 }

@@ -81,27 +81,48 @@ impl RayScene {
     }
 
     /// A camera framing the scene's bounds from the front (+z), a little above and to the
-    /// right, `y` up.
+    /// right, `y` up. For a scene too large to place the eye in `f32` (see
+    /// [`RayScene::try_framing_camera`]) the eye is at infinity, which [`View::new`] refuses.
     pub fn framing_camera(&self, resolution: [u32; 2]) -> Camera {
+        self.try_framing_camera(resolution)
+            .unwrap_or_else(|_| Camera {
+                from: [f32::INFINITY; 3],
+                at: self.grid.domain().center(),
+                up: [0.0, 1.0, 0.0],
+                angle_deg: 38.0,
+                hither: 0.0,
+                resolution,
+            })
+    }
+
+    /// [`RayScene::framing_camera`], or an error naming the bounds when the scene is too
+    /// large for the eye to be placed in `f32`.
+    pub fn try_framing_camera(&self, resolution: [u32; 2]) -> Result<Camera, String> {
         let d = self.grid.domain();
-        let center = d.center();
-        let half = sub(d.hi, d.lo).map(|x| 0.5 * x);
+        // in f64: half a domain near f32::MAX still has a finite length there
+        let lo = d.lo.map(f64::from);
+        let hi = d.hi.map(f64::from);
+        let center = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
+        let half = [0, 1, 2].map(|a| 0.5 * (hi[a] - lo[a]));
         let radius = (half[0] * half[0] + half[1] * half[1] + half[2] * half[2]).sqrt();
-        let angle: f32 = 38.0;
+        let angle: f64 = 38.0;
         let dist = 0.78 * radius / (0.5 * angle.to_radians()).sin();
-        let dir = normalize([0.35, 0.3, 1.0]);
-        Camera {
-            from: [
-                center[0] + dir[0] * dist,
-                center[1] + dir[1] * dist,
-                center[2] + dir[2] * dist,
-            ],
-            at: center,
+        let dir = normalize([0.35, 0.3, 1.0]).map(f64::from);
+        let from = [0, 1, 2].map(|a| (center[a] + dir[a] * dist) as f32);
+        if from.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "the scene (bounds {:?} to {:?}) is too large to place a camera in f32",
+                d.lo, d.hi
+            ));
+        }
+        Ok(Camera {
+            from,
+            at: center.map(|x| x as f32),
             up: [0.0, 1.0, 0.0],
-            angle_deg: angle,
+            angle_deg: angle as f32,
             hither: 0.0,
             resolution,
-        }
+        })
     }
 }
 
@@ -109,6 +130,13 @@ impl RayScene {
 /// (default `ceil(2·cbrt(n))`) and the others scaled to the aspect, at most 2^24 cells.
 pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>, String> {
     let ext = sub(bounds.hi, bounds.lo);
+    if let Some(axis) = (0..3).find(|&a| !ext[a].is_finite()) {
+        return Err(format!(
+            "the scene's extent on axis {axis} ({} to {}) overflows f32; the grid needs a \
+             finite size",
+            bounds.lo[axis], bounds.hi[axis]
+        ));
+    }
     let longest = ext.iter().copied().fold(0.0f32, f32::max);
     let pad = if longest > 0.0 { 1e-3 * longest } else { 1.0 };
     let mut domain = *bounds;
@@ -116,14 +144,28 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
         if ext[a] < pad {
             domain.lo[a] -= pad;
             domain.hi[a] += pad;
+            if domain.lo[a] >= domain.hi[a] {
+                // the pad vanished in rounding at this magnitude: one step of f32 each way
+                domain.lo[a] = bounds.lo[a].next_down();
+                domain.hi[a] = bounds.hi[a].next_up();
+            }
         }
     }
     let ext = sub(domain.hi, domain.lo);
+    if let Some(axis) = (0..3).find(|&a| !ext[a].is_finite()) {
+        return Err(format!(
+            "the scene's extent on axis {axis}, padded ({} to {}), overflows f32",
+            domain.lo[axis], domain.hi[axis]
+        ));
+    }
     let longest = ext.iter().copied().fold(0.0f32, f32::max);
     let mut m_long = long.unwrap_or_else(|| (2.0 * (n.max(1) as f64).cbrt()).ceil() as u32);
     loop {
-        let slices = ext.map(|e| ((m_long as f32 * e / longest).round() as usize).max(1));
-        let cells: u64 = slices.iter().map(|&m| m as u64).product();
+        // e / longest first: the product m_long * e can overflow f32 for huge scenes
+        let slices = ext.map(|e| ((e / longest * m_long as f32).round() as usize).max(1));
+        let cells = slices
+            .iter()
+            .fold(1u64, |acc, &m| acc.saturating_mul(m as u64));
         if cells <= MAX_CELLS || m_long <= 1 {
             return Grid::new(domain, slices).map_err(|e| format!("grid: {e}"));
         }
@@ -247,5 +289,40 @@ mod tests {
         assert_eq!(g.slices(), [20, 10, 1]);
         let g = grid_for(&Aabb::new([0.0; 3], [1.0; 3]), 1000, Some(7)).unwrap();
         assert_eq!(g.slices(), [7, 7, 7]);
+    }
+
+    #[test]
+    fn extents_that_overflow_f32_are_named() {
+        // issue 15 item 14: spheres at ±3e38 on axis 1
+        let e = grid_for(&Aabb::new([0.0, -3e38, 0.0], [1.0, 3e38, 1.0]), 2, None).unwrap_err();
+        assert!(e.contains("axis 1") && e.contains("overflows f32"), "{e}");
+        // a flat scene whose padding would overflow
+        let e = grid_for(&Aabb::new([f32::MAX; 3], [f32::MAX; 3]), 1, None).unwrap_err();
+        assert!(e.contains("overflows f32"), "{e}");
+    }
+
+    #[test]
+    fn framing_camera_of_a_huge_scene_is_an_error_not_a_bad_view() {
+        use slicemask_std::scene::Sphere;
+        let big = |r: f32| {
+            Primitive::Sphere(Sphere {
+                center: [0.0; 3],
+                radius: r,
+            })
+        };
+        // radius 1e38: the extent fits f32 and the camera is placed in f64
+        let rs = RayScene::new(&[big(1e38)], None).unwrap();
+        let cam = rs.try_framing_camera([64, 64]);
+        match cam {
+            Ok(c) => assert!(View::new(&c, 64, 64).is_ok()),
+            Err(e) => assert!(e.contains("too large"), "{e}"),
+        }
+        // radius 3.4e38 (the issue's reproducer): the grid refuses the extent, naming it
+        let e = RayScene::new(&[big(3.4e38)], None).unwrap_err();
+        assert!(e.contains("overflows f32"), "{e}");
+        let rs = RayScene::new(&[big(1.0)], None).unwrap();
+        let c = rs.try_framing_camera([64, 64]).unwrap();
+        assert_eq!(rs.framing_camera([64, 64]), c);
+        assert!(View::new(&c, 64, 64).is_ok());
     }
 }
