@@ -77,10 +77,9 @@ CARGO_TARGET_DIR="$SIMD128_TARGET_DIR" RUSTFLAGS="-C target-feature=+simd128" \
 CARGO_TARGET_DIR="$SIMD128_TARGET_DIR" RUSTFLAGS="-C target-feature=+simd128" \
     cargo test -p slicemask-simd --target "$WASM" --test backends every_supported -- --nocapture
 
-# --- 5. native extras: the CPUID/XGETBV path and force-scalar ----------------------------
-step "test native without std (CPUID + XGETBV detection) and with force-scalar"
+# --- 5. native extras: the CPUID/XGETBV path ---------------------------------------------
+step "test native without std (CPUID + XGETBV detection)"
 cargo test -p slicemask-simd --no-default-features
-cargo test -p slicemask-simd --features force-scalar --test dispatch
 
 # --- 6. lints: code behind cfg(target_arch) is only linted when built for it -------------
 step "clippy"

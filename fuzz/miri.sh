@@ -8,8 +8,9 @@
 # What runs, and why this subset:
 # - `slicemask` (core): every unit test and doctest. The core forbids `unsafe`, so this
 #   mostly checks arithmetic overflow and slice bounds on the interpreter.
-# - `slicemask-simd --features force-scalar`: `force-scalar` makes the automatic choice
-#   Scalar, but `AnyKernel` and `Dispatched::force` still reach every backend Miri can run.
+# - `slicemask-simd`: `AnyKernel` and `Dispatched::force` reach every backend Miri can run
+#   (the scalar choice through the dispatch table is `Dispatched::force(Backend::Scalar)`,
+#   in `forced_scalar_runs_through_the_dispatch_path`; there is no feature for it).
 #   Miri reports only the compile-time target features (SSE2 on x86_64), so the backends
 #   run are Scalar, Portable (`wide`) and Sse2: their raw-pointer loads and stores in
 #   `generic.rs`, the `Fixed`/`Dyn` source readers and the dispatch tables are all checked.
@@ -45,18 +46,18 @@ step "core: unit tests and doctests"
 cargo +nightly miri test -p slicemask
 
 step "simd: dispatch tests (Scalar, Portable, Sse2)"
-cargo +nightly miri test -p slicemask-simd --features force-scalar --test dispatch
+cargo +nightly miri test -p slicemask-simd --test dispatch
 
 step "simd: quick backend tests"
 if [ "${1:-}" = "--all" ]; then
-    cargo +nightly miri test -p slicemask-simd --features force-scalar --test backends
+    cargo +nightly miri test -p slicemask-simd --test backends
 else
-    cargo +nightly miri test -p slicemask-simd --features force-scalar --test backends -- \
+    cargo +nightly miri test -p slicemask-simd --test backends -- \
         and_many_any_scans_to_the_end empty_inputs_give_empty_results \
         scalar_matches_reference_too every_supported_backend_is_tested
 fi
 
 step "simd: doctests"
-cargo +nightly miri test -p slicemask-simd --features force-scalar --doc
+cargo +nightly miri test -p slicemask-simd --doc
 
 step "done"

@@ -1,61 +1,31 @@
-//! Choosing a backend at run time.
+//! Choosing a backend at run time: the top of the crate.
 //!
-//! - [`Backend`] names every backend, says whether this CPU can run it, and picks the best.
+//! - [`Backend`] says whether this build and CPU can run a backend, and picks the best.
 //! - [`AnyKernel`] holds one concrete backend chosen at run time (a `match` per call), so
 //!   code and tests can treat every backend through one type.
-//! - [`Dispatched`] is a zero-sized kernel that jumps through a self-replacing table: a
+//! - [`Dispatched`] is a zero-sized kernel. On a target with a SIMD backend (x86_64 with
+//!   SSE2, aarch64, wasm32 with simd128) it jumps through a self-replacing table: a
 //!   `static AtomicPtr` starts at a *detect* table whose functions pick the best backend,
 //!   install its table, and forward the call; later calls load the pointer and jump.
-//!   [`Dispatched::force`] and [`Dispatched::reset`] change the choice for the process.
+//!   Elsewhere (microcontrollers, soft-float targets, wasm32 without simd128) it is
+//!   [`Scalar`] in effect: no table, no pointer, no other backend linked.
 
-use core::fmt;
 use core::ops::ControlFlow;
-use core::ptr;
-use core::sync::atomic::{AtomicPtr, Ordering};
 
-use slicemask::kernel::{common_len, BitVisitor};
+use slicemask::kernel::BitVisitor;
 use slicemask::{Kernel, Scalar};
 
 #[cfg(target_arch = "aarch64")]
-use crate::arch::aarch64::{neon, Neon};
-use crate::arch::portable::{self, Portable};
+use crate::arch::aarch64::Neon;
+use crate::arch::portable::Portable;
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-use crate::arch::wasm32::{simd128, Simd128};
-#[cfg(target_arch = "x86_64")]
-use crate::arch::x86_64::{avx2, avx512, sse2, Avx2, Avx512, Sse2};
-use crate::generic::{self, visit_batches, Batch};
-
-/// Every backend of this crate, whether or not this build or CPU has it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Backend {
-    /// [`Scalar`]: plain Rust, the reference.
-    Scalar,
-    /// [`Portable`]: `wide::u64x4`, on every target.
-    Portable,
-    /// x86_64 SSE2.
-    Sse2,
-    /// x86_64 AVX2 (+ POPCNT).
-    Avx2,
-    /// x86_64 AVX-512 F + BW + VPOPCNTDQ (+ POPCNT).
-    Avx512,
-    /// aarch64 NEON.
-    Neon,
-    /// wasm32 simd128 (compile-time only).
-    Simd128,
-}
+use crate::arch::wasm32::Simd128;
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+use crate::arch::x86_64::{Avx2, Avx512, Sse2};
+use crate::backend::{Backend, UnavailableBackend};
+use crate::operations::kernel_operations;
 
 impl Backend {
-    /// Every backend, in declaration order.
-    pub const ALL: [Backend; 7] = [
-        Backend::Scalar,
-        Backend::Portable,
-        Backend::Sse2,
-        Backend::Avx2,
-        Backend::Avx512,
-        Backend::Neon,
-        Backend::Simd128,
-    ];
-
     /// Automatic choice, best first. `Portable` is absent: on every target that has a
     /// dedicated backend it is slower than that, and elsewhere `wide` emulates lanes with
     /// arrays, which is no faster than `Scalar`.
@@ -67,28 +37,11 @@ impl Backend {
         Backend::Simd128,
     ];
 
-    /// The short lower-case name, as [`Kernel::name`] reports it.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Backend::Scalar => "scalar",
-            Backend::Portable => "portable",
-            Backend::Sse2 => "sse2",
-            Backend::Avx2 => "avx2",
-            Backend::Avx512 => "avx512",
-            Backend::Neon => "neon",
-            Backend::Simd128 => "simd128",
-        }
-    }
-
-    /// The backend called `name` (as [`Backend::name`] spells it).
-    pub fn from_name(name: &str) -> Option<Backend> {
-        Backend::ALL.into_iter().find(|b| b.name() == name)
-    }
-
-    /// Whether this build and this CPU can run the backend.
+    /// Whether this build and this CPU can run the backend (as an [`AnyKernel`] or its
+    /// own type).
     #[inline]
     pub fn is_available(self) -> bool {
-        self.table().is_some()
+        AnyKernel::new(self).is_some()
     }
 
     /// Every backend this build and CPU can run, in [`Backend::ALL`] order.
@@ -96,80 +49,35 @@ impl Backend {
         Backend::ALL.into_iter().filter(|b| b.is_available())
     }
 
-    /// The backend [`Dispatched`] picks on its own: the fastest available one, or
-    /// `Scalar` with the `force-scalar` feature.
+    /// The backend [`Dispatched`] picks on its own: the fastest available one (`Scalar`
+    /// when no SIMD backend is).
     pub fn best() -> Backend {
-        if cfg!(feature = "force-scalar") {
-            return Backend::Scalar;
-        }
         Backend::PREFERENCE
             .into_iter()
             .find(|b| b.is_available())
             .unwrap_or(Backend::Scalar)
     }
-
-    /// The backend's dispatch table, if this build and CPU can run it. The one place that
-    /// decides availability: the tables of absent backends are unreachable from here.
-    fn table(self) -> Option<&'static Table> {
-        #[allow(unreachable_patterns)] // no target has every backend
-        match self {
-            Backend::Scalar => Some(&SCALAR),
-            Backend::Portable => Portable::new().map(|_| &portable::TABLE),
-            #[cfg(target_arch = "x86_64")]
-            Backend::Sse2 => Sse2::new().map(|_| &sse2::TABLE),
-            #[cfg(target_arch = "x86_64")]
-            Backend::Avx2 => Avx2::new().map(|_| &avx2::TABLE),
-            #[cfg(target_arch = "x86_64")]
-            Backend::Avx512 => Avx512::new().map(|_| &avx512::TABLE),
-            #[cfg(target_arch = "aarch64")]
-            Backend::Neon => Neon::new().map(|_| &neon::TABLE),
-            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-            Backend::Simd128 => Simd128::new().map(|_| &simd128::TABLE),
-            _ => None,
-        }
-    }
 }
-
-impl fmt::Display for Backend {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// The error of [`Dispatched::force`]: this build or CPU cannot run the backend.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct UnavailableBackend(pub Backend);
-
-impl fmt::Display for UnavailableBackend {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "the `{}` backend is not available on this build or CPU",
-            self.0
-        )
-    }
-}
-
-impl core::error::Error for UnavailableBackend {}
 
 // ---------------------------------------------------------------------------------------
 // AnyKernel
 
 /// One concrete backend chosen at run time; every call is a `match` on it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum AnyKernel {
     /// [`Scalar`].
     Scalar(Scalar),
     /// [`Portable`].
     Portable(Portable),
     /// [`Sse2`].
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     Sse2(Sse2),
     /// [`Avx2`].
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     Avx2(Avx2),
     /// [`Avx512`].
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     Avx512(Avx512),
     /// [`Neon`].
     #[cfg(target_arch = "aarch64")]
@@ -186,11 +94,11 @@ impl AnyKernel {
         match b {
             Backend::Scalar => Some(AnyKernel::Scalar(Scalar)),
             Backend::Portable => Portable::new().map(AnyKernel::Portable),
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             Backend::Sse2 => Sse2::new().map(AnyKernel::Sse2),
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             Backend::Avx2 => Avx2::new().map(AnyKernel::Avx2),
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             Backend::Avx512 => Avx512::new().map(AnyKernel::Avx512),
             #[cfg(target_arch = "aarch64")]
             Backend::Neon => Neon::new().map(AnyKernel::Neon),
@@ -210,11 +118,11 @@ impl AnyKernel {
         match self {
             AnyKernel::Scalar(_) => Backend::Scalar,
             AnyKernel::Portable(_) => Backend::Portable,
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             AnyKernel::Sse2(_) => Backend::Sse2,
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             AnyKernel::Avx2(_) => Backend::Avx2,
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             AnyKernel::Avx512(_) => Backend::Avx512,
             #[cfg(target_arch = "aarch64")]
             AnyKernel::Neon(_) => Backend::Neon,
@@ -230,11 +138,11 @@ macro_rules! with_kernel {
         match $any {
             AnyKernel::Scalar($k) => $body,
             AnyKernel::Portable($k) => $body,
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             AnyKernel::Sse2($k) => $body,
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             AnyKernel::Avx2($k) => $body,
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             AnyKernel::Avx512($k) => $body,
             #[cfg(target_arch = "aarch64")]
             AnyKernel::Neon($k) => $body,
@@ -244,332 +152,352 @@ macro_rules! with_kernel {
     };
 }
 
-impl Kernel for AnyKernel {
-    #[inline]
-    fn name(self) -> &'static str {
-        self.backend().name()
-    }
+/// Generates the `Kernel` impl of [`AnyKernel`]: every method `match`es and forwards.
+macro_rules! any_kernel_impl {
+    (
+        plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
+        walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+    ) => {
+        impl Kernel for AnyKernel {
+            #[inline]
+            fn name(self) -> &'static str {
+                self.backend().name()
+            }
 
-    #[inline]
-    fn and_into(self, dst: &mut [u64], src: &[u64]) {
-        with_kernel!(self, |k| k.and_into(dst, src))
-    }
+            $(
+                #[inline]
+                fn $op(self, $($arg: $ty),*) -> $ret {
+                    with_kernel!(self, |k| k.$op($($arg),*))
+                }
+            )*
 
-    #[inline]
-    fn and_not_into(self, dst: &mut [u64], src: &[u64]) {
-        with_kernel!(self, |k| k.and_not_into(dst, src))
-    }
-
-    #[inline]
-    fn or_into(self, dst: &mut [u64], src: &[u64]) {
-        with_kernel!(self, |k| k.or_into(dst, src))
-    }
-
-    #[inline]
-    fn popcount(self, words: &[u64]) -> u64 {
-        with_kernel!(self, |k| k.popcount(words))
-    }
-
-    #[inline]
-    fn any(self, words: &[u64]) -> bool {
-        with_kernel!(self, |k| k.any(words))
-    }
-
-    #[inline]
-    fn for_each_set_bit(
-        self,
-        words: &[u64],
-        base: usize,
-        visit: &mut BitVisitor<'_>,
-    ) -> ControlFlow<()> {
-        with_kernel!(self, |k| k.for_each_set_bit(words, base, visit))
-    }
-
-    #[inline]
-    fn and_many_into(self, dst: &mut [u64], srcs: &[&[u64]]) {
-        with_kernel!(self, |k| k.and_many_into(dst, srcs))
-    }
-
-    #[inline]
-    fn and_many_count(self, srcs: &[&[u64]]) -> u64 {
-        with_kernel!(self, |k| k.and_many_count(srcs))
-    }
-
-    #[inline]
-    fn and_many_any(self, srcs: &[&[u64]]) -> bool {
-        with_kernel!(self, |k| k.and_many_any(srcs))
-    }
-
-    #[inline]
-    fn and_many_for_each(
-        self,
-        srcs: &[&[u64]],
-        base: usize,
-        visit: &mut BitVisitor<'_>,
-    ) -> ControlFlow<()> {
-        with_kernel!(self, |k| k.and_many_for_each(srcs, base, visit))
-    }
+            $(
+                #[inline]
+                fn $walk(
+                    self,
+                    $($warg: $wty,)*
+                    base: usize,
+                    visit: &mut BitVisitor<'_>,
+                ) -> ControlFlow<()> {
+                    with_kernel!(self, |k| k.$walk($($warg,)* base, visit))
+                }
+            )*
+        }
+    };
 }
+
+kernel_operations!(any_kernel_impl! {});
 
 // ---------------------------------------------------------------------------------------
 // Dispatched
 
-/// One backend's functions, one per [`Kernel`] method.
-///
-/// The pointers are `unsafe fn` because a SIMD backend's entry points need its CPU
-/// features. A table is only reached through [`Backend::table`], which checks
-/// availability first, so calling through a reachable table is sound.
-pub(crate) struct Table {
-    /// Whose table this is.
-    pub(crate) backend: Backend,
-    pub(crate) and_into: unsafe fn(&mut [u64], &[u64]),
-    pub(crate) and_not_into: unsafe fn(&mut [u64], &[u64]),
-    pub(crate) or_into: unsafe fn(&mut [u64], &[u64]),
-    pub(crate) popcount: unsafe fn(&[u64]) -> u64,
-    pub(crate) any: unsafe fn(&[u64]) -> bool,
-    /// The next non-zero words of one slice (the walk is inlined at the caller).
-    pub(crate) next_nonzero: unsafe fn(&[u64], usize, &mut Batch),
-    pub(crate) and_many_into: unsafe fn(&mut [u64], &[&[u64]]),
-    pub(crate) and_many_count: unsafe fn(&[&[u64]]) -> u64,
-    pub(crate) and_many_any: unsafe fn(&[&[u64]]) -> bool,
-    /// The next non-zero words of an AND (the walk is inlined at the caller).
-    pub(crate) and_many_next: unsafe fn(&[&[u64]], usize, &mut Batch),
-}
-
-/// The scalar table (safe functions, needing nothing).
-static SCALAR: Table = Table {
-    backend: Backend::Scalar,
-    and_into: |d, s| Scalar.and_into(d, s),
-    and_not_into: |d, s| Scalar.and_not_into(d, s),
-    or_into: |d, s| Scalar.or_into(d, s),
-    popcount: |w| Scalar.popcount(w),
-    any: |w| Scalar.any(w),
-    // SAFETY: `u64` needs no CPU feature; the caller passes `from <= w.len()`.
-    next_nonzero: |w, from, out| unsafe { generic::next_nonzero::<u64>(w, from, out) },
-    and_many_into: |d, s| Scalar.and_many_into(d, s),
-    and_many_count: |s| Scalar.and_many_count(s),
-    and_many_any: |s| Scalar.and_many_any(s),
-    // SAFETY: `u64` needs no CPU feature; the caller passes `from <= common_len(s)`.
-    and_many_next: |s, from, out| unsafe { generic::and_many_next::<u64>(s, from, out) },
-};
-
-/// The starting table: each function resolves the choice, then forwards the call.
-/// Its functions are safe; `backend` is never reported (see [`resolve`]).
-static DETECT: Table = Table {
-    backend: Backend::Scalar,
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    and_into: |d, s| unsafe { (resolve().and_into)(d, s) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    and_not_into: |d, s| unsafe { (resolve().and_not_into)(d, s) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    or_into: |d, s| unsafe { (resolve().or_into)(d, s) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    popcount: |w| unsafe { (resolve().popcount)(w) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    any: |w| unsafe { (resolve().any)(w) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    next_nonzero: |w, from, out| unsafe { (resolve().next_nonzero)(w, from, out) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    and_many_into: |d, s| unsafe { (resolve().and_many_into)(d, s) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    and_many_count: |s| unsafe { (resolve().and_many_count)(s) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    and_many_any: |s| unsafe { (resolve().and_many_any)(s) },
-    // SAFETY: `resolve` returns a table from `Backend::table`: its backend is available.
-    and_many_next: |s, from, out| unsafe { (resolve().and_many_next)(s, from, out) },
-};
-
-/// The table calls go through: `&DETECT` or a table from [`Backend::table`].
-static CURRENT: AtomicPtr<Table> = AtomicPtr::new(ptr::addr_of!(DETECT).cast_mut());
-
-/// Inputs of at most this many words skip the indirect call (inline [`Scalar`]).
-const SMALL: usize = 1;
-
-#[inline(always)]
-fn detect_ptr() -> *mut Table {
-    ptr::addr_of!(DETECT).cast_mut()
-}
-
-/// The installed table (possibly `DETECT`).
-#[inline(always)]
-fn current() -> &'static Table {
-    // SAFETY: `CURRENT` only ever holds the address of a `static` table (`DETECT`, or one
-    // from `Backend::table`), valid for the whole program and never written through.
-    unsafe { &*CURRENT.load(Ordering::Relaxed) }
-}
-
-/// The installed table, detecting and installing the best one first if needed.
-#[inline]
-fn resolve() -> &'static Table {
-    let t = current();
-    if ptr::eq(t, &DETECT) {
-        detect()
-    } else {
-        t
-    }
-}
-
-/// Installs the best backend's table, unless another thread installed one meanwhile.
-#[cold]
-fn detect() -> &'static Table {
-    let best = Backend::best().table().unwrap_or(&SCALAR);
-    let new = ptr::from_ref(best).cast_mut();
-    match CURRENT.compare_exchange(detect_ptr(), new, Ordering::Relaxed, Ordering::Relaxed) {
-        Ok(_) => best,
-        // SAFETY: as in `current`: the value is the address of a static table, and not
-        // `DETECT` (the exchange failed because it differed from it).
-        Err(other) => unsafe { &*other },
-    }
-}
-
 /// The kernel that dispatches at run time to the best backend (or the forced one).
 ///
-/// Zero-sized and `Copy`; all values share one process-wide choice. The first call of
-/// any method detects the CPU; later calls cost one atomic load and an indirect call.
-/// Inputs of one word or less run inline in [`Scalar`] (same result, no jump).
+/// Zero-sized and `Copy`; all values share one process-wide choice. On a target with a
+/// SIMD backend, the first call of any method detects the CPU, and later calls cost one
+/// atomic load and an indirect call; inputs of one word or less run inline in [`Scalar`]
+/// (same result, no jump). On a target without one, every call is a direct [`Scalar`]
+/// call and only `Scalar` can be forced.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Dispatched;
 
 impl Dispatched {
-    /// The backend the calls go to (detecting it now if no call did yet).
-    pub fn backend() -> Backend {
-        resolve().backend
+    /// Whether [`Dispatched::force`] accepts `b` on this build and CPU: any available
+    /// backend on a target with a SIMD backend, only [`Backend::Scalar`] elsewhere.
+    pub fn supports(b: Backend) -> bool {
+        imp::supports(b)
     }
 
-    /// Sends every later call to `b`, for the whole process.
+    /// The backend the calls go to (detecting it now if no call did yet).
+    pub fn backend() -> Backend {
+        imp::backend()
+    }
+
+    /// Sends every later call to `b`, for the whole process (tests and Miri use
+    /// `force(Backend::Scalar)`; `slicemask-std` reads `SLICEMASK_BACKEND` into it).
+    ///
+    /// Call it before the kernel is used from several threads: a first call detecting
+    /// on another thread at the same moment may install the automatic choice over it.
     ///
     /// # Errors
     ///
-    /// [`UnavailableBackend`] if this build or CPU cannot run `b`; the choice is then
+    /// [`UnavailableBackend`] unless [`Dispatched::supports`] `b`; the choice is then
     /// unchanged.
     pub fn force(b: Backend) -> Result<(), UnavailableBackend> {
-        let table = b.table().ok_or(UnavailableBackend(b))?;
-        CURRENT.store(ptr::from_ref(table).cast_mut(), Ordering::Relaxed);
-        Ok(())
+        imp::force(b)
     }
 
     /// Returns to the automatic choice ([`Backend::best`]), detected again on the next
     /// call.
     pub fn reset() {
-        CURRENT.store(detect_ptr(), Ordering::Relaxed);
+        imp::reset();
     }
 }
 
-impl Kernel for Dispatched {
-    /// The name of the backend the calls go to.
-    fn name(self) -> &'static str {
-        Dispatched::backend().name()
-    }
+cfg_if::cfg_if! {
+    if #[cfg(any(
+        all(target_arch = "x86_64", target_feature = "sse2"),
+        target_arch = "aarch64",
+        all(target_arch = "wasm32", target_feature = "simd128"),
+    ))] {
+        /// The table-based `Dispatched`.
+        mod imp {
+            use core::ops::ControlFlow;
+            use core::ptr;
+            use core::sync::atomic::{AtomicPtr, Ordering};
 
-    #[inline]
-    fn and_into(self, dst: &mut [u64], src: &[u64]) {
-        if dst.len().min(src.len()) <= SMALL {
-            return Scalar.and_into(dst, src);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().and_into)(dst, src) }
-    }
+            use slicemask::kernel::BitVisitor;
+            use slicemask::{Kernel, Scalar};
 
-    #[inline]
-    fn and_not_into(self, dst: &mut [u64], src: &[u64]) {
-        if dst.len().min(src.len()) <= SMALL {
-            return Scalar.and_not_into(dst, src);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().and_not_into)(dst, src) }
-    }
+            #[cfg(target_arch = "aarch64")]
+            use crate::arch::aarch64::{neon, Neon};
+            use crate::arch::portable::{self, Portable};
+            use crate::arch::scalar;
+            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+            use crate::arch::wasm32::{simd128, Simd128};
+            #[cfg(target_arch = "x86_64")]
+            use crate::arch::x86_64::{avx2, avx512, sse2, Avx2, Avx512, Sse2};
+            use crate::backend::{Backend, UnavailableBackend};
+            use crate::generic::visit_batches;
+            use crate::operations::kernel_operations;
+            use crate::table::{Batch, Table};
 
-    #[inline]
-    fn or_into(self, dst: &mut [u64], src: &[u64]) {
-        if dst.len().min(src.len()) <= SMALL {
-            return Scalar.or_into(dst, src);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().or_into)(dst, src) }
-    }
+            use super::Dispatched;
 
-    #[inline]
-    fn popcount(self, words: &[u64]) -> u64 {
-        if words.len() <= SMALL {
-            return Scalar.popcount(words);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().popcount)(words) }
-    }
+            /// The backend's table, if this build and CPU can run it: the one place a
+            /// table is reached from, so reaching one proves its backend is available.
+            fn table(b: Backend) -> Option<&'static Table> {
+                #[allow(unreachable_patterns)] // no target has every backend
+                match b {
+                    Backend::Scalar => Some(&scalar::TABLE),
+                    Backend::Portable => Portable::new().map(|_| &portable::TABLE),
+                    #[cfg(target_arch = "x86_64")]
+                    Backend::Sse2 => Sse2::new().map(|_| &sse2::TABLE),
+                    #[cfg(target_arch = "x86_64")]
+                    Backend::Avx2 => Avx2::new().map(|_| &avx2::TABLE),
+                    #[cfg(target_arch = "x86_64")]
+                    Backend::Avx512 => Avx512::new().map(|_| &avx512::TABLE),
+                    #[cfg(target_arch = "aarch64")]
+                    Backend::Neon => Neon::new().map(|_| &neon::TABLE),
+                    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+                    Backend::Simd128 => Simd128::new().map(|_| &simd128::TABLE),
+                    _ => None,
+                }
+            }
 
-    #[inline]
-    fn any(self, words: &[u64]) -> bool {
-        if words.len() <= SMALL {
-            return Scalar.any(words);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().any)(words) }
-    }
+            /// The table calls go through: `&DETECT` or a table from [`table`].
+            ///
+            /// Only `load` and `store` touch it (no compare-and-swap): racing first calls
+            /// each detect and store the same table, which is harmless.
+            static CURRENT: AtomicPtr<Table> = AtomicPtr::new(detect_ptr());
 
-    #[inline]
-    fn for_each_set_bit(
-        self,
-        words: &[u64],
-        base: usize,
-        visit: &mut BitVisitor<'_>,
-    ) -> ControlFlow<()> {
-        if words.len() <= SMALL {
-            return Scalar.for_each_set_bit(words, base, visit);
-        }
-        let next = current().next_nonzero;
-        visit_batches(
-            // SAFETY: the table is `DETECT` or an available backend's (see `Table`), and
-            // `visit_batches` passes `from <= words.len()`.
-            |from, out| unsafe { next(words, from, out) },
-            base,
-            visit,
-        )
-    }
+            /// Inputs of at most this many words skip the indirect call (inline `Scalar`).
+            const SMALL: usize = 1;
 
-    #[inline]
-    fn and_many_into(self, dst: &mut [u64], srcs: &[&[u64]]) {
-        if dst.len().min(common_len(srcs)) <= SMALL {
-            return Scalar.and_many_into(dst, srcs);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().and_many_into)(dst, srcs) }
-    }
+            const fn detect_ptr() -> *mut Table {
+                ptr::addr_of!(DETECT).cast_mut()
+            }
 
-    #[inline]
-    fn and_many_count(self, srcs: &[&[u64]]) -> u64 {
-        if common_len(srcs) <= SMALL {
-            return Scalar.and_many_count(srcs);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().and_many_count)(srcs) }
-    }
+            /// The installed table (possibly `DETECT`).
+            #[inline(always)]
+            fn current() -> &'static Table {
+                // SAFETY: `CURRENT` only ever holds the address of a `static` table
+                // (`DETECT`, or one from `table`), valid for the whole program and never
+                // written through.
+                unsafe { &*CURRENT.load(Ordering::Relaxed) }
+            }
 
-    #[inline]
-    fn and_many_any(self, srcs: &[&[u64]]) -> bool {
-        if common_len(srcs) <= SMALL {
-            return Scalar.and_many_any(srcs);
-        }
-        // SAFETY: the current table is `DETECT` or an available backend's (see `Table`).
-        unsafe { (current().and_many_any)(srcs) }
-    }
+            /// The installed table, detecting and installing the best one first if needed.
+            #[inline]
+            fn resolve() -> &'static Table {
+                let t = current();
+                if ptr::eq(t, &DETECT) {
+                    detect()
+                } else {
+                    t
+                }
+            }
 
-    #[inline]
-    fn and_many_for_each(
-        self,
-        srcs: &[&[u64]],
-        base: usize,
-        visit: &mut BitVisitor<'_>,
-    ) -> ControlFlow<()> {
-        if common_len(srcs) <= SMALL {
-            return Scalar.and_many_for_each(srcs, base, visit);
+            /// Installs the best backend's table.
+            #[cold]
+            fn detect() -> &'static Table {
+                let best = table(Backend::best()).unwrap_or(&scalar::TABLE);
+                CURRENT.store(ptr::from_ref(best).cast_mut(), Ordering::Relaxed);
+                best
+            }
+
+            pub(super) fn supports(b: Backend) -> bool {
+                table(b).is_some()
+            }
+
+            pub(super) fn backend() -> Backend {
+                resolve().backend
+            }
+
+            pub(super) fn force(b: Backend) -> Result<(), UnavailableBackend> {
+                let table = table(b).ok_or(UnavailableBackend(b))?;
+                CURRENT.store(ptr::from_ref(table).cast_mut(), Ordering::Relaxed);
+                Ok(())
+            }
+
+            pub(super) fn reset() {
+                CURRENT.store(detect_ptr(), Ordering::Relaxed);
+            }
+
+            /// Generates the detect table and the `Kernel` impl of `Dispatched`.
+            macro_rules! dispatched_impl {
+                (
+                    plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
+                    walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+                ) => {
+                    /// The detect table's functions: resolve the choice, then forward.
+                    mod detect_entry {
+                        use super::*;
+
+                        $(
+                            pub(super) fn $op($($arg: $ty),*) -> $ret {
+                                // SAFETY: `resolve` returns a table from `table`: its
+                                // backend is available.
+                                unsafe { (resolve().$op)($($arg),*) }
+                            }
+                        )*
+
+                        $(
+                            /// # Safety
+                            ///
+                            /// `from` is at most the walked length.
+                            pub(super) unsafe fn $next(
+                                $($warg: $wty,)*
+                                from: usize,
+                                out: &mut Batch,
+                            ) {
+                                // SAFETY: `resolve` returns a table from `table` (its
+                                // backend is available); the caller guarantees `from`.
+                                unsafe { (resolve().$next)($($warg,)* from, out) }
+                            }
+                        )*
+                    }
+
+                    /// The starting table. Its `backend` is never reported: `backend()`
+                    /// resolves first.
+                    static DETECT: Table = Table {
+                        backend: Backend::Scalar,
+                        $($op: detect_entry::$op,)*
+                        $($next: detect_entry::$next,)*
+                    };
+
+                    impl Kernel for Dispatched {
+                        /// The name of the backend the calls go to.
+                        fn name(self) -> &'static str {
+                            backend().name()
+                        }
+
+                        $(
+                            #[inline]
+                            fn $op(self, $($arg: $ty),*) -> $ret {
+                                if $len <= SMALL {
+                                    return Scalar.$op($($arg),*);
+                                }
+                                // SAFETY: the current table is `DETECT` or an available
+                                // backend's (see `table`).
+                                unsafe { (current().$op)($($arg),*) }
+                            }
+                        )*
+
+                        $(
+                            #[inline]
+                            fn $walk(
+                                self,
+                                $($warg: $wty,)*
+                                base: usize,
+                                visit: &mut BitVisitor<'_>,
+                            ) -> ControlFlow<()> {
+                                if $wlen <= SMALL {
+                                    return Scalar.$walk($($warg,)* base, visit);
+                                }
+                                let next = current().$next;
+                                visit_batches(
+                                    // SAFETY: the table is `DETECT` or an available
+                                    // backend's, and `visit_batches` passes `from <=` the
+                                    // walked length.
+                                    |from, out| unsafe { next($($warg,)* from, out) },
+                                    base,
+                                    visit,
+                                )
+                            }
+                        )*
+                    }
+                };
+            }
+
+            kernel_operations!(dispatched_impl! {});
         }
-        let next = current().and_many_next;
-        visit_batches(
-            // SAFETY: the table is `DETECT` or an available backend's (see `Table`), and
-            // `visit_batches` passes `from <= common_len(srcs)`.
-            |from, out| unsafe { next(srcs, from, out) },
-            base,
-            visit,
-        )
+    } else {
+        /// `Dispatched` on a target without a SIMD backend: `Scalar`, called directly.
+        mod imp {
+            use core::ops::ControlFlow;
+
+            use slicemask::kernel::BitVisitor;
+            use slicemask::{Kernel, Scalar};
+
+            use crate::backend::{Backend, UnavailableBackend};
+            use crate::operations::kernel_operations;
+
+            use super::Dispatched;
+
+            pub(super) fn supports(b: Backend) -> bool {
+                b == Backend::Scalar
+            }
+
+            pub(super) fn backend() -> Backend {
+                Backend::Scalar
+            }
+
+            pub(super) fn force(b: Backend) -> Result<(), UnavailableBackend> {
+                if supports(b) {
+                    Ok(())
+                } else {
+                    Err(UnavailableBackend(b))
+                }
+            }
+
+            pub(super) fn reset() {}
+
+            /// Generates the `Kernel` impl of `Dispatched` as direct `Scalar` calls.
+            macro_rules! dispatched_impl {
+                (
+                    plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
+                    walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+                ) => {
+                    impl Kernel for Dispatched {
+                        #[inline]
+                        fn name(self) -> &'static str {
+                            Scalar.name()
+                        }
+
+                        $(
+                            #[inline]
+                            fn $op(self, $($arg: $ty),*) -> $ret {
+                                Scalar.$op($($arg),*)
+                            }
+                        )*
+
+                        $(
+                            #[inline]
+                            fn $walk(
+                                self,
+                                $($warg: $wty,)*
+                                base: usize,
+                                visit: &mut BitVisitor<'_>,
+                            ) -> ControlFlow<()> {
+                                Scalar.$walk($($warg,)* base, visit)
+                            }
+                        )*
+                    }
+                };
+            }
+
+            kernel_operations!(dispatched_impl! {});
+        }
     }
 }

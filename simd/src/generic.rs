@@ -21,88 +21,8 @@ use core::ops::ControlFlow;
 
 use slicemask::kernel::{visit_word, BitVisitor};
 
-/// One SIMD register seen as `LANES` consecutive `u64` words.
-///
-/// # Safety
-///
-/// Every method may only be called on a CPU that supports the implementing type's target
-/// features; `load` and `store` also need `LANES` valid words at the pointer.
-pub(crate) trait Vector: Copy {
-    /// Words per register.
-    const LANES: usize;
-    /// A running popcount.
-    type Count: Copy;
-
-    /// Reads `LANES` words from `ptr` (aligned for `u64`, not necessarily for `Self`).
-    ///
-    /// # Safety
-    ///
-    /// `ptr..ptr + LANES` must be readable; the CPU must support the features.
-    unsafe fn load(ptr: *const u64) -> Self;
-    /// Writes `LANES` words to `ptr` (aligned for `u64`).
-    ///
-    /// # Safety
-    ///
-    /// `ptr..ptr + LANES` must be writable; the CPU must support the features.
-    unsafe fn store(self, ptr: *mut u64);
-    /// `self & rhs`.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    unsafe fn and(self, rhs: Self) -> Self;
-    /// `self & !rhs`.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    unsafe fn and_not(self, rhs: Self) -> Self;
-    /// `self | rhs`.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    unsafe fn or(self, rhs: Self) -> Self;
-    /// Whether every bit is clear.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    unsafe fn is_zero(self) -> bool;
-    /// An empty popcount.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    unsafe fn count_new() -> Self::Count;
-    /// Adds the set bits of `v` to `acc`.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    unsafe fn count_add(acc: Self::Count, v: Self) -> Self::Count;
-    /// Adds the set bits of four registers; backends override it to widen only once.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    #[inline(always)]
-    unsafe fn count_add4(acc: Self::Count, a: Self, b: Self, c: Self, d: Self) -> Self::Count {
-        // SAFETY: same obligation as this function's (CPU features), passed on.
-        unsafe {
-            let acc = Self::count_add(acc, a);
-            let acc = Self::count_add(acc, b);
-            let acc = Self::count_add(acc, c);
-            Self::count_add(acc, d)
-        }
-    }
-    /// The total of a popcount.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support the features.
-    unsafe fn count_total(acc: Self::Count) -> u64;
-}
+use crate::table::{Batch, BATCH};
+use crate::vector::Vector;
 
 // ---------------------------------------------------------------------------------------
 // Sources: where the ANDed words come from.
@@ -294,7 +214,7 @@ unsafe fn count<V: Vector, S: Sources>(s: S) -> u64 {
 ///
 /// The CPU must support `V`'s features.
 #[inline(always)]
-unsafe fn any<V: Vector, S: Sources>(s: S) -> bool {
+unsafe fn any_of<V: Vector, S: Sources>(s: S) -> bool {
     let (n, l) = (s.len(), V::LANES);
     let mut i = 0;
     // SAFETY: each load at `j` has `j + LANES <= n` by the loop conditions; the caller
@@ -321,38 +241,7 @@ unsafe fn any<V: Vector, S: Sources>(s: S) -> bool {
     (i..n).any(|j| unsafe { s.word(j) } != 0)
 }
 
-/// Capacity of a [`Batch`], in non-zero words.
-pub(crate) const BATCH: usize = 32;
-
-/// The next non-zero words of an AND, handed from an entry point back to inlined code,
-/// which walks their bits with the caller's (then statically known, inlinable) visitor.
-///
-/// Word `k < len` is the AND's word `idx[k]` (increasing); the scan resumes at word
-/// `next`, and is done once `next == end`. Only non-zero words are kept, at most
-/// [`BATCH`] of them, so this is never a copy of the AND: one call serves up to 32 words
-/// of dense data, or a long stretch of sparse data, instead of one indirect visitor call
-/// per set bit (a `#[target_feature]` function cannot inline the visitor).
-pub(crate) struct Batch {
-    pub(crate) len: usize,
-    pub(crate) next: usize,
-    pub(crate) end: usize,
-    pub(crate) idx: [usize; BATCH],
-    pub(crate) words: [u64; BATCH],
-}
-
 impl Batch {
-    /// An empty batch, to be filled.
-    #[inline(always)]
-    pub(crate) fn new() -> Batch {
-        Batch {
-            len: 0,
-            next: 0,
-            end: 0,
-            idx: [0; BATCH],
-            words: [0; BATCH],
-        }
-    }
-
     /// Appends the non-zero words of register `v` (the AND's words `at..at + LANES`).
     ///
     /// # Safety
@@ -632,9 +521,9 @@ pub(crate) unsafe fn popcount<V: Vector>(words: &[u64]) -> u64 {
 ///
 /// The CPU must support `V`'s features.
 #[inline(always)]
-pub(crate) unsafe fn any_set<V: Vector>(words: &[u64]) -> bool {
+pub(crate) unsafe fn any<V: Vector>(words: &[u64]) -> bool {
     // SAFETY: passed on from the caller.
-    unsafe { any::<V, _>(Fixed::new([words])) }
+    unsafe { any_of::<V, _>(Fixed::new([words])) }
 }
 
 /// The next non-zero words of `words` from `from` on (see [`Batch`]).
@@ -678,7 +567,7 @@ pub(crate) unsafe fn and_many_count<V: Vector>(srcs: &[&[u64]]) -> u64 {
 #[inline(always)]
 pub(crate) unsafe fn and_many_any<V: Vector>(srcs: &[&[u64]]) -> bool {
     // SAFETY: passed on from the caller.
-    with_sources!(srcs, false, |s| unsafe { any::<V, _>(s) })
+    with_sources!(srcs, false, |s| unsafe { any_of::<V, _>(s) })
 }
 
 /// The next non-zero words of the AND of `srcs` from `from` on (see [`Batch`]).
@@ -697,246 +586,3 @@ pub(crate) unsafe fn and_many_next<V: Vector>(srcs: &[&[u64]], from: usize, out:
     // SAFETY: passed on from the caller.
     with_sources!(srcs, (), |s| unsafe { next_batch::<V, _>(s, from, out) })
 }
-
-/// The plain `u64` as a one-word register: the `Scalar` entries of the dispatch table
-/// that `Scalar` itself does not provide (the batch walk) use it.
-impl Vector for u64 {
-    const LANES: usize = 1;
-    type Count = u64;
-
-    #[inline(always)]
-    unsafe fn load(ptr: *const u64) -> Self {
-        // SAFETY: the caller promises a readable, aligned word at `ptr`.
-        unsafe { ptr.read() }
-    }
-    #[inline(always)]
-    unsafe fn store(self, ptr: *mut u64) {
-        // SAFETY: the caller promises a writable, aligned word at `ptr`.
-        unsafe { ptr.write(self) }
-    }
-    #[inline(always)]
-    unsafe fn and(self, rhs: Self) -> Self {
-        self & rhs
-    }
-    #[inline(always)]
-    unsafe fn and_not(self, rhs: Self) -> Self {
-        self & !rhs
-    }
-    #[inline(always)]
-    unsafe fn or(self, rhs: Self) -> Self {
-        self | rhs
-    }
-    #[inline(always)]
-    unsafe fn is_zero(self) -> bool {
-        self == 0
-    }
-    #[inline(always)]
-    unsafe fn count_new() -> u64 {
-        0
-    }
-    #[inline(always)]
-    unsafe fn count_add(acc: u64, v: Self) -> u64 {
-        acc + u64::from(v.count_ones())
-    }
-    #[inline(always)]
-    unsafe fn count_total(acc: u64) -> u64 {
-        acc
-    }
-}
-
-/// Implements [`slicemask::Kernel`] for a backend type and builds its dispatch table.
-///
-/// The backend module must define `$vector: Vector`. For every kernel method this makes
-/// one `#[target_feature(enable = $features)] unsafe fn` entry point (in a module
-/// `entry`) whose body is the generic algorithm above, a safe `Kernel` method that calls
-/// it (sound because a `$kernel` value exists only on a CPU with the features), and a
-/// `TABLE` of the entry points for [`crate::dispatch`].
-macro_rules! backend_kernel {
-    (
-        kernel: $kernel:ident,
-        vector: $vector:ty,
-        backend: $backend:ident
-        $(, features: $features:literal)? $(,)?
-    ) => {
-        /// The `#[target_feature]` entry points; their only obligation is the CPU's.
-        pub(crate) mod entry {
-            use super::*;
-            use crate::generic;
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::and_into`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn and_into(dst: &mut [u64], src: &[u64]) {
-                // SAFETY: the caller guarantees the CPU features; this function is
-                // compiled with them, so the generic code may use them.
-                unsafe { generic::and_into::<$vector>(dst, src) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::and_not_into`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn and_not_into(dst: &mut [u64], src: &[u64]) {
-                // SAFETY: the caller guarantees the CPU features.
-                unsafe { generic::and_not_into::<$vector>(dst, src) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::or_into`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn or_into(dst: &mut [u64], src: &[u64]) {
-                // SAFETY: the caller guarantees the CPU features.
-                unsafe { generic::or_into::<$vector>(dst, src) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::popcount`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn popcount(words: &[u64]) -> u64 {
-                // SAFETY: the caller guarantees the CPU features.
-                unsafe { generic::popcount::<$vector>(words) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::any`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn any(words: &[u64]) -> bool {
-                // SAFETY: the caller guarantees the CPU features.
-                unsafe { generic::any_set::<$vector>(words) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "The next non-zero words of `words`, for [`slicemask::Kernel::for_each_set_bit`].\n\n# Safety\n\n`from <= words.len()`; the CPU must support the backend's features."]
-            pub(crate) unsafe fn next_nonzero(words: &[u64], from: usize, out: &mut generic::Batch) {
-                // SAFETY: the caller guarantees `from` and the CPU features.
-                unsafe { generic::next_nonzero::<$vector>(words, from, out) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::and_many_into`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn and_many_into(dst: &mut [u64], srcs: &[&[u64]]) {
-                // SAFETY: the caller guarantees the CPU features.
-                unsafe { generic::and_many_into::<$vector>(dst, srcs) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::and_many_count`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn and_many_count(srcs: &[&[u64]]) -> u64 {
-                // SAFETY: the caller guarantees the CPU features.
-                unsafe { generic::and_many_count::<$vector>(srcs) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "See [`slicemask::Kernel::and_many_any`].\n\n# Safety\n\nThe CPU must support the backend's features."]
-            pub(crate) unsafe fn and_many_any(srcs: &[&[u64]]) -> bool {
-                // SAFETY: the caller guarantees the CPU features.
-                unsafe { generic::and_many_any::<$vector>(srcs) }
-            }
-
-            $(#[target_feature(enable = $features)])?
-            #[doc = "The next non-zero words of the AND, for [`slicemask::Kernel::and_many_for_each`].\n\n# Safety\n\n`from <= common_len(srcs)`; the CPU must support the backend's features."]
-            pub(crate) unsafe fn and_many_next(srcs: &[&[u64]], from: usize, out: &mut generic::Batch) {
-                // SAFETY: the caller guarantees `from` and the CPU features.
-                unsafe { generic::and_many_next::<$vector>(srcs, from, out) }
-            }
-        }
-
-        /// The dispatch table of this backend: its entry points, installed by
-        /// [`crate::dispatch`] only after the CPU was found to support it.
-        pub(crate) static TABLE: crate::dispatch::Table = crate::dispatch::Table {
-            backend: crate::Backend::$backend,
-            and_into: entry::and_into,
-            and_not_into: entry::and_not_into,
-            or_into: entry::or_into,
-            popcount: entry::popcount,
-            any: entry::any,
-            next_nonzero: entry::next_nonzero,
-            and_many_into: entry::and_many_into,
-            and_many_count: entry::and_many_count,
-            and_many_any: entry::and_many_any,
-            and_many_next: entry::and_many_next,
-        };
-
-        impl slicemask::Kernel for $kernel {
-            #[inline]
-            fn name(self) -> &'static str {
-                crate::Backend::$backend.name()
-            }
-
-            #[inline]
-            fn and_into(self, dst: &mut [u64], src: &[u64]) {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::and_into(dst, src) }
-            }
-
-            #[inline]
-            fn and_not_into(self, dst: &mut [u64], src: &[u64]) {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::and_not_into(dst, src) }
-            }
-
-            #[inline]
-            fn or_into(self, dst: &mut [u64], src: &[u64]) {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::or_into(dst, src) }
-            }
-
-            #[inline]
-            fn popcount(self, words: &[u64]) -> u64 {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::popcount(words) }
-            }
-
-            #[inline]
-            fn any(self, words: &[u64]) -> bool {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::any(words) }
-            }
-
-            #[inline]
-            fn for_each_set_bit(
-                self,
-                words: &[u64],
-                base: usize,
-                visit: &mut slicemask::kernel::BitVisitor<'_>,
-            ) -> core::ops::ControlFlow<()> {
-                crate::generic::visit_batches(
-                    // SAFETY: a `Self` value exists only on a CPU with the features, and
-                    // `visit_batches` passes `from <= words.len()`.
-                    |from, out| unsafe { entry::next_nonzero(words, from, out) },
-                    base,
-                    visit,
-                )
-            }
-
-            #[inline]
-            fn and_many_into(self, dst: &mut [u64], srcs: &[&[u64]]) {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::and_many_into(dst, srcs) }
-            }
-
-            #[inline]
-            fn and_many_count(self, srcs: &[&[u64]]) -> u64 {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::and_many_count(srcs) }
-            }
-
-            #[inline]
-            fn and_many_any(self, srcs: &[&[u64]]) -> bool {
-                // SAFETY: a `Self` value exists only on a CPU with the features.
-                unsafe { entry::and_many_any(srcs) }
-            }
-
-            #[inline]
-            fn and_many_for_each(
-                self,
-                srcs: &[&[u64]],
-                base: usize,
-                visit: &mut slicemask::kernel::BitVisitor<'_>,
-            ) -> core::ops::ControlFlow<()> {
-                crate::generic::visit_batches(
-                    // SAFETY: a `Self` value exists only on a CPU with the features, and
-                    // `visit_batches` passes `from <= common_len(srcs)`.
-                    |from, out| unsafe { entry::and_many_next(srcs, from, out) },
-                    base,
-                    visit,
-                )
-            }
-        }
-    };
-}
-pub(crate) use backend_kernel;

@@ -43,16 +43,26 @@
 //! - `std` (default): detect CPU features at run time with the standard library. Without
 //!   it, x86_64 reads CPUID and XGETBV itself, aarch64 and wasm32 decide at compile time,
 //!   and the crate is `no_std` (it never allocates).
-//! - `force-scalar`: automatic dispatch always picks [`Scalar`].
+//!
+//! There is no feature to change the choice (features are additive across a dependency
+//! graph): call [`Dispatched::force`] (e.g. `Dispatched::force(Backend::Scalar)` in tests
+//! and under Miri), or set `SLICEMASK_BACKEND` for programs that use `slicemask-std`.
 
 #![no_std]
 
 #[cfg(any(test, feature = "std"))]
 extern crate std;
 
+// Layers, bottom to top; each uses only those below it: `operations` (the list of kernel
+// operations), `vector` (the register trait), `backend` (names), `table` (dispatch table,
+// batch), `generic` (the algorithms), `arch` (the backends), `dispatch` (the choice).
 mod arch;
+mod backend;
 mod dispatch;
 mod generic;
+mod operations;
+mod table;
+mod vector;
 
 pub use slicemask::{Kernel, Scalar};
 
@@ -61,6 +71,7 @@ pub use arch::aarch64::Neon;
 pub use arch::portable::Portable;
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 pub use arch::wasm32::Simd128;
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 pub use arch::x86_64::{Avx2, Avx512, Sse2};
-pub use dispatch::{AnyKernel, Backend, Dispatched, UnavailableBackend};
+pub use backend::{Backend, UnavailableBackend};
+pub use dispatch::{AnyKernel, Dispatched};

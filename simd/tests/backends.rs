@@ -594,6 +594,18 @@ fn every_supported_backend_is_tested() {
             expected.contains(&b),
             "AnyKernel::new({b})"
         );
+        // `Dispatched` reaches every available backend where it has a table; without a
+        // SIMD backend it is `Scalar` only.
+        let dispatchable = if expected.len() > 2 {
+            expected.contains(&b)
+        } else {
+            b == Backend::Scalar
+        };
+        assert_eq!(
+            Dispatched::supports(b),
+            dispatchable,
+            "Dispatched::supports({b})"
+        );
     }
 
     // CI can name backends that must run on its machine, e.g. "sse2,avx2,avx512".

@@ -11,6 +11,14 @@ use slicemask_simd::{AnyKernel, Backend, Dispatched, Kernel, Scalar, Unavailable
 
 static LOCK: Mutex<()> = Mutex::new(());
 
+/// Whether this target has a SIMD backend for `Dispatched` to choose (stated here
+/// independently of the crate: x86_64 with SSE2, aarch64, wasm32 with simd128).
+const SIMD_DISPATCH: bool = cfg!(any(
+    all(target_arch = "x86_64", target_feature = "sse2"),
+    target_arch = "aarch64",
+    all(target_arch = "wasm32", target_feature = "simd128"),
+));
+
 fn lock() -> MutexGuard<'static, ()> {
     LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
@@ -104,7 +112,7 @@ fn auto_choice_is_best() {
     assert_eq!(Dispatched::backend(), best);
     assert_eq!(Dispatched.name(), best.name());
     assert_eq!(AnyKernel::best().backend(), best);
-    if cfg!(feature = "force-scalar") {
+    if !SIMD_DISPATCH {
         assert_eq!(best, Backend::Scalar);
     } else if Backend::Avx512.is_available() {
         assert_eq!(best, Backend::Avx512);
@@ -147,6 +155,18 @@ fn force_each_available_backend() {
     let _guard = lock();
     let mut forced = Vec::new();
     for b in Backend::available() {
+        // With a SIMD backend every available backend can be forced; without one,
+        // `Dispatched` is plain `Scalar` and refuses the rest.
+        assert_eq!(
+            Dispatched::supports(b),
+            SIMD_DISPATCH || b == Backend::Scalar,
+            "Dispatched::supports({b})"
+        );
+        if !Dispatched::supports(b) {
+            assert_eq!(Dispatched::force(b), Err(UnavailableBackend(b)));
+            assert_eq!(Dispatched::backend(), Backend::Scalar);
+            continue;
+        }
         Dispatched::force(b).unwrap_or_else(|e| panic!("forcing available {b}: {e}"));
         assert_eq!(Dispatched::backend(), b);
         assert_eq!(Dispatched.name(), b.name());
@@ -165,13 +185,14 @@ fn force_each_available_backend() {
 #[test]
 fn forcing_an_unavailable_backend_is_an_error() {
     let _guard = lock();
-    Dispatched::force(Backend::Portable).expect("portable is always available");
+    Dispatched::force(Backend::Scalar).expect("scalar is always available");
     let mut refused = 0;
     for b in Backend::ALL.into_iter().filter(|b| !b.is_available()) {
+        assert!(!Dispatched::supports(b), "{b}");
         let err = Dispatched::force(b).expect_err("unavailable backend was accepted");
         assert_eq!(err, UnavailableBackend(b));
         assert!(err.to_string().contains(b.name()), "{err}");
-        assert_eq!(Dispatched::backend(), Backend::Portable, "choice unchanged");
+        assert_eq!(Dispatched::backend(), Backend::Scalar, "choice unchanged");
         assert!(AnyKernel::new(b).is_none());
         refused += 1;
     }
@@ -179,6 +200,40 @@ fn forcing_an_unavailable_backend_is_an_error() {
     assert!(refused >= 1);
     let _: &dyn std::error::Error = &UnavailableBackend(Backend::Neon);
     Dispatched::reset();
+}
+
+/// The runtime replacement of the old `force-scalar` feature (and what Miri checks):
+/// forcing `Scalar` sends calls longer than one word through the scalar dispatch table,
+/// whose batch walk is the generic code over `u64`, and `reset` undoes it.
+#[test]
+fn forced_scalar_runs_through_the_dispatch_path() {
+    let _guard = lock();
+    Dispatched::force(Backend::Scalar).expect("scalar is always available");
+    assert_eq!(Dispatched::backend(), Backend::Scalar);
+    assert_eq!(Dispatched.name(), "scalar");
+    // Every size from the inline path (0, 1 word) to several batches of 32 words.
+    let (a, b) = (words(300, 21), words(300, 22));
+    for n in [0, 1, 2, 5, 31, 32, 33, 64, 65, 300] {
+        let srcs: [&[u64]; 2] = [&a[..n], &b[..n]];
+        assert_eq!(
+            Dispatched.and_many_count(&srcs),
+            Scalar.and_many_count(&srcs)
+        );
+        assert_eq!(
+            bits(|v| Dispatched.and_many_for_each(&srcs, 7, v)),
+            bits(|v| Scalar.and_many_for_each(&srcs, 7, v)),
+            "n {n}"
+        );
+        assert_eq!(
+            bits(|v| Dispatched.for_each_set_bit(&a[..n], 0, v)),
+            bits(|v| Scalar.for_each_set_bit(&a[..n], 0, v)),
+            "n {n}"
+        );
+    }
+    agrees_with_scalar(Dispatched);
+    assert_eq!(Dispatched::backend(), Backend::Scalar, "still forced");
+    Dispatched::reset();
+    assert_eq!(Dispatched::backend(), Backend::best());
 }
 
 #[cfg(not(target_family = "wasm"))] // no threads on wasm32-wasip1

@@ -8,7 +8,8 @@
 
 use wide::u64x4;
 
-use crate::generic::{backend_kernel, Vector};
+use crate::arch::backend_kernel;
+use crate::vector::Vector;
 
 /// The `wide::u64x4` backend; available on every CPU.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -122,4 +123,5 @@ backend_kernel! {
     kernel: Portable,
     vector: u64x4,
     backend: Portable,
+    entry_attr: inline,
 }

@@ -10,7 +10,8 @@ use core::arch::aarch64::{
     vreinterpretq_u8_u64, vst1q_u64,
 };
 
-use crate::generic::{backend_kernel, Vector};
+use crate::arch::backend_kernel;
+use crate::vector::Vector;
 
 /// The NEON backend. Holding a value proves the CPU has NEON.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -148,5 +149,5 @@ backend_kernel! {
     kernel: Neon,
     vector: uint64x2_t,
     backend: Neon,
-    features: "neon",
+    entry_attr: target_feature(enable = "neon"),
 }

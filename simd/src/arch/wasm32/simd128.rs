@@ -9,7 +9,8 @@ use core::arch::wasm32::{
     v128_and, v128_andnot, v128_any_true, v128_load, v128_or, v128_store,
 };
 
-use crate::generic::{backend_kernel, Vector};
+use crate::arch::backend_kernel;
+use crate::vector::Vector;
 
 /// The simd128 backend. The build enables simd128, so every value is valid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -113,5 +114,5 @@ backend_kernel! {
     kernel: Simd128,
     vector: v128,
     backend: Simd128,
-    features: "simd128",
+    entry_attr: target_feature(enable = "simd128"),
 }

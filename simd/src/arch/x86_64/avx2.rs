@@ -12,7 +12,8 @@ use core::arch::x86_64::{
 };
 
 use super::detect;
-use crate::generic::{backend_kernel, Vector};
+use crate::arch::backend_kernel;
+use crate::vector::Vector;
 
 /// The AVX2 backend. Holding a value proves the CPU has AVX2 and POPCNT and the OS saves
 /// the YMM registers.
@@ -140,5 +141,5 @@ backend_kernel! {
     kernel: Avx2,
     vector: __m256i,
     backend: Avx2,
-    features: "avx2,popcnt",
+    entry_attr: target_feature(enable = "avx2,popcnt"),
 }

@@ -11,7 +11,8 @@ use core::arch::x86_64::{
 };
 
 use super::detect;
-use crate::generic::{backend_kernel, Vector};
+use crate::arch::backend_kernel;
+use crate::vector::Vector;
 
 /// The AVX-512 backend. Holding a value proves the CPU has AVX512F, AVX512BW,
 /// AVX512_VPOPCNTDQ and POPCNT, and the OS saves the opmask and ZMM registers.
@@ -115,5 +116,5 @@ backend_kernel! {
     kernel: Avx512,
     vector: __m512i,
     backend: Avx512,
-    features: "avx512f,avx512bw,avx512vpopcntdq,popcnt",
+    entry_attr: target_feature(enable = "avx512f,avx512bw,avx512vpopcntdq,popcnt"),
 }

@@ -2,7 +2,7 @@
 //!
 //! Each file defines one backend type with the same shape: `new()` checks the CPU through
 //! [`detect`], `new_unchecked()` trusts the caller, and the `Kernel` methods jump to
-//! `#[target_feature]` entry points made by `generic::backend_kernel!`.
+//! `#[target_feature]` entry points made by `backend_kernel!`.
 
 pub(crate) mod avx2;
 pub(crate) mod avx512;

@@ -10,7 +10,8 @@ use core::arch::x86_64::{
 };
 
 use super::detect;
-use crate::generic::{backend_kernel, Vector};
+use crate::arch::backend_kernel;
+use crate::vector::Vector;
 
 /// The SSE2 backend. Holding a value proves the CPU has SSE2.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -134,5 +135,5 @@ backend_kernel! {
     kernel: Sse2,
     vector: __m128i,
     backend: Sse2,
-    features: "sse2",
+    entry_attr: target_feature(enable = "sse2"),
 }
