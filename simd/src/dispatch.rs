@@ -234,6 +234,8 @@ impl Dispatched {
     }
 }
 
+// The same condition as `if_dispatch_table!` (written out for `cfg_if!`, which rustfmt
+// formats; see lib.rs).
 cfg_if::cfg_if! {
     if #[cfg(any(
         all(target_arch = "x86_64", target_feature = "sse2"),

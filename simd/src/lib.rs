@@ -53,6 +53,27 @@
 #[cfg(any(test, feature = "std"))]
 extern crate std;
 
+cfg_if::cfg_if! {
+    // Targets with a SIMD backend, where `Dispatched` has a dispatch table. Elsewhere
+    // `Dispatched` is plain `Scalar` and no table exists. (dispatch.rs repeats this
+    // condition for its `cfg_if!`.)
+    if #[cfg(any(
+        all(target_arch = "x86_64", target_feature = "sse2"),
+        target_arch = "aarch64",
+        all(target_arch = "wasm32", target_feature = "simd128"),
+    ))] {
+        /// Keeps its items only on targets where [`Dispatched`] has a dispatch table.
+        macro_rules! if_dispatch_table {
+            ($($item:item)*) => { $($item)* };
+        }
+    } else {
+        /// Keeps its items only on targets where [`Dispatched`] has a dispatch table.
+        macro_rules! if_dispatch_table {
+            ($($item:item)*) => {};
+        }
+    }
+}
+
 // Layers, bottom to top; each uses only those below it: `operations` (the list of kernel
 // operations), `vector` (the register trait), `backend` (names), `table` (dispatch table,
 // batch), `generic` (the algorithms), `arch` (the backends), `dispatch` (the choice).

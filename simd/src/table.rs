@@ -4,8 +4,10 @@
 //! Both sit below the algorithms (`generic.rs` fills batches) and the backends (`arch/`
 //! build tables); `dispatch.rs` on top installs and calls the tables.
 
-use crate::backend::Backend;
-use crate::operations::kernel_operations;
+if_dispatch_table! {
+    use crate::backend::Backend;
+    use crate::operations::kernel_operations;
+}
 
 /// Capacity of a [`Batch`], in non-zero words.
 pub(crate) const BATCH: usize = 32;
@@ -40,26 +42,28 @@ impl Batch {
     }
 }
 
-/// Generates [`Table`] from the operation list.
-macro_rules! define_table {
-    (
-        plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
-        walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
-    ) => {
-        /// One backend's entry points, one per kernel operation; the set-bit walks are
-        /// represented by their batch producers (`next(args, from, out)`, which need
-        /// `from <=` the walked length).
-        ///
-        /// The pointers are `unsafe fn` because a SIMD backend's entry points need its CPU
-        /// features. A table is only reached through `Backend::table` (in `dispatch.rs`),
-        /// which checks availability first, so calling through a reachable table is sound.
-        pub(crate) struct Table {
-            /// Whose table this is.
-            pub(crate) backend: Backend,
-            $(pub(crate) $op: unsafe fn($($ty),*) -> $ret,)*
-            $(pub(crate) $next: unsafe fn($($wty,)* usize, &mut Batch),)*
-        }
-    };
-}
+if_dispatch_table! {
+    /// Generates [`Table`] from the operation list.
+    macro_rules! define_table {
+        (
+            plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
+            walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+        ) => {
+            /// One backend's entry points, one per kernel operation; the set-bit walks are
+            /// represented by their batch producers (`next(args, from, out)`, which need
+            /// `from <=` the walked length).
+            ///
+            /// The pointers are `unsafe fn` because a SIMD backend's entry points need its CPU
+            /// features. A table is only reached through `table` (in `dispatch.rs`), which
+            /// checks availability first, so calling through a reachable table is sound.
+            pub(crate) struct Table {
+                /// Whose table this is.
+                pub(crate) backend: Backend,
+                $(pub(crate) $op: unsafe fn($($ty),*) -> $ret,)*
+                $(pub(crate) $next: unsafe fn($($wty,)* usize, &mut Batch),)*
+            }
+        };
+    }
 
-kernel_operations!(define_table! {});
+    kernel_operations!(define_table! {});
+}

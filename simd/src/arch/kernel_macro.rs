@@ -70,13 +70,15 @@ macro_rules! backend_kernel {
             )*
         }
 
-        /// The dispatch table of this backend: its entry points, installed by
-        /// `dispatch.rs` only after the CPU was found to support it.
-        pub(crate) static TABLE: $crate::table::Table = $crate::table::Table {
-            backend: $crate::Backend::$backend,
-            $($op: entry::$op,)*
-            $($next: entry::$next,)*
-        };
+        if_dispatch_table! {
+            /// The dispatch table of this backend: its entry points, installed by
+            /// `dispatch.rs` only after the CPU was found to support it.
+            pub(crate) static TABLE: $crate::table::Table = $crate::table::Table {
+                backend: $crate::Backend::$backend,
+                $($op: entry::$op,)*
+                $($next: entry::$next,)*
+            };
+        }
 
         impl slicemask::Kernel for $kernel {
             #[inline]

@@ -12,9 +12,12 @@
 
 mod kernel_macro;
 pub(crate) mod portable;
-pub(crate) mod scalar;
 
 pub(crate) use kernel_macro::backend_kernel;
+
+if_dispatch_table! {
+    pub(crate) mod scalar;
+}
 
 cfg_if::cfg_if! {
     if #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))] {
