@@ -3,20 +3,20 @@
 //! One dependency for the fast path: the core's [`BinaryMasks`](slicemask::BinaryMasks)
 //! with the runtime-dispatched SIMD kernel of `slicemask-simd`, plus
 //! - [`GrowableMasks`]: capacity and subdivisions chosen at run time, growing on demand;
+//! - [`auto`]: `GrowableMasks::auto(&boxes)`, the configuration chosen for the scene;
 //! - [`baseline`]: the paper's SS and RM methods and a brute-force oracle, same trait;
 //! - [`bits`]: bitvec interop;
 //! - [`scene`]: OBJ, PLY (gzipped too) and NFF readers;
 //! - [`synthetic`]: seeded scenes;
 //! - [`ray_grid`]: rays through SS (3D-DDA with mailboxing), to compare with BM's rays;
-//! - [`render`]: the `slicemask render` ray tracer on BM;
-//! - the `slicemask` command-line main job (`cargo run --release -p slicemask-std`).
+//!
+//! The `slicemask` command line (main job, report, `render`) is the `slicemask-cli` crate.
 
+pub mod auto;
 pub mod baseline;
 pub mod bits;
 mod growable;
 pub mod ray_grid;
-pub mod render;
-pub mod report;
 pub mod scene;
 pub mod synthetic;
 
