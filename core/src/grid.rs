@@ -81,9 +81,11 @@ impl<const D: usize> Grid<D> {
         self.slices.iter().map(|&m| m as usize).sum()
     }
 
-    /// Number of cells (`M^k` for a uniform grid).
+    /// Number of cells (`M^k` for a uniform grid), `u64::MAX` if that does not fit.
     pub fn cell_count(&self) -> u64 {
-        self.slices.iter().map(|&m| u64::from(m)).product()
+        self.slices
+            .iter()
+            .fold(1u64, |n, &m| n.saturating_mul(u64::from(m)))
     }
 
     /// The slice holding coordinate `x` on `axis`, by the boundary rule (clamped).

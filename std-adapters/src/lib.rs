@@ -26,6 +26,10 @@ pub use slicemask::*;
 /// The kernel the std adapters use by default: the best backend the CPU has, detected once.
 pub type DefaultKernel = slicemask_simd::Dispatched;
 
+/// The index inside a [`GrowableMasks`], over a `Vec` of words with the dispatched kernel
+/// (what [`GrowableMasks::as_inner`] returns).
+pub type VecMasks<const D: usize, K = DefaultKernel> = slicemask::BinaryMasks<D, VecStorage, K>;
+
 /// Name of the environment variable that forces a backend (e.g. `SLICEMASK_BACKEND=avx2`).
 pub const BACKEND_ENV: &str = "SLICEMASK_BACKEND";
 

@@ -1,7 +1,7 @@
 //! Every error case returns its typed error and leaves the index exactly as it was.
 
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, MemoryReport};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, MemoryReport, Storage};
 
 type Fixed = BinaryMasks<3, ArrayStorage<3, 4, 1>>;
 
@@ -345,4 +345,107 @@ fn validate_catches_corruption_in_prefix_suffix_and_summaries() {
         reopen(&mut buf),
         Err(Inconsistency::Summary { mask: 0, word: 1 })
     );
+}
+
+/// A reopened id map in which every id names a slot although slots are free: `insert`
+/// must not hand out an id twice; it says the map is corrupt and changes nothing.
+#[test]
+fn insert_on_a_corrupt_id_map_is_an_error() {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    let options = slicemask::Options::PLAIN.with_curve_ids(true);
+    let shape = options.shape(&grid, 64);
+    let mut buf = vec![0u64; shape.words()];
+    {
+        let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+        let mut bm = BinaryMasks::with_options(grid, storage, options).unwrap();
+        assert_eq!(bm.insert(&Aabb::new([0.1; 3], [0.2; 3])), Ok(0));
+    }
+    let map = shape.words() - 64;
+    for w in &mut buf[map + 1..] {
+        *w &= 0xffff_ffff; // id i now names slot 0: no id is free
+    }
+    let before = buf.clone();
+    let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+    let mut bm = BinaryMasks::open(grid, storage, options).unwrap();
+    assert_eq!(
+        bm.insert(&Aabb::new([0.5; 3], [0.6; 3])),
+        Err(Error::CorruptIdMap)
+    );
+    assert_eq!(bm.len(), 1);
+    let after = bm.into_storage();
+    assert_eq!(after.parts().live, &before[..1]);
+    assert_eq!(buf, before, "a failed insert changed the storage");
+}
+
+#[test]
+fn storage_errors_name_the_part() {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    // Summaries asked of a storage without summary words.
+    let plain = slicemask::Options::PLAIN.shape(&grid, 64);
+    let mut buf = vec![0u64; plain.words()];
+    let storage = BufferStorage::with_shape(&mut buf, plain).unwrap();
+    let with_summaries = slicemask::Options::PLAIN.with_summaries(true);
+    assert_eq!(
+        BinaryMasks::with_options(grid, storage, with_summaries).err(),
+        Some(Error::SummaryWords { needed: 12, got: 0 })
+    );
+    let storage = BufferStorage::with_shape(&mut buf, plain).unwrap();
+    let with_ids = slicemask::Options::PLAIN.with_curve_ids(true);
+    assert_eq!(
+        BinaryMasks::with_options(grid, storage, with_ids).err(),
+        Some(Error::IdMapWords { needed: 64, got: 0 })
+    );
+    let zero = slicemask::storage::Shape {
+        words_per_mask: 0,
+        ..plain
+    };
+    assert_eq!(
+        BufferStorage::with_shape(&mut buf, zero).err(),
+        Some(Error::WordsPerMask { words: 0 })
+    );
+}
+
+#[test]
+fn reorder_names_the_object_without_a_box() {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    let options = slicemask::Options::PLAIN.with_curve_ids(true);
+    let shape = options.shape(&grid, 64);
+    let mut buf = vec![0u64; shape.words()];
+    let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+    let mut bm = BinaryMasks::with_options(grid, storage, options).unwrap();
+    let boxes = [unit(), Aabb::new([0.1; 3], [0.2; 3]), unit()];
+    bm.build(&boxes).unwrap();
+    let before = bm.mask_words().to_vec();
+    assert_eq!(
+        bm.reorder(&boxes[..2]),
+        Err(Error::MissingBox { id: 2, boxes: 2 })
+    );
+    assert_eq!(bm.mask_words(), before);
+}
+
+#[test]
+fn inverted_and_huge_ranges_do_not_overflow() {
+    let inverted = slicemask::CellRange {
+        lo: [3, 0, 0],
+        hi: [1, 4, 4],
+    };
+    assert_eq!(inverted.cell_count(), 0);
+    let huge = slicemask::CellRange {
+        lo: [0; 5],
+        hi: [u32::MAX; 5],
+    };
+    assert_eq!(huge.cell_count(), u64::MAX);
+    let grid = Grid::uniform(Aabb::new([0.0; 5], [1.0; 5]), 1 << 16).unwrap();
+    assert_eq!(grid.cell_count(), u64::MAX);
+}
+
+#[test]
+fn ray_errors_convert() {
+    let e = slicemask::ray::Ray::new([0.0; 3], [0.0; 3]).unwrap_err();
+    let converted: Error = e.into();
+    assert_eq!(
+        converted,
+        Error::Ray(slicemask::ray::RayError::ZeroDirection)
+    );
+    assert_eq!(converted.to_string(), e.to_string());
 }

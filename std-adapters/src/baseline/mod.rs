@@ -57,10 +57,10 @@ use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, SpatialIndex};
 /// The number of cells of `grid` as a `usize`, or the error if memory could not hold one
 /// entry per cell.
 pub(crate) fn addressable_cells<const D: usize>(grid: &Grid<D>) -> Result<usize, Error> {
-    usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
-        axis: 0,
-        requested: grid.slices()[0] as usize,
-        max: 0,
+    let cells = grid.cell_count();
+    usize::try_from(cells).map_err(|_| Error::TooManyCells {
+        cells,
+        max: usize::MAX as u64,
     })
 }
 

@@ -1,0 +1,233 @@
+//! The one query shape: every way of consuming a `Candidates` or `Pairs` value gives the
+//! same answer, and that answer is the brute-force one (objects whose slice ranges meet the
+//! query's, by the grid's boundary rule), for every layout and option and for `W` on both
+//! sides of the inline, fused, chunked and summary paths.
+
+use std::collections::BTreeSet;
+use std::ops::ControlFlow;
+
+use slicemask::storage::BufferStorage;
+use slicemask::{Aabb, BinaryMasks, CellRange, Grid, Layout, ObjectId, Options, Storage};
+use slicemask::{BufferMasks, Kernel};
+use slicemask_simd::{AnyKernel, Backend};
+use slicemask_std::synthetic::{uniform_boxes, SplitMix64 as Rng};
+
+const OPTIONS: [Options; 6] = [
+    Options::PLAIN,
+    Options::PLAIN.with_summaries(true),
+    Options::PLAIN.with_curve_ids(true),
+    Options::PLAIN.with_summaries(true).with_curve_ids(true),
+    Options::PLAIN.with_layout(Layout::PrefixSuffix),
+    Options::PLAIN
+        .with_layout(Layout::PrefixSuffix)
+        .with_summaries(true)
+        .with_curve_ids(true),
+];
+
+/// Object counts giving `W` = 1, 2, 5 and 70 (past one summary word and one stack chunk).
+const COUNTS: [usize; 4] = [40, 100, 300, 4_420];
+
+fn grid() -> Grid<3> {
+    Grid::new(Aabb::new([0.0; 3], [1.0; 3]), [6, 5, 7]).unwrap()
+}
+
+/// Ids whose slice range meets `range` on every axis, from the boxes alone.
+fn brute(grid: &Grid<3>, boxes: &[Aabb<3>], range: &CellRange<3>) -> BTreeSet<ObjectId> {
+    (0..boxes.len() as ObjectId)
+        .filter(|&id| grid.cover(&boxes[id as usize]).unwrap().overlaps(range))
+        .collect()
+}
+
+/// Checks every consumer of `c` against `want` (and `exact_want` after `.exact(boxes)`).
+fn check_candidates<S: Storage, K: Kernel>(
+    bm: &BinaryMasks<3, S, K>,
+    c: slicemask::Candidates<'_, 3, S, K>,
+    boxes: &[Aabb<3>],
+    want: &BTreeSet<ObjectId>,
+    what: &str,
+) {
+    let iterated: Vec<ObjectId> = c.iter().collect();
+    let mut visited = Vec::new();
+    let flow = c.for_each(|id| {
+        visited.push(id);
+        ControlFlow::<()>::Continue(())
+    });
+    assert!(flow.is_continue(), "{what}");
+    assert_eq!(iterated, visited, "{what}: iter vs for_each");
+    assert_eq!(
+        iterated.iter().copied().collect::<BTreeSet<_>>(),
+        *want,
+        "{what}: vs brute force"
+    );
+    assert_eq!(iterated.len(), want.len(), "{what}: an id twice");
+    assert_eq!(c.count(), want.len(), "{what}: count");
+    assert_eq!(c.any(), !want.is_empty(), "{what}: any");
+    // Stopping returns the visitor's value, at the first id.
+    let first = c.for_each(ControlFlow::Break);
+    assert_eq!(
+        first.break_value(),
+        iterated.first().copied(),
+        "{what}: break"
+    );
+    // The third id, if any, stops the walk and is returned.
+    let mut seen = 0;
+    let third = c.for_each(|id| {
+        seen += 1;
+        if seen == 3 {
+            ControlFlow::Break(id)
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    assert_eq!(
+        third.break_value(),
+        iterated.get(2).copied(),
+        "{what}: break at 3"
+    );
+    // The mask names the same objects through the slots.
+    let mut mask = vec![!0u64; bm.words_per_mask()];
+    c.write_mask(&mut mask).unwrap();
+    let from_mask: BTreeSet<ObjectId> = (0..64 * mask.len())
+        .filter(|&slot| mask[slot / 64] >> (slot % 64) & 1 == 1)
+        .map(|slot| bm.id_of_slot(slot).expect("mask bit of a live slot"))
+        .collect();
+    assert_eq!(from_mask, *want, "{what}: write_mask");
+    let mut short = vec![7u64; bm.words_per_mask() + 1];
+    assert!(c.write_mask(&mut short).is_err(), "{what}: long buffer");
+    assert!(short.iter().all(|&w| w == 7), "{what}: wrote on error");
+
+    let query = *c.query();
+    let exact_want: BTreeSet<ObjectId> = want
+        .iter()
+        .copied()
+        .filter(|&id| boxes[id as usize].intersects(&query))
+        .collect();
+    let exact = c.exact(boxes);
+    let exact_iter: Vec<ObjectId> = exact.iter().collect();
+    let mut exact_visited = Vec::new();
+    let _ = exact.for_each(|id| {
+        exact_visited.push(id);
+        ControlFlow::<()>::Continue(())
+    });
+    assert_eq!(exact_iter, exact_visited, "{what}: exact iter vs for_each");
+    assert_eq!(
+        exact_iter.iter().copied().collect::<BTreeSet<_>>(),
+        exact_want,
+        "{what}: exact"
+    );
+    assert_eq!(exact.count(), exact_want.len(), "{what}: exact count");
+    assert_eq!(exact.any(), !exact_want.is_empty(), "{what}: exact any");
+    let mut exact_mask = vec![0u64; bm.words_per_mask()];
+    exact.write_mask(&mut exact_mask).unwrap();
+    let exact_from_mask: BTreeSet<ObjectId> = (0..64 * exact_mask.len())
+        .filter(|&slot| exact_mask[slot / 64] >> (slot % 64) & 1 == 1)
+        .filter_map(|slot| bm.id_of_slot(slot))
+        .collect();
+    assert_eq!(exact_from_mask, exact_want, "{what}: exact write_mask");
+}
+
+fn check_scene<S: Storage, K: Kernel>(bm: &BinaryMasks<3, S, K>, boxes: &[Aabb<3>], seed: u64) {
+    let grid = *bm.grid();
+    let what = format!("{:?}, {} objects", bm.options(), boxes.len());
+    // A sample of cells, and every cell on small scenes.
+    let mut rng = Rng::new(seed);
+    let all: Vec<[u32; 3]> = CellRange {
+        lo: [0; 3],
+        hi: grid.slices().map(|m| m - 1),
+    }
+    .cells()
+    .collect();
+    let step = if boxes.len() > 500 { 17 } else { 1 };
+    for &cell in all.iter().step_by(step) {
+        let want = brute(&grid, boxes, &CellRange { lo: cell, hi: cell });
+        let c = bm.cell(cell).unwrap();
+        check_candidates(bm, c, boxes, &want, &format!("{what}: cell {cell:?}"));
+    }
+    for size in [0.05f32, 0.3, 0.9] {
+        for q in uniform_boxes::<3>(6, size, rng.next_u64()) {
+            let want = brute(&grid, boxes, &grid.cover(&q).unwrap());
+            let c = bm.overlapping(&q).unwrap();
+            check_candidates(bm, c, boxes, &want, &format!("{what}: box {q:?}"));
+        }
+    }
+    // Pairs: every two objects whose slice ranges meet, once, as (a, b) with a < b.
+    if boxes.len() <= 500 {
+        let ranges: Vec<CellRange<3>> = boxes.iter().map(|b| grid.cover(b).unwrap()).collect();
+        let mut want = BTreeSet::new();
+        let mut exact_want = BTreeSet::new();
+        for a in 0..boxes.len() {
+            for b in a + 1..boxes.len() {
+                if ranges[a].overlaps(&ranges[b]) {
+                    want.insert((a as ObjectId, b as ObjectId));
+                    if boxes[a].intersects(&boxes[b]) {
+                        exact_want.insert((a as ObjectId, b as ObjectId));
+                    }
+                }
+            }
+        }
+        let mut got = Vec::new();
+        let _ = bm.pairs().for_each(|a, b| {
+            got.push((a, b));
+            ControlFlow::<()>::Continue(())
+        });
+        assert_eq!(got.len(), want.len(), "{what}: a pair twice");
+        assert_eq!(
+            got.into_iter().collect::<BTreeSet<_>>(),
+            want,
+            "{what}: pairs"
+        );
+        assert_eq!(bm.pairs().count(), want.len(), "{what}: pair count");
+        let mut exact = BTreeSet::new();
+        let _ = bm.pairs().exact(boxes).for_each(|a, b| {
+            exact.insert((a, b));
+            ControlFlow::<()>::Continue(())
+        });
+        assert_eq!(exact, exact_want, "{what}: exact pairs");
+        assert_eq!(bm.pairs().exact(boxes).count(), exact_want.len());
+        let first = bm.pairs().for_each(|a, b| ControlFlow::Break((a, b)));
+        assert_eq!(first.break_value().is_some(), !want.is_empty());
+    }
+}
+
+#[test]
+fn every_consumer_agrees_with_brute_force() {
+    let grid = grid();
+    for (k, &n) in COUNTS.iter().enumerate() {
+        let boxes = uniform_boxes::<3>(n, 0.15, 11 + k as u64);
+        for options in OPTIONS {
+            let shape = options.shape(&grid, n);
+            let mut buf = vec![0u64; shape.words()];
+            let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+            let mut bm: BufferMasks<'_, 3> =
+                BinaryMasks::with_options(grid, storage, options).unwrap();
+            bm.build(&boxes).unwrap();
+            check_scene(&bm, &boxes, 5 + k as u64);
+            // The same answers through every SIMD backend this CPU has.
+            let mut bm = bm.with_kernel(AnyKernel::best());
+            for backend in Backend::available() {
+                bm = bm.with_kernel(AnyKernel::new(backend).expect("available"));
+                check_scene(&bm, &boxes, 5 + k as u64);
+            }
+        }
+    }
+}
+
+#[test]
+fn candidates_own_their_plan() {
+    let grid = grid();
+    let boxes = uniform_boxes::<3>(50, 0.2, 3);
+    let mut bm = slicemask::FixedMasks::<3, 8, 1>::new(grid, Default::default()).unwrap();
+    bm.build(&boxes).unwrap();
+    // An iterator kept past the statement that made it.
+    let ids = bm.cell([2, 2, 2]).unwrap().into_iter();
+    let want = brute(
+        &grid,
+        &boxes,
+        &CellRange {
+            lo: [2; 3],
+            hi: [2; 3],
+        },
+    );
+    assert_eq!(ids.collect::<BTreeSet<_>>(), want);
+    assert!(!want.is_empty());
+}
