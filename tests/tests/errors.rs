@@ -1,7 +1,8 @@
 //! Every error case returns its typed error and leaves the index exactly as it was.
 
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, MemoryReport, Storage};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, Storage};
+use slicemask_std::baseline::PaperFormulas;
 
 type Fixed = BinaryMasks<3, ArrayStorage<3, 4, 1>>;
 
@@ -21,7 +22,8 @@ fn words(bm: &Fixed) -> Vec<u64> {
     [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat()
 }
 
-/// Runs `f` on a copy of the scene, checks it fails with `want` and changes no word.
+/// Runs the update `f` on a copy of the scene, checks it fails with `want`, changes no
+/// word, and that the message names what was wrong.
 fn rejects(want: Error, f: impl FnOnce(&mut Fixed) -> Result<(), Error>) {
     let mut bm = scene();
     let before = words(&bm);
@@ -29,7 +31,72 @@ fn rejects(want: Error, f: impl FnOnce(&mut Fixed) -> Result<(), Error>) {
     assert_eq!(words(&bm), before, "{want} changed the index");
     assert_eq!(bm.len(), 2);
     bm.validate().unwrap();
-    assert!(!want.to_string().is_empty());
+    names_what_was_wrong(&want);
+}
+
+/// Runs the query `f` (it borrows the index shared, so it cannot change it) and checks it
+/// fails with `want`, with a message naming what was wrong.
+fn refuses(want: Error, f: impl FnOnce(&Fixed) -> Result<(), Error>) {
+    assert_eq!(f(&scene()), Err(want));
+    names_what_was_wrong(&want);
+}
+
+/// Every number the error carries (axis, id, index, lengths) appears in its message, an
+/// axis as "axis N", so the message points at the bad input.
+fn names_what_was_wrong(e: &Error) {
+    let message = e.to_string();
+    let debug = format!("{e:?}");
+    let fields = debug
+        .split(['{', '}', ','])
+        .filter_map(|field| field.split_once(':'))
+        .map(|(name, value)| (name.trim(), value.trim()));
+    let mut numbers = 0;
+    for (name, value) in fields {
+        assert!(
+            value.parse::<u64>().is_ok(),
+            "{debug}: field {name} is not a number"
+        );
+        numbers += 1;
+        let wanted = if name == "axis" {
+            format!("axis {value}")
+        } else {
+            value.to_string()
+        };
+        assert!(
+            message.contains(&wanted),
+            "the message of {debug} does not name {name}: {message:?}"
+        );
+    }
+    assert!(numbers > 0, "{debug} carries nothing to name");
+}
+
+#[test]
+fn messages_name_the_bad_input() {
+    for e in [
+        Error::NonFinite { axis: 2 },
+        Error::InvertedBox { axis: 1 },
+        Error::EmptyDomain { axis: 2 },
+        Error::ZeroSubdivisions { axis: 1 },
+        Error::TooManySubdivisions {
+            axis: 2,
+            requested: 70,
+            max: 64,
+        },
+        Error::CapacityExhausted { capacity: 128 },
+        Error::UnknownId { id: 77 },
+        Error::CellOutOfRange {
+            axis: 1,
+            index: 9,
+            slices: 8,
+        },
+    ] {
+        names_what_was_wrong(&e);
+    }
+    // Different axes give different messages.
+    assert_ne!(
+        Error::NonFinite { axis: 0 }.to_string(),
+        Error::NonFinite { axis: 1 }.to_string()
+    );
 }
 
 #[test]
@@ -37,17 +104,15 @@ fn bad_boxes() {
     let nan = Aabb::new([0.1, f32::NAN, 0.1], [0.2; 3]);
     let inf = Aabb::new([0.1; 3], [0.2, 0.2, f32::INFINITY]);
     let inverted = Aabb::new([0.1, 0.5, 0.1], [0.2, 0.4, 0.2]);
-    let outside = Aabb::new([0.1, 0.1, 1.5], [0.2, 0.2, 2.0]);
     for (b, e) in [
         (nan, Error::NonFinite { axis: 1 }),
         (inf, Error::NonFinite { axis: 2 }),
         (inverted, Error::InvertedBox { axis: 1 }),
-        (outside, Error::OutsideDomain { axis: 2 }),
     ] {
         rejects(e, |bm| bm.insert(&b).map(drop));
         rejects(e, |bm| bm.move_to(0, &b));
         rejects(e, |bm| bm.build(&[unit(), b]));
-        rejects(e, |bm| bm.overlapping(&b).map(drop));
+        refuses(e, |bm| bm.overlapping(&b).map(drop));
     }
 }
 
@@ -66,7 +131,7 @@ fn unknown_ids() {
     for id in [2, 3, 63, 64, 1 << 31, u32::MAX] {
         rejects(Error::UnknownId { id }, |bm| bm.remove(id));
         rejects(Error::UnknownId { id }, |bm| bm.move_to(id, &unit()));
-        rejects(Error::UnknownId { id }, |bm| bm.cells_of(id).map(drop));
+        refuses(Error::UnknownId { id }, |bm| bm.cells_of(id).map(drop));
     }
     // Already removed.
     let mut bm = scene();
@@ -83,13 +148,13 @@ fn cells_out_of_range() {
         index: 4,
         slices: 4,
     };
-    rejects(e, |bm| bm.cell([0, 4, 0]).map(drop));
+    refuses(e, |bm| bm.cell([0, 4, 0]).map(drop));
     let e = Error::CellOutOfRange {
         axis: 2,
         index: u32::MAX,
         slices: 4,
     };
-    rejects(e, |bm| bm.cell([0, 0, u32::MAX]).map(drop));
+    refuses(e, |bm| bm.cell([0, 0, u32::MAX]).map(drop));
 }
 
 #[test]
@@ -270,13 +335,13 @@ fn memory_is_k_m_w_8_exactly() {
         assert_eq!(r.bm_mask_bytes, slices.iter().sum::<usize>() * w * 8);
         assert_eq!(r.bm_live_bytes, w * 8);
         let m = slices.iter().sum::<usize>() as f64;
-        assert_eq!(r.bm_formula, m * cap as f64 / 8.0);
+        assert_eq!(PaperFormulas::of(&r).bm, m * cap as f64 / 8.0);
     }
     // The paper's formulas and ratios, by hand: k = 3, M = 10, p = 800, pq = 2.
-    let r = MemoryReport::formulas(3, 30, 1000, 800, 2.0);
-    assert_eq!(r.ss_formula, 4.0 * 1000.0 * 4.0);
-    assert_eq!(r.rm_formula, 800.0 * 1000.0 / 8.0);
-    assert_eq!(r.bm_formula, 30.0 * 800.0 / 8.0);
+    let r = PaperFormulas::new(30, 1000, 800, 2.0);
+    assert_eq!(r.ss, 4.0 * 1000.0 * 4.0);
+    assert_eq!(r.rm, 800.0 * 1000.0 / 8.0);
+    assert_eq!(r.bm, 30.0 * 800.0 / 8.0);
     assert!((r.nu3() - 100.0 / 3.0).abs() < 1e-9); // M^(k-1) / k
 }
 

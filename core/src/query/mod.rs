@@ -9,8 +9,7 @@ mod cell;
 mod cells_of;
 mod pairs;
 mod plan;
-mod ray;
 
+pub use crate::ray::{RayMasks, RayScratch};
 pub use candidates::{BoxSource, CandidateIds, Candidates, ExactCandidates};
 pub use pairs::{ExactPairs, Pairs};
-pub use ray::{RayMasks, RayScratch};

@@ -3,11 +3,14 @@
 
 use std::fmt;
 
-use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId, SpatialIndex};
+use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId};
+use slicemask_std::SpatialIndex;
 
-use crate::baseline::{BruteForce, ResidencyMasks, SortedAnswers, UniformGrid};
-use crate::synthetic::{uniform_boxes, unit_domain, SplitMix64};
-use crate::GrowableMasks;
+use slicemask_std::baseline::{
+    BruteForce, PaperFormulas, ResidencyMasks, SortedAnswers, UniformGrid,
+};
+use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
+use slicemask_std::GrowableMasks;
 
 /// What the main job builds: `objects` boxes of edge about `size` in the unit cube of
 /// `dims` dimensions, on `slices` slices per axis, from `seed`.
@@ -77,14 +80,47 @@ impl JobReport {
     }
 }
 
+/// Why the main job could not run.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum JobError {
+    /// The main job runs in 2 or 3 dimensions only.
+    Dimension {
+        /// The `k` asked for.
+        dims: usize,
+    },
+    /// An index refused the configuration (the grid, a capacity, a box).
+    Index(Error),
+}
+
+impl fmt::Display for JobError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            JobError::Dimension { dims } => {
+                write!(f, "k = {dims}: the main job runs k = 2 or k = 3")
+            }
+            JobError::Index(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for JobError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            JobError::Index(e) => Some(e),
+            JobError::Dimension { .. } => None,
+        }
+    }
+}
+
 /// Runs the main job. Fails, saying why, on a configuration the grid refuses.
-pub fn run(config: JobConfig) -> Result<JobReport, String> {
+pub fn run(config: JobConfig) -> Result<JobReport, JobError> {
     let result = match config.dims {
         2 => run_dims::<2>(config),
         3 => run_dims::<3>(config),
-        k => return Err(format!("k = {k}: the main job runs k = 2 or k = 3")),
+        dims => return Err(JobError::Dimension { dims }),
     };
-    result.map_err(|e| e.to_string())
+    result.map_err(JobError::Index)
 }
 
 fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
@@ -246,6 +282,7 @@ impl fmt::Display for JobReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let c = &self.config;
         let m = &self.memory;
+        let formulas = PaperFormulas::of(m);
         writeln!(
             f,
             "slicemask main job: p = {} boxes, k = {}, M = {} per axis ({} cells), size {}, seed {}",
@@ -266,7 +303,7 @@ impl fmt::Display for JobReport {
             m.slices / m.dims.max(1),
             w,
             m.bm_mask_bytes,
-            m.bm_formula
+            formulas.bm
         )?;
         writeln!(
             f,
@@ -279,7 +316,7 @@ impl fmt::Display for JobReport {
             self.ss_measured.0,
             self.ss_measured.1,
             self.ss_measured.0 + self.ss_measured.1,
-            m.ss_formula
+            formulas.ss
         )?;
         writeln!(
             f,
@@ -289,7 +326,7 @@ impl fmt::Display for JobReport {
         writeln!(
             f,
             "| RM rows | {} | p·M^k/8 | {:.0} |",
-            self.rm_measured.0, m.rm_formula
+            self.rm_measured.0, formulas.rm
         )?;
         writeln!(
             f,
@@ -304,9 +341,9 @@ impl fmt::Display for JobReport {
         );
         writeln!(f, "| ratio | measured | formula |")?;
         writeln!(f, "|---|---:|---:|")?;
-        writeln!(f, "| ν1 = SS/RM | {:.3} | {:.3} |", ss / rm, m.nu1())?;
-        writeln!(f, "| ν2 = SS/BM | {:.2} | {:.2} |", ss / bm, m.nu2())?;
-        writeln!(f, "| ν3 = RM/BM | {:.2} | {:.2} |", rm / bm, m.nu3())?;
+        writeln!(f, "| ν1 = SS/RM | {:.3} | {:.3} |", ss / rm, formulas.nu1())?;
+        writeln!(f, "| ν2 = SS/BM | {:.2} | {:.2} |", ss / bm, formulas.nu2())?;
+        writeln!(f, "| ν3 = RM/BM | {:.2} | {:.2} |", rm / bm, formulas.nu3())?;
         writeln!(f)?;
         writeln!(
             f,
@@ -334,5 +371,33 @@ impl fmt::Display for JobReport {
             "SOME CHECKS FAILED"
         };
         write!(f, "{verdict}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn other_dimensions_are_refused_by_name() {
+        for dims in [0, 1, 4] {
+            let config = JobConfig {
+                dims,
+                ..JobConfig::default()
+            };
+            let err = run(config).unwrap_err();
+            assert_eq!(err, JobError::Dimension { dims });
+            assert!(err.to_string().starts_with(&format!("k = {dims}:")));
+        }
+    }
+
+    #[test]
+    fn a_refused_grid_is_an_index_error() {
+        let config = JobConfig {
+            slices: 0,
+            objects: 10,
+            ..JobConfig::default()
+        };
+        assert!(matches!(run(config), Err(JobError::Index(_))));
     }
 }
