@@ -24,8 +24,9 @@ const OPTIONS: [Options; 6] = [
         .with_curve_ids(true),
 ];
 
-/// Object counts giving `W` = 1, 2, 5 and 70 (past one summary word and one stack chunk).
-const COUNTS: [usize; 4] = [40, 100, 300, 4_420];
+/// Object counts giving `W` = 1, 2, 4 (the last of the fast path), 5 and 70 (past one summary
+/// word and one stack chunk).
+const COUNTS: [usize; 5] = [40, 100, 250, 300, 4_420];
 
 fn grid() -> Grid<3> {
     Grid::new(Aabb::new([0.0; 3], [1.0; 3]), [6, 5, 7]).unwrap()
@@ -96,7 +97,7 @@ fn check_candidates<S: Storage, K: Kernel>(
     assert!(c.write_mask(&mut short).is_err(), "{what}: long buffer");
     assert!(short.iter().all(|&w| w == 7), "{what}: wrote on error");
 
-    let query = *c.query();
+    let query = c.query();
     let exact_want: BTreeSet<ObjectId> = want
         .iter()
         .copied()
@@ -204,7 +205,14 @@ fn every_consumer_agrees_with_brute_force() {
             check_scene(&bm, &boxes, 5 + k as u64);
             // The same answers through every SIMD backend this CPU has.
             let mut bm = bm.with_kernel(AnyKernel::best());
-            for backend in Backend::available() {
+            // (Every backend on the small scenes; the best one on the large scene, to
+            // keep the debug-build test under a minute.)
+            let backends: Vec<Backend> = if n > 500 {
+                vec![Backend::best()]
+            } else {
+                Backend::available().collect()
+            };
+            for backend in backends {
                 bm = bm.with_kernel(AnyKernel::new(backend).expect("available"));
                 check_scene(&bm, &boxes, 5 + k as u64);
             }

@@ -13,8 +13,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let range = self.grid.cover(query)?;
         Ok(Candidates {
             index: self,
-            plan: self.plan(&range),
-            query: *query,
+            range,
+            query: Some(*query),
         })
     }
 

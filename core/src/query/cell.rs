@@ -11,8 +11,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.grid.check_cell(cell)?;
         Ok(Candidates {
             index: self,
-            plan: self.plan(&CellRange { lo: cell, hi: cell }),
-            query: self.grid.cell_box(cell),
+            range: CellRange { lo: cell, hi: cell },
+            query: None,
         })
     }
 }

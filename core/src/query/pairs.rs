@@ -5,8 +5,9 @@
 
 use core::ops::ControlFlow;
 
+use super::candidates::visit_slots;
 use super::candidates::BoxSource;
-use super::plan::{Count, Visit};
+use super::plan::Count;
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
 use crate::{BinaryMasks, Storage};
@@ -31,14 +32,13 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         visit: &mut dyn FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         for a in self.slots() {
-            let plan = self.plan(&self.cells_of_live(a as ObjectId));
+            let range = self.cells_of_live(a as ObjectId);
             let id_a = self.id_at(a);
-            let mut visit_b = |b: usize| match self.id_at(b) {
+            visit_slots(self, &range, a + 1, |b| match self.id_at(b) {
                 // Two slots with one id: only a corrupt reopened map does that.
                 id_b if id_b == id_a => ControlFlow::Continue(()),
                 id_b => visit(id_a.min(id_b), id_a.max(id_b)),
-            };
-            self.run_plan(&plan, a + 1, &mut Visit(&mut visit_b))?;
+            })?;
         }
         ControlFlow::Continue(())
     }
@@ -56,8 +56,17 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         let mut count = Count(0);
         for a in self.slots() {
-            let plan = self.plan(&self.cells_of_live(a as ObjectId));
-            let _ = self.run_plan(&plan, a + 1, &mut count);
+            let range = self.cells_of_live(a as ObjectId);
+            if let Some(small) = self.small_words(&range) {
+                // Only the slots above `a`: its word's higher bits and the later words.
+                let (word, bit) = (a / 64, a % 64);
+                for (i, &w) in small.words().iter().enumerate().skip(word) {
+                    let w = if i == word { w & (!1u64 << bit) } else { w };
+                    count.0 += u64::from(w.count_ones());
+                }
+                continue;
+            }
+            let _ = self.run_plan(&self.plan(&range), a + 1, &mut count);
         }
         count.0 as usize
     }

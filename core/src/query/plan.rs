@@ -297,7 +297,7 @@ impl<K: Kernel, S: Sink<K>> Sink<K> for Expand<'_, S> {
 
 /// Word `i` of the plan's result, read from one level of flat words (`w` per mask).
 #[inline(always)]
-pub(crate) fn plan_word(plan: &Plan, masks: &[u64], w: usize, i: usize) -> u64 {
+fn plan_word(plan: &Plan, masks: &[u64], w: usize, i: usize) -> u64 {
     plan.iter().fold(!0u64, |acc, t| {
         acc & (t.first..t.first + t.count).fold(0u64, |o, m| o | masks[m * w + i])
     })
