@@ -1,6 +1,6 @@
 //! # slicemask-std: slicemask for `std` users
 //!
-//! One dependency for the fast path: the core's [`BinaryMasks`](slicemask::BinaryMasks)
+//! One dependency for the fast path: the core's [`BinaryMasks`]
 //! with the runtime-dispatched SIMD kernel of `slicemask-simd`, plus
 //! - [`GrowableMasks`]: capacity and subdivisions chosen at run time, growing on demand;
 //! - [`auto`]: `GrowableMasks::auto(&boxes)`, the configuration chosen for the scene;

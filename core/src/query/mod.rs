@@ -1,6 +1,6 @@
 //! The queries of a [`BinaryMasks`](crate::BinaryMasks) index, all allocation-free: cells
 //! (the paper's Q2), boxes, the cells of one object (Q1) and self candidate pairs. All of
-//! them go through one evaluator, [`plan`].
+//! them go through one evaluator, `plan`.
 
 mod boxes;
 mod cell;

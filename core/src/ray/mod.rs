@@ -7,10 +7,11 @@
 //! [`CellWalk`] is the Amanatides–Woo walk: the ray is first clipped to the grid's domain,
 //! then visits the cells in order of distance, one axis changing per step, each with the
 //! distances where the ray enters and leaves it. Cells follow the grid's boundary rule: for
-//! every `t` of the clipped range, the cell [`Grid::slice_of`] gives for the point at `t` is
-//! visited. Where the ray crosses several boundaries at once (an edge or a corner), the
-//! axes moving up step before those moving down, so the cell holding the crossing point
-//! itself is visited too (the boundary belongs to the slice above it).
+//! every `t` of the clipped range, the cell [`Grid::slice_of`](crate::Grid::slice_of)
+//! gives for the point at `t` is visited. Where the ray crosses several boundaries at once
+//! (an edge or a corner), the axes moving up step before those moving down, so the cell
+//! holding the crossing point itself is visited too (the boundary belongs to the slice
+//! above it).
 //!
 //! The exact tests return the nearest `t` in the ray's range at which the ray meets the
 //! object, or `None`. [`RayTest`] is the trait the search helpers use; callers with other

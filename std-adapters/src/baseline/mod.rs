@@ -1,5 +1,5 @@
 //! The two methods the paper compares BM with, as real, updatable indexes behind the same
-//! [`SpatialIndex`](crate::SpatialIndex) trait, the same grid and the same boundary rule:
+//! [`SpatialIndex`] trait, the same grid and the same boundary rule:
 //! - [`UniformGrid`] (SS): a list of object ids per cell, as in POV-Ray;
 //! - [`ResidencyMasks`] (RM): a bit per cell for every object (Cychosz, Graphics Gems III);
 //!

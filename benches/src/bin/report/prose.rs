@@ -1,337 +1,37 @@
-//! Writes `BENCHMARKS.md` and `benches/plots/*.svg` from criterion's results and the extra
-//! records the `compare` bench leaves beside them.
-//!
-//! ```text
-//! cargo bench -p slicemask-benches --bench compare
-//! cargo run --release -p slicemask-benches --bin report [-- --criterion DIR --out FILE]
-//! ```
-//!
-//! Times are criterion's median per iteration, divided by the operations in one iteration
-//! (queries in a batch, cells, objects) where the table says "per query" and so on. Only
-//! results written by the last full run (not older than its run record) are used.
+//! The prose and tables of BENCHMARKS.md, section by section.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::time::UNIX_EPOCH;
+use std::path::PathBuf;
 
-use plotters::prelude::*;
 use serde_json::Value;
-use slicemask_benches::record::{cpu_model, criterion_home, unix_now, utc_date};
-use slicemask_benches::scene::workspace_root;
+use slicemask_benches::record::{cpu_model, unix_now, utc_date};
+
+use crate::format::{crossing, fmt_bytes, fmt_ns, fmt_ratio, loses};
+use crate::load::{per_op, Est, Results, SceneRec};
+use crate::plot::{plot_memory, plot_time};
+use crate::tables;
 
 /// The reference every ratio is taken against.
-const REFERENCE: &str = "BM";
+pub(crate) const REFERENCE: &str = "BM";
 /// The trees whose crossover with BM is reported.
-const TREES: [&str; 3] = ["rstar", "parry Bvh", "bvh"];
+pub(crate) const TREES: [&str; 3] = ["rstar", "parry Bvh", "bvh"];
 
-/// One criterion estimate, nanoseconds per iteration.
-#[derive(Clone, Copy, Debug)]
-struct Est {
-    median: f64,
-    lo: f64,
-    hi: f64,
-}
-
-/// `(group, function, parameter)` → estimate.
-type Results = BTreeMap<(String, String, String), Est>;
-
-fn main() {
-    if let Err(e) = run() {
-        eprintln!("report: {e}");
-        std::process::exit(1);
-    }
-}
-
-fn arg(name: &str) -> Option<String> {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
-
-fn read_json(path: &Path) -> Result<Value, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
-fn mtime(path: &Path) -> u64 {
-    std::fs::metadata(path)
-        .and_then(|m| m.modified())
-        .ok()
-        .and_then(|t| t.duration_since(UNIX_EPOCH).ok())
-        .map_or(0, |d| d.as_secs())
-}
-
-/// Every `*/new/benchmark.json` under `dir` with its `estimates.json`, not older than
-/// `since` (Unix seconds).
-fn load_results(dir: &Path, since: u64) -> Results {
-    let mut out = Results::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let path = e.path();
-            if path.is_dir() {
-                stack.push(path);
-                continue;
-            }
-            if path.file_name().is_none_or(|n| n != "benchmark.json")
-                || path
-                    .parent()
-                    .and_then(|p| p.file_name())
-                    .is_none_or(|n| n != "new")
-            {
-                continue;
-            }
-            let estimates = path.with_file_name("estimates.json");
-            if mtime(&estimates) + 5 < since {
-                continue;
-            }
-            let (Ok(b), Ok(e)) = (read_json(&path), read_json(&estimates)) else {
-                continue;
-            };
-            let s = |v: &Value, k: &str| v[k].as_str().unwrap_or("").to_string();
-            let m = &e["median"];
-            let (Some(median), Some(lo), Some(hi)) = (
-                m["point_estimate"].as_f64(),
-                m["confidence_interval"]["lower_bound"].as_f64(),
-                m["confidence_interval"]["upper_bound"].as_f64(),
-            ) else {
-                continue;
-            };
-            out.insert(
-                (s(&b, "group_id"), s(&b, "function_id"), s(&b, "value_str")),
-                Est { median, lo, hi },
-            );
-        }
-    }
-    out
-}
-
-fn family_rank(f: &str) -> usize {
-    ["uniform", "clustered", "sunflower", "mesh", "spd"]
-        .iter()
-        .position(|x| *x == f)
-        .unwrap_or(9)
-}
-
-/// A scene record, with the fields the report reads often.
-struct SceneRec {
-    v: Value,
-    name: String,
-    family: String,
-    p: u64,
-}
-
-impl SceneRec {
-    fn contender(&self, name: &str) -> Option<&Value> {
-        self.v["contenders"]
-            .as_array()?
-            .iter()
-            .find(|c| c["name"] == name)
-    }
-    fn names(&self) -> Vec<String> {
-        self.v["contenders"]
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .filter_map(|c| c["name"].as_str().map(String::from))
-                    .collect()
-            })
-            .unwrap_or_default()
-    }
-    fn kind(&self, name: &str) -> &str {
-        self.contender(name)
-            .and_then(|c| c["kind"].as_str())
-            .unwrap_or("")
-    }
-}
-
-/// How a group's iteration divides into operations, and what one operation is.
-fn per_op(group: &str, s: &SceneRec) -> (f64, &'static str) {
-    let v = &s.v;
-    let n = |x: &Value| x.as_f64().unwrap_or(1.0);
-    match group {
-        "build" => (1.0, "per build"),
-        "cells" => (n(&v["cells"]), "per cell"),
-        "box_small" => (n(&v["queries_per_batch"][0]), "per query"),
-        "box_medium" => (n(&v["queries_per_batch"][1]), "per query"),
-        "box_large" => (n(&v["queries_per_batch"][2]), "per query"),
-        "q1" => (n(&v["q1_ids"]), "per object"),
-        "pairs" => (1.0, "per sweep of all pairs"),
-        _ => (1.0, "per step"),
-    }
-}
-
-fn fmt_ns(ns: f64) -> String {
-    let (v, unit) = if ns < 1e3 {
-        (ns, "ns")
-    } else if ns < 1e6 {
-        (ns / 1e3, "µs")
-    } else if ns < 1e9 {
-        (ns / 1e6, "ms")
-    } else {
-        (ns / 1e9, "s")
-    };
-    if v >= 100.0 {
-        format!("{v:.0} {unit}")
-    } else if v >= 10.0 {
-        format!("{v:.1} {unit}")
-    } else {
-        format!("{v:.2} {unit}")
-    }
-}
-
-fn fmt_bytes(b: f64) -> String {
-    if b < 1024.0 {
-        format!("{b:.0} B")
-    } else if b < 1024.0 * 1024.0 {
-        format!("{:.1} KiB", b / 1024.0)
-    } else if b < 1024.0 * 1024.0 * 1024.0 {
-        format!("{:.1} MiB", b / 1024.0 / 1024.0)
-    } else {
-        format!("{:.2} GiB", b / 1024.0 / 1024.0 / 1024.0)
-    }
-}
-
-/// Whether a ratio `other / bm` says BM loses: below 1 once printed to two decimals (a
-/// ratio that prints as 1.00× is a tie).
-fn loses(r: f64) -> bool {
-    r < 0.995
-}
-
-/// `other / bm`: above 1 BM is faster (or smaller); bold where BM loses.
-fn fmt_ratio(r: f64) -> String {
-    let s = if r >= 100.0 {
-        format!("{r:.0}×")
-    } else if r >= 10.0 {
-        format!("{r:.1}×")
-    } else {
-        format!("{r:.2}×")
-    };
-    if loses(r) {
-        format!("**{s}**")
-    } else {
-        s
-    }
-}
-
-fn fmt_p(p: f64) -> String {
-    if p >= 1e4 {
-        format!("{:.1e}", p).replace("e", "·10^")
-    } else {
-        format!("{p:.0}")
-    }
-}
-
-struct Report {
-    results: Results,
+pub(crate) struct Report {
+    pub(crate) results: Results,
     /// `(group, contender, scene)` → median ns of the move part of one move step.
-    move_only: BTreeMap<(String, String, String), f64>,
-    scenes: Vec<SceneRec>,
-    sweeps: Vec<Value>,
-    run: Value,
-    order: Vec<String>,
-    md: String,
-    plots_dir: PathBuf,
+    pub(crate) move_only: BTreeMap<(String, String, String), f64>,
+    pub(crate) scenes: Vec<SceneRec>,
+    pub(crate) sweeps: Vec<Value>,
+    pub(crate) run: Value,
+    pub(crate) order: Vec<String>,
+    pub(crate) md: String,
+    pub(crate) plots_dir: PathBuf,
+    /// `benches/results`, where each bench group writes its own table.
+    pub(crate) results_dir: PathBuf,
 }
 
-fn run() -> Result<(), String> {
-    let crit = arg("--criterion")
-        .map(PathBuf::from)
-        .unwrap_or_else(criterion_home);
-    let root = workspace_root();
-    let out = arg("--out")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("BENCHMARKS.md"));
-    let plots_dir = root.join("benches").join("plots");
-    let extra = crit.join("slicemask-extra");
-    let run = read_json(&extra.join("run.json")).map_err(|e| {
-        format!("{e}\n(run `cargo bench -p slicemask-benches --bench compare` first)")
-    })?;
-    let since = run["unix_time"].as_u64().unwrap_or(0);
-    let results = load_results(&crit, since);
-    let mut scenes = Vec::new();
-    let mut sweeps = Vec::new();
-    let mut move_only = BTreeMap::new();
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&extra)
-        .map_err(|e| format!("{}: {e}", extra.display()))?
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    files.sort();
-    for f in files {
-        let name = f
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("")
-            .to_string();
-        if mtime(&f) + 5 < since {
-            continue;
-        }
-        if name.starts_with("scene-") {
-            let v = read_json(&f)?;
-            scenes.push(SceneRec {
-                name: v["scene"].as_str().unwrap_or("").to_string(),
-                family: v["family"].as_str().unwrap_or("").to_string(),
-                p: v["p"].as_u64().unwrap_or(0),
-                v,
-            });
-        } else if name.starts_with("sweep-") {
-            sweeps.push(read_json(&f)?);
-        } else if name.starts_with("moves-") {
-            let v = read_json(&f)?;
-            let scene = v["scene"].as_str().unwrap_or("").to_string();
-            for row in v["move_only"].as_array().into_iter().flatten() {
-                if let (Some(g), Some(c), Some(ns)) = (
-                    row["group"].as_str(),
-                    row["contender"].as_str(),
-                    row["median_ns"].as_f64(),
-                ) {
-                    move_only.insert((g.to_string(), c.to_string(), scene.clone()), ns);
-                }
-            }
-        }
-    }
-    scenes.sort_by(|a, b| {
-        (family_rank(&a.family), a.p, a.name.clone()).cmp(&(
-            family_rank(&b.family),
-            b.p,
-            b.name.clone(),
-        ))
-    });
-    if scenes.is_empty() {
-        return Err("no scene records: run the compare bench first".into());
-    }
-    let mut order: Vec<String> = Vec::new();
-    for s in &scenes {
-        for n in s.names() {
-            if !order.contains(&n) {
-                order.push(n);
-            }
-        }
-    }
-    std::fs::create_dir_all(&plots_dir).map_err(|e| e.to_string())?;
-    let mut r = Report {
-        results,
-        move_only,
-        scenes,
-        sweeps,
-        run,
-        order,
-        md: String::new(),
-        plots_dir,
-    };
-    r.write_all()?;
-    std::fs::write(&out, &r.md).map_err(|e| format!("{}: {e}", out.display()))?;
-    println!("wrote {} and {}", out.display(), r.plots_dir.display());
-    Ok(())
-}
-
-const GROUPS: [(&str, &str); 9] = [
+pub(crate) const GROUPS: [(&str, &str); 9] = [
     ("build", "Build (from nothing, allocation included)"),
     (
         "cells",
@@ -388,7 +88,7 @@ impl Report {
             .collect()
     }
 
-    fn write_all(&mut self) -> Result<(), String> {
+    pub(crate) fn write_all(&mut self) -> Result<(), String> {
         let cpu = self.run["cpu"]
             .as_str()
             .map(String::from)
@@ -480,6 +180,8 @@ impl Report {
         }
         self.memory_tables();
         self.sweep_section()?;
+        self.md
+            .push_str(&tables::section(&tables::read(&self.results_dir)?));
         self.notes();
         Ok(())
     }
@@ -975,14 +677,7 @@ impl Report {
             }
             let unit = per_op(group, uni[0]).1;
             let path = self.plots_dir.join(format!("time_vs_p_{group}.svg"));
-            plot_lines(
-                &path,
-                &format!("{title}: uniform scenes"),
-                "p (objects)",
-                &format!("time {unit}"),
-                &series,
-                &[],
-            )?;
+            plot_time(&path, &format!("{title}: uniform scenes"), unit, &series)?;
         }
         Ok(())
     }
@@ -1006,248 +701,4 @@ impl Report {
              through the same exact box test as BM's.\n",
         );
     }
-}
-
-/// The p from which on the tree stays faster (`ratio` < 1 at every larger measured p),
-/// log-log interpolated between the two measured p around the last fall through 1×; or
-/// why there is none. Dips below 1× that recover are named, since noise can cause them.
-fn crossing(pts: &[(f64, f64)]) -> String {
-    let dips: Vec<String> = pts
-        .iter()
-        .filter(|&&(_, r)| loses(r))
-        .map(|&(p, _)| fmt_p(p))
-        .collect();
-    let last = pts[pts.len() - 1];
-    if !loses(last.1) {
-        let mut out = format!("none up to p = {}", fmt_p(last.0));
-        if !dips.is_empty() {
-            let _ = write!(out, " (below 1× only at p = {})", dips.join(", "));
-        }
-        return out;
-    }
-    // The last i with ratio >= 1: the tree is faster at every p after it.
-    match pts.iter().rposition(|&(_, r)| !loses(r)) {
-        None => format!("below p = {} (the tree is faster already)", fmt_p(pts[0].0)),
-        Some(i) => {
-            let ((p0, r0), (p1, r1)) = (pts[i], pts[i + 1]);
-            let t = r0.ln() / (r0.ln() - r1.ln());
-            let p = (p0.ln() + t * (p1.ln() - p0.ln())).exp();
-            let earlier: Vec<&String> = dips.iter().take_while(|d| **d != fmt_p(p1)).collect();
-            let mut out = format!("**≈ {}**", fmt_p(p));
-            if !earlier.is_empty() {
-                let _ = write!(
-                    out,
-                    " (also below 1× at p = {})",
-                    earlier
-                        .iter()
-                        .map(|s| s.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                );
-            }
-            out
-        }
-    }
-}
-
-fn draw_err<E: std::fmt::Debug>(e: E) -> String {
-    format!("plot: {e:?}")
-}
-
-/// A log-log line plot: `series` solid with points, `dashed` dashed.
-fn plot_lines(
-    path: &Path,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-    dashed: &[(String, Vec<(f64, f64)>)],
-) -> Result<(), String> {
-    let all = series.iter().chain(dashed).flat_map(|(_, p)| p.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in all {
-        if x > 0.0 && y > 0.0 {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if x0 >= x1 {
-        x1 = x0 * 2.0;
-    }
-    if y0 >= y1 {
-        y1 = y0 * 2.0;
-    }
-    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (x0 / 1.3..x1 * 1.3).log_scale(),
-            (y0 / 1.5..y1 * 1.5).log_scale(),
-        )
-        .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .y_label_formatter(&|y| fmt_ns(*y))
-        .x_label_formatter(&|x| fmt_p(*x))
-        .draw()
-        .map_err(draw_err)?;
-    for (i, (name, pts)) in series.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-            .map_err(draw_err)?
-            .label(name.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-            .map_err(draw_err)?;
-    }
-    for (i, (name, pts)) in dashed.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(DashedLineSeries::new(
-                pts.iter().copied(),
-                6,
-                4,
-                color.stroke_width(1),
-            ))
-            .map_err(draw_err)?
-            .label(name.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(draw_err)?;
-    root.present().map_err(draw_err)?;
-    Ok(())
-}
-
-/// Memory against M: measured BM, SS, RM beside the paper's formulas (dashed).
-fn plot_memory(path: &Path, scene: &str, rows: &[Value]) -> Result<(), String> {
-    let pick = |k: &str| -> Vec<(f64, f64)> {
-        rows.iter()
-            .filter_map(|r| Some((r["m"].as_f64()?, r[k].as_f64()?)))
-            .collect()
-    };
-    let formula = |k: &str| -> Vec<(f64, f64)> {
-        rows.iter()
-            .filter_map(|r| Some((r["m"].as_f64()?, r["bm"][k].as_f64()?)))
-            .collect()
-    };
-    let measured = vec![
-        ("BM measured".to_string(), pick("bm_bytes")),
-        ("SS measured".to_string(), pick("ss_bytes")),
-        ("RM measured".to_string(), pick("rm_bytes")),
-    ];
-    let formulas = vec![
-        ("M_BM = k·M·p/8".to_string(), formula("formula_bm")),
-        ("M_SS = 4·M^k·(pq+2)".to_string(), formula("formula_ss")),
-        ("M_RM = p·M^k/8".to_string(), formula("formula_rm")),
-    ];
-    plot_bytes(
-        path,
-        &format!("Memory vs M ({scene})"),
-        &measured,
-        &formulas,
-    )
-}
-
-fn plot_bytes(
-    path: &Path,
-    title: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-    dashed: &[(String, Vec<(f64, f64)>)],
-) -> Result<(), String> {
-    let all = series.iter().chain(dashed).flat_map(|(_, p)| p.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in all {
-        if x > 0.0 && y > 0.0 {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if x0 >= x1 || y0 >= y1 {
-        return Ok(());
-    }
-    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            (x0 / 1.2..x1 * 1.2).log_scale(),
-            (y0 / 2.0..y1 * 2.0).log_scale(),
-        )
-        .map_err(draw_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("M (slices per axis)")
-        .y_desc("bytes")
-        .y_label_formatter(&|y| fmt_bytes(*y))
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .draw()
-        .map_err(draw_err)?;
-    for (i, (name, pts)) in series.iter().enumerate() {
-        if pts.is_empty() {
-            continue;
-        }
-        let color = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-            .map_err(draw_err)?
-            .label(name.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-            .map_err(draw_err)?;
-    }
-    for (i, (name, pts)) in dashed.iter().enumerate() {
-        if pts.is_empty() {
-            continue;
-        }
-        let color = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(DashedLineSeries::new(
-                pts.iter().copied(),
-                6,
-                4,
-                color.stroke_width(1),
-            ))
-            .map_err(draw_err)?
-            .label(name.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(draw_err)?;
-    root.present().map_err(draw_err)?;
-    Ok(())
 }
