@@ -90,25 +90,25 @@ impl<const D: usize, S: Storage, K: Kernel> BmView<D> for BinaryMasks<D, S, K> {
         BinaryMasks::contains(self, id)
     }
     fn count_in_cell(&self, cell: [u32; D]) -> Result<usize, Error> {
-        BinaryMasks::count_in_cell(self, cell)
+        Ok(BinaryMasks::cell(self, cell)?.count())
     }
     fn any_in_cell(&self, cell: [u32; D]) -> Result<bool, Error> {
-        BinaryMasks::any_in_cell(self, cell)
+        Ok(BinaryMasks::cell(self, cell)?.any())
     }
     fn cell_candidates(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error> {
-        Ok(BinaryMasks::cell_candidates(self, cell)?.collect())
+        Ok(BinaryMasks::cell(self, cell)?.iter().collect())
     }
     fn cell_mask_into(&self, cell: [u32; D], dst: &mut [u64]) -> Result<(), Error> {
-        BinaryMasks::cell_mask_into(self, cell, dst)
+        BinaryMasks::cell(self, cell)?.write_mask(dst)
     }
     fn count_in_box(&self, q: &Aabb<D>) -> Result<usize, Error> {
-        BinaryMasks::count_in_box(self, q)
+        Ok(BinaryMasks::overlapping(self, q)?.count())
     }
     fn any_in_box(&self, q: &Aabb<D>) -> Result<bool, Error> {
-        BinaryMasks::any_in_box(self, q)
+        Ok(BinaryMasks::overlapping(self, q)?.any())
     }
     fn box_mask_into(&self, q: &Aabb<D>, dst: &mut [u64]) -> Result<(), Error> {
-        BinaryMasks::box_mask_into(self, q, dst)
+        BinaryMasks::overlapping(self, q)?.write_mask(dst)
     }
     fn overlapping(
         &self,
@@ -117,14 +117,16 @@ impl<const D: usize, S: Storage, K: Kernel> BmView<D> for BinaryMasks<D, S, K> {
         stop: Option<usize>,
     ) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
         let mut seen = Vec::new();
-        let flow = self.for_each_overlapping(q, boxes, |id| {
-            seen.push(id);
-            stop_check(seen.len(), stop)
-        })?;
+        let flow = BinaryMasks::overlapping(self, q)?
+            .exact(boxes)
+            .for_each(|id| {
+                seen.push(id);
+                stop_check(seen.len(), stop)
+            });
         Ok((seen, flow))
     }
     fn count_pairs(&self) -> usize {
-        BinaryMasks::count_pairs(self)
+        BinaryMasks::pairs(self).count()
     }
     fn memory_report(&self) -> MemoryReport {
         BinaryMasks::memory_report(self)
@@ -306,27 +308,22 @@ pub fn lowest_free(live: &[u64]) -> Option<ObjectId> {
 // Which errors an input justifies (the documented meaning of each variant).
 
 /// `Ok(())` if `b` is a valid box for `grid`, else every error the documentation would
-/// allow for it (`NonFinite`, `InvertedBox`, `OutsideDomain`, each on an axis where it holds).
+/// allow for it (`NonFinite`, `InvertedBox`, each on an axis where it holds; a box outside
+/// the domain is valid: it clamps to the edge slices).
 pub fn box_problems<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> Vec<Error> {
     let mut out = Vec::new();
-    let d = grid.domain();
     for axis in 0..D {
         if !b.lo[axis].is_finite() || !b.hi[axis].is_finite() {
             out.push(Error::NonFinite { axis });
         }
     }
     if !out.is_empty() {
-        // An inverted or outside test on a NaN is meaningless: only NonFinite fits.
+        // An inverted test on a NaN is meaningless: only NonFinite fits.
         return out;
     }
     for axis in 0..D {
         if b.lo[axis] > b.hi[axis] {
             out.push(Error::InvertedBox { axis });
-        }
-    }
-    for axis in 0..D {
-        if b.hi[axis] < d.lo[axis] || b.lo[axis] > d.hi[axis] {
-            out.push(Error::OutsideDomain { axis });
         }
     }
     out

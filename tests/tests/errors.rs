@@ -75,7 +75,6 @@ fn messages_name_the_bad_input() {
     for e in [
         Error::NonFinite { axis: 2 },
         Error::InvertedBox { axis: 1 },
-        Error::OutsideDomain { axis: 0 },
         Error::EmptyDomain { axis: 2 },
         Error::ZeroSubdivisions { axis: 1 },
         Error::TooManySubdivisions {
@@ -105,22 +104,15 @@ fn bad_boxes() {
     let nan = Aabb::new([0.1, f32::NAN, 0.1], [0.2; 3]);
     let inf = Aabb::new([0.1; 3], [0.2, 0.2, f32::INFINITY]);
     let inverted = Aabb::new([0.1, 0.5, 0.1], [0.2, 0.4, 0.2]);
-    let outside = Aabb::new([0.1, 0.1, 1.5], [0.2, 0.2, 2.0]);
     for (b, e) in [
         (nan, Error::NonFinite { axis: 1 }),
         (inf, Error::NonFinite { axis: 2 }),
         (inverted, Error::InvertedBox { axis: 1 }),
-        (outside, Error::OutsideDomain { axis: 2 }),
     ] {
         rejects(e, |bm| bm.insert(&b).map(drop));
         rejects(e, |bm| bm.move_to(0, &b));
         rejects(e, |bm| bm.build(&[unit(), b]));
-        refuses(e, |bm| bm.count_in_box(&b).map(drop));
-        refuses(e, |bm| bm.any_in_box(&b).map(drop));
-        refuses(e, |bm| {
-            bm.for_each_in_box(&b, |_| std::ops::ControlFlow::Continue(()))
-                .map(drop)
-        });
+        refuses(e, |bm| bm.overlapping(&b).map(drop));
     }
 }
 
@@ -156,19 +148,13 @@ fn cells_out_of_range() {
         index: 4,
         slices: 4,
     };
-    refuses(e, |bm| bm.count_in_cell([0, 4, 0]).map(drop));
-    refuses(e, |bm| bm.any_in_cell([0, 4, 0]).map(drop));
-    refuses(e, |bm| bm.cell_candidates([0, 4, 0]).map(drop));
-    refuses(e, |bm| bm.cell_mask_into([0, 4, 0], &mut [0]));
+    refuses(e, |bm| bm.cell([0, 4, 0]).map(drop));
     let e = Error::CellOutOfRange {
         axis: 2,
         index: u32::MAX,
         slices: 4,
     };
-    refuses(e, |bm| {
-        bm.for_each_in_cell([0, 0, u32::MAX], |_| std::ops::ControlFlow::Continue(()))
-            .map(drop)
-    });
+    refuses(e, |bm| bm.cell([0, 0, u32::MAX]).map(drop));
 }
 
 #[test]
@@ -239,10 +225,7 @@ fn buffers_of_the_wrong_size() {
         let mut buf = vec![0u64; len];
         assert_eq!(
             BufferStorage::new(&mut buf, total).err(),
-            Some(Error::BufferSize {
-                expected: 13,
-                got: len
-            })
+            Some(Error::BufferNotMultiple { unit: 13, got: len })
         );
     }
     let mut buf = vec![0u64; 26];
@@ -250,14 +233,14 @@ fn buffers_of_the_wrong_size() {
     let bm = scene();
     let mut out = [0u64; 2];
     assert_eq!(
-        bm.cell_mask_into([0; 3], &mut out),
+        bm.cell([0; 3]).unwrap().write_mask(&mut out),
         Err(Error::BufferSize {
             expected: 1,
             got: 2
         })
     );
     assert_eq!(
-        bm.box_mask_into(&unit(), &mut []),
+        bm.overlapping(&unit()).unwrap().write_mask(&mut []),
         Err(Error::BufferSize {
             expected: 1,
             got: 0
