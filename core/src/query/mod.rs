@@ -1,7 +1,7 @@
 //! The queries of a [`BinaryMasks`](crate::BinaryMasks) index, all allocation-free: cells
 //! (the paper's Q2) and boxes give [`Candidates`], the cells of one object (Q1) a
 //! [`CellRange`](crate::CellRange), self candidate pairs [`Pairs`]. All of them go through
-//! one evaluator, [`plan`].
+//! one evaluator, `plan`.
 
 mod boxes;
 mod candidates;
