@@ -58,7 +58,19 @@ impl<R: BufRead> LineReader<R> {
                     .limits
                     .exceeded(LimitKind::LineBytes, Position::Line(number)));
             }
-            self.bytes.extend_from_slice(&available[..take]);
+            let needed = self.bytes.len() + take;
+            if needed > self.bytes.capacity() {
+                // grow by doubling but never past the limit, so a line just under it costs
+                // the limit, not twice it
+                let target = needed
+                    .checked_next_power_of_two()
+                    .unwrap_or(needed)
+                    .min(self.limits.max_line_bytes)
+                    .max(needed);
+                self.bytes.reserve_exact(target - self.bytes.len());
+            }
+            self.bytes
+                .extend_from_slice(available.get(..take).unwrap_or_default());
             self.inner.consume(take);
             if done {
                 break;
