@@ -108,16 +108,22 @@ fn cube_triangles() -> Vec<[[f32; 3]; 3]> {
         .collect()
 }
 
+/// Direction components for the edge-touching rays: `a` with an inexact reciprocal, `b`
+/// an odd multiple of 1/1024 (so `1 - b` is exact).
+fn edge_ray_parameters(i: u32) -> (f32, f32) {
+    (0.01 + i as f32 * 0.0137, (1 + 2 * (i % 37)) as f32 / 1024.0)
+}
+
 #[test]
 fn clip_keeps_rays_touching_a_box_along_an_edge() {
     let cube = Aabb::new([0.0; 3], [1.0; 3]);
-    // Rays through the edge x = 0, z = 1 at y = 0.5, at t = 1 exactly: 1 + b is exact in
-    // f32, and a / a = 1, so the touching interval has width zero in exact arithmetic.
+    // Rays touching the edge x = 0, z = 1 at y = 0.5 from outside, at t = 1 exactly:
+    // they come from x < 0 and leave to z > 1. 1 - b is exact in f32 and a / a = 1, so the
+    // touching interval has width zero in exact arithmetic.
     let mut misses = Vec::new();
     for i in 1..400 {
-        let a = 0.01 + i as f32 * 0.0137;
-        let b = (1 + 2 * (i % 37)) as f32 / 1024.0;
-        let ray = Ray::new([-a, 0.5, 1.0 + b], [a, 0.0, -b]).unwrap();
+        let (a, b) = edge_ray_parameters(i);
+        let ray = Ray::new([-a, 0.5, 1.0 - b], [a, 0.0, b]).unwrap();
         if ray.clip(&cube).is_none() {
             misses.push((a, b));
         }
@@ -149,9 +155,8 @@ fn rays_touching_the_scene_bounds_along_an_edge_find_the_watertight_hit() {
     let mut ss_scratch = GridScratch::new();
     let mut hits = 0;
     for i in 1..400 {
-        let a = 0.01 + i as f32 * 0.0137;
-        let b = (1 + 2 * (i % 37)) as f32 / 1024.0;
-        let ray = Ray::new([-a, 0.5, 1.0 + b], [a, 0.0, -b]).unwrap();
+        let (a, b) = edge_ray_parameters(i);
+        let ray = Ray::new([-a, 0.5, 1.0 - b], [a, 0.0, b]).unwrap();
         let w = WatertightRay::new(&ray);
         let test = |id: ObjectId, _: &Ray<3>| {
             let [p, q, r] = tris[id as usize];
@@ -271,6 +276,20 @@ fn subnormal_directions_walk_from_the_right_cell() {
         Aabb::new([0.0; 3], [0.1; 3]),
     ];
     check_box_ray(grid, &boxes, &ray);
+    // A reciprocal past f32's range, from outside the domain: the walk used to start at
+    // t = ∞, where the axes without motion became NaN and so slice 0.
+    let tinier = 1e-40f32;
+    assert!((1.0 / tinier).is_infinite());
+    let ray = Ray::new([-1e-38, 0.55, 0.55], [tinier, 0.0, 0.0]).unwrap();
+    let boxes_x0 = [
+        Aabb::new([0.0, 0.5, 0.5], [0.1, 0.6, 0.6]),
+        Aabb::new([0.0, 0.0, 0.0], [0.1, 0.1, 0.1]),
+    ];
+    let want = boxes_x0[0]
+        .ray_hit(&ray)
+        .expect("the ray meets the first box");
+    assert!((want - 100.0).abs() < 1e-3, "t = {want}");
+    check_box_ray(grid, &boxes_x0, &ray);
     // Subnormal on one axis, normal on the others.
     let ray = Ray::new([0.45, 0.05, 0.55], [-tiny, 1.0, 0.0]).unwrap();
     check_box_ray(grid, &boxes, &ray);
