@@ -6,7 +6,7 @@
 use std::ops::ControlFlow;
 
 use slicemask::ray::{CellWalk, Hit, Ray, RayCell, RayStats};
-use slicemask::{Error, ObjectId};
+use slicemask::{Aabb, Error, ObjectId, SpatialIndex};
 
 use crate::baseline::UniformGrid;
 
@@ -14,6 +14,8 @@ use crate::baseline::UniformGrid;
 #[derive(Clone, Copy, Debug)]
 pub struct GridRays<'g, const D: usize> {
     grid: &'g UniformGrid<D>,
+    /// A box said to hold every object: the walk stops at it.
+    bounds: Option<Aabb<D>>,
 }
 
 /// Per-ray state of SS ray queries: a ray stamp per object (the mailbox) and statistics.
@@ -36,11 +38,6 @@ impl GridScratch {
         self.stats
     }
 
-    /// Zeroes the statistics.
-    pub fn reset_stats(&mut self) {
-        self.stats = RayStats::default();
-    }
-
     fn next_ray(&mut self) {
         self.stats.rays += 1;
         self.ray = self.ray.wrapping_add(1);
@@ -57,11 +54,12 @@ impl GridScratch {
         if i >= self.stamps.len() {
             self.stamps.resize(i + 1, 0);
         }
-        if self.stamps[i] == self.ray {
-            false
-        } else {
-            self.stamps[i] = self.ray;
-            true
+        match self.stamps.get_mut(i) {
+            Some(stamp) if *stamp != self.ray => {
+                *stamp = self.ray;
+                true
+            }
+            _ => false,
         }
     }
 }
@@ -69,7 +67,24 @@ impl GridScratch {
 impl<'g, const D: usize> GridRays<'g, D> {
     /// Rays through `grid`.
     pub fn new(grid: &'g UniformGrid<D>) -> Self {
-        Self { grid }
+        Self { grid, bounds: None }
+    }
+
+    /// The same, with rays walked only inside `bounds` and the domain (see
+    /// [`CellWalk::within`]); without it rays walk their whole range, exact for objects
+    /// anywhere, also outside the domain. NaN, infinite or inverted bounds are an error.
+    pub fn with_object_bounds(mut self, bounds: Aabb<D>) -> Result<Self, Error> {
+        bounds.check()?;
+        self.bounds = Some(bounds);
+        Ok(self)
+    }
+
+    fn walk(&self, ray: &Ray<D>) -> CellWalk<D> {
+        let grid = self.grid.grid();
+        match &self.bounds {
+            Some(bounds) => CellWalk::within(grid, ray, bounds),
+            None => CellWalk::new(grid, ray),
+        }
     }
 
     /// The nearest hit in the ray's range; ties go to the lower id.
@@ -80,7 +95,7 @@ impl<'g, const D: usize> GridRays<'g, D> {
         mut test: impl FnMut(ObjectId, &Ray<D>) -> Option<f32>,
     ) -> Result<Option<Hit>, Error> {
         let mut best: Option<Hit> = None;
-        let walk = CellWalk::new(slicemask::SpatialIndex::grid(self.grid), ray);
+        let walk = self.walk(ray);
         let slack = walk.slack();
         scratch.next_ray();
         for cell in walk {
@@ -145,7 +160,7 @@ impl<'g, const D: usize> GridRays<'g, D> {
         mut visit: impl FnMut(ObjectId, &RayCell<D>) -> ControlFlow<()>,
     ) -> Result<ControlFlow<()>, Error> {
         scratch.next_ray();
-        for cell in CellWalk::new(slicemask::SpatialIndex::grid(self.grid), ray) {
+        for cell in self.walk(ray) {
             scratch.stats.cells += 1;
             for &id in self.grid.cell(cell.cell)? {
                 if !scratch.first_visit(id) {

@@ -328,6 +328,18 @@ proptest! {
         check_scene(domain_grid(slices), &shapes, &rays, 0);
     }
 
+    /// The domain covers only the middle of the scene: objects stick out of it or lie
+    /// wholly outside, rays start and run outside it. Answers must still be exact.
+    #[test]
+    fn objects_outside_a_small_domain(
+        slices in proptest::array::uniform3(1usize..10),
+        shapes in proptest::collection::vec(shape3(), 0..120),
+        rays in proptest::collection::vec(ray::<3>(), 1..24),
+    ) {
+        let grid = Grid::new(Aabb::new([2.0; 3], [6.0; 3]), slices).unwrap();
+        check_scene(grid, &shapes, &rays, 0);
+    }
+
     #[test]
     fn ranges_and_lattice_grids(
         shapes in proptest::collection::vec(shape3(), 1..80),
