@@ -2,12 +2,12 @@
 //! caller id is in. Word `i` holds, in its low half, the id of slot `i` and, in its high
 //! half, the slot of id `i`; [`NONE`] in a half means "none".
 //!
-//! Free ids without a scan: there are as many free ids as free slots, so the low half of
-//! a *free* slot's word names one free id (a matching of free slots to free ids). An
-//! insert takes the lowest free slot and the id its word names, checked (that id must
-//! name no slot) before use, with the scan as the fallback for maps from older buffers;
-//! a remove hands the freed id to the freed slot. `O(1)` per insert besides the slot
-//! search in the live mask, which plain ids pay too.
+//! Free ids: an insert takes the lowest free slot and the lowest free id, which the index
+//! searches from a floor below which every id is in use (`BinaryMasks::free_id_floor`), so
+//! a run of inserts reads each map word once instead of rescanning the map (`O(1)`
+//! amortised; a remove lowers the floor to its id). Free slots also keep a free id in
+//! their low half (a matching kept by remove, clear, build, reorder and growth), which
+//! `validate` leaves alone.
 
 use super::ObjectId;
 
@@ -57,18 +57,15 @@ impl<'a> IdMap<'a> {
         self.words.get(slot).map(|&w| low(w))
     }
 
-    /// The lowest id that names no slot (a scan: the fallback of [`IdMap::free_id_for`]).
-    pub(crate) fn free_id(&self) -> Option<usize> {
-        self.words.iter().position(|&w| high(w) == NONE)
-    }
-
-    /// A free id for free slot `slot`: the one its word names if that id is free, else
-    /// the lowest free id.
-    pub(crate) fn free_id_for(&self, slot: usize) -> Option<usize> {
-        let named = self.words.get(slot).map(|&w| low(w) as usize);
-        named
-            .filter(|&id| self.words.get(id).is_some_and(|&w| high(w) == NONE))
-            .or_else(|| self.free_id())
+    /// The lowest id from `floor` on that names no slot, or, if none is (a `floor` that a
+    /// corrupt map made wrong), the lowest one overall.
+    pub(crate) fn free_id_from(&self, floor: usize) -> Option<usize> {
+        let free = |w: &u64| high(*w) == NONE;
+        self.words
+            .get(floor..)
+            .and_then(|rest| rest.iter().position(free))
+            .map(|i| i + floor)
+            .or_else(|| self.words.iter().position(free))
     }
 
     /// The ids that name a slot, in increasing order.
@@ -123,7 +120,7 @@ impl<'a> IdMapMut<'a> {
     }
 
     /// Gives the free slots from `first` on the free ids, in increasing order of both
-    /// (after a rebuild of slots `..first`): the matching [`IdMap::free_id_for`] reads.
+    /// (after a rebuild of slots `..first`).
     pub(crate) fn match_free(&mut self, first: usize) {
         let mut slot = first;
         for id in 0..self.words.len() {

@@ -34,6 +34,9 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// Index of the first mask of each axis.
     pub(crate) axis_base: [usize; D],
     pub(crate) len: usize,
+    /// With curve ids: every id below this one is in use (a lower bound of the lowest free
+    /// id, so inserts in a row find theirs without rescanning the map; 0 is always sound).
+    pub(crate) free_id_floor: usize,
     pub(crate) storage: S,
     pub(crate) kernel: K,
 }
@@ -106,6 +109,7 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             options,
             axis_base,
             len,
+            free_id_floor: 0,
             storage,
             kernel: Scalar,
         })
@@ -120,6 +124,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             options: self.options,
             axis_base: self.axis_base,
             len: self.len,
+            free_id_floor: self.free_id_floor,
             storage: self.storage,
             kernel,
         }

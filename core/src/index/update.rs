@@ -16,14 +16,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             self.occupy(slot, &range);
             return Ok(slot);
         }
-        // A sound map has as many free ids as free slots, and the free slot's word names
-        // one (see `id_map.rs`); a corrupt reopened map may not.
+        // The lowest free id, searched from the floor below which every id is in use, so
+        // a run of inserts reads each map word once. A sound map has as many free ids as
+        // free slots; a corrupt reopened one may not.
         let id = self
             .ids_map()
-            .free_id_for(slot as usize)
+            .free_id_from(self.free_id_floor)
             .ok_or(Error::CorruptIdMap)?;
         self.occupy(slot, &range);
         self.map(slot as usize, id);
+        self.free_id_floor = id + 1;
         Ok(id as ObjectId)
     }
 
@@ -63,6 +65,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         if self.options.curve_ids {
             self.ids_map_mut().release(slot, id as usize);
+            self.free_id_floor = self.free_id_floor.min(id as usize);
         }
         self.len -= 1;
         Ok(())
@@ -162,6 +165,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             *w = k as u64;
         }
         self.place_mapped(boxes, boxes.len());
+        self.free_id_floor = boxes.len();
         Ok(())
     }
 
@@ -285,6 +289,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     pub fn clear(&mut self) {
         self.clear_masks();
         self.ids_map_mut().clear();
+        self.free_id_floor = 0;
     }
 
     /// Empties the live mask, masks and summaries (not the id map).
