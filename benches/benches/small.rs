@@ -1,0 +1,665 @@
+//! Small scenes (issue 11): 64 to 4,096 boxes in the unit cube, box queries of the objects'
+//! size (about two exact hits each), all pairs, cell count, cell ids into a caller's
+//! buffer (iterator and visitor), and moving one object; slicemask in each option beside a
+//! brute-force loop over structure-of-arrays `f32` boxes, parry3d's `Bvh` and rstar.
+//!
+//! - `cargo bench -p slicemask-benches --bench small`: every size, 7 rounds; writes
+//!   `benches/results/small.md`.
+//! - `... --bench small -- --test` (CI): the two smallest sizes, one round, answers
+//!   checked, nothing written.
+//!
+//! Every contender's answer to every workload is checked equal to the brute-force answer
+//! before anything is timed. Times are the minimum over rounds of a batch (the machine is
+//! shared: the minimum is the least disturbed run), all measured in the same run.
+
+use std::fmt::Write as _;
+use std::hint::black_box;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use criterion::{criterion_group, Criterion};
+use parry3d::bounding_volume::Aabb as PAabb;
+use parry3d::math::Vector;
+use parry3d::partitioning::{Bvh, BvhBuildStrategy};
+use rstar::primitives::{GeomWithData, Rectangle};
+use rstar::{RTree, AABB};
+use slicemask::storage::ArrayStorage;
+use slicemask::{Aabb, BinaryMasks, CellRange, Grid, Kernel, Layout, Options, Storage};
+use slicemask_benches::{record, scene};
+use slicemask_std::synthetic::{uniform_boxes, SplitMix64};
+use slicemask_std::GrowableMasks;
+
+fn quick() -> bool {
+    std::env::args().any(|a| a == "--test")
+}
+
+fn rounds() -> usize {
+    if quick() {
+        1
+    } else {
+        7
+    }
+}
+
+/// Minimum over rounds of the time of one call of `f`, divided by `per` (ns per op).
+fn time<R>(per: usize, mut f: impl FnMut() -> R) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..rounds() {
+        let start = Instant::now();
+        black_box(f());
+        best = best.min(start.elapsed().as_nanos() as f64 / per.max(1) as f64);
+    }
+    best
+}
+
+/// Object side for about two exact hits per same-sized query: `p · (2s)^3 = 2`.
+fn side(p: usize) -> f32 {
+    0.5 * (2.0 / p as f32).cbrt()
+}
+
+/// Slices per axis: about one object side per slice, a power of two.
+fn slices(p: usize) -> usize {
+    (1.0 / side(p)).ceil().max(1.0) as usize
+}
+
+/// The scene and its queries.
+struct Case {
+    p: usize,
+    grid: Grid<3>,
+    boxes: Vec<Aabb<3>>,
+    queries: Vec<Aabb<3>>,
+    cells: Vec<[u32; 3]>,
+    /// Two boxes per moved object, alternated.
+    moves: Vec<(u32, Aabb<3>, Aabb<3>)>,
+}
+
+fn case(p: usize) -> Case {
+    let s = side(p);
+    let grid = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), slices(p)).expect("grid");
+    let boxes = uniform_boxes::<3>(p, s, 11 + p as u64);
+    let queries = uniform_boxes::<3>(1000, s, 7 + p as u64);
+    let m = grid.slices();
+    let mut rng = SplitMix64::new(3 + p as u64);
+    let cells = (0..1000)
+        .map(|_| core::array::from_fn(|a| rng.below(u64::from(m[a])) as u32))
+        .collect();
+    let targets = uniform_boxes::<3>(256, s, 5 + p as u64);
+    let moves = targets
+        .iter()
+        .enumerate()
+        .map(|(i, &to)| {
+            let id = (i * 7919 % p) as u32;
+            (id, boxes[id as usize], to)
+        })
+        .collect();
+    Case {
+        p,
+        grid,
+        boxes,
+        queries,
+        cells,
+        moves,
+    }
+}
+
+/// Boxes as structure-of-arrays `f32`, the brute-force contender; also their slice ranges
+/// as SoA `u32` for the cell questions.
+struct Soa {
+    lo: [Vec<f32>; 3],
+    hi: [Vec<f32>; 3],
+    slo: [Vec<u32>; 3],
+    shi: [Vec<u32>; 3],
+}
+
+impl Soa {
+    fn new(grid: &Grid<3>, boxes: &[Aabb<3>]) -> Self {
+        let ranges: Vec<CellRange<3>> = boxes.iter().map(|b| grid.cover(b).unwrap()).collect();
+        Self {
+            lo: core::array::from_fn(|a| boxes.iter().map(|b| b.lo[a]).collect()),
+            hi: core::array::from_fn(|a| boxes.iter().map(|b| b.hi[a]).collect()),
+            slo: core::array::from_fn(|a| ranges.iter().map(|r| r.lo[a]).collect()),
+            shi: core::array::from_fn(|a| ranges.iter().map(|r| r.hi[a]).collect()),
+        }
+    }
+
+    /// Exact overlaps of `q`: one pass the compiler vectorises (no early exit).
+    #[inline]
+    fn count_box(&self, q: &Aabb<3>) -> usize {
+        let (lo, hi) = (&self.lo, &self.hi);
+        let n = lo[0].len();
+        let mut count = 0usize;
+        for i in 0..n {
+            let hit = (lo[0][i] <= q.hi[0])
+                & (hi[0][i] >= q.lo[0])
+                & (lo[1][i] <= q.hi[1])
+                & (hi[1][i] >= q.lo[1])
+                & (lo[2][i] <= q.hi[2])
+                & (hi[2][i] >= q.lo[2]);
+            count += usize::from(hit);
+        }
+        count
+    }
+
+    /// All exactly overlapping pairs `a < b`.
+    fn count_pairs(&self) -> usize {
+        let (lo, hi) = (&self.lo, &self.hi);
+        let n = lo[0].len();
+        let mut count = 0usize;
+        for a in 0..n {
+            let q = Aabb::new(
+                [lo[0][a], lo[1][a], lo[2][a]],
+                [hi[0][a], hi[1][a], hi[2][a]],
+            );
+            for b in a + 1..n {
+                let hit = (lo[0][b] <= q.hi[0])
+                    & (hi[0][b] >= q.lo[0])
+                    & (lo[1][b] <= q.hi[1])
+                    & (hi[1][b] >= q.lo[1])
+                    & (lo[2][b] <= q.hi[2])
+                    & (hi[2][b] >= q.lo[2]);
+                count += usize::from(hit);
+            }
+        }
+        count
+    }
+
+    /// Objects whose slice range holds `cell` (the candidates of the cell).
+    #[inline]
+    fn count_cell(&self, cell: [u32; 3]) -> usize {
+        let (lo, hi) = (&self.slo, &self.shi);
+        let n = lo[0].len();
+        let mut count = 0usize;
+        for i in 0..n {
+            let hit = (lo[0][i] <= cell[0])
+                & (hi[0][i] >= cell[0])
+                & (lo[1][i] <= cell[1])
+                & (hi[1][i] >= cell[1])
+                & (lo[2][i] <= cell[2])
+                & (hi[2][i] >= cell[2]);
+            count += usize::from(hit);
+        }
+        count
+    }
+
+    /// The candidates of `cell` into `out`; returns how many.
+    #[inline]
+    fn cell_ids(&self, cell: [u32; 3], out: &mut [u32]) -> usize {
+        let (lo, hi) = (&self.slo, &self.shi);
+        let mut k = 0;
+        for i in 0..lo[0].len() {
+            let hit = (lo[0][i] <= cell[0])
+                & (hi[0][i] >= cell[0])
+                & (lo[1][i] <= cell[1])
+                & (hi[1][i] >= cell[1])
+                & (lo[2][i] <= cell[2])
+                & (hi[2][i] >= cell[2]);
+            if let Some(slot) = out.get_mut(k) {
+                *slot = i as u32;
+            }
+            k += usize::from(hit);
+        }
+        k
+    }
+
+    fn write(&mut self, id: usize, b: &Aabb<3>) {
+        for a in 0..3 {
+            self.lo[a][id] = b.lo[a];
+            self.hi[a][id] = b.hi[a];
+        }
+    }
+}
+
+/// One row of the table: ns per operation for each contender (NaN: not offered).
+#[derive(Default)]
+struct Row {
+    workload: &'static str,
+    p: usize,
+    times: Vec<(String, f64)>,
+}
+
+impl Row {
+    fn get(&self, name: &str) -> f64 {
+        self.times
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(f64::NAN, |&(_, t)| t)
+    }
+}
+
+/// Answers of the brute-force contender, the reference.
+struct Truth {
+    box_hits: usize,
+    pairs: usize,
+    cell_count: usize,
+}
+
+fn truth(c: &Case, soa: &Soa) -> Truth {
+    Truth {
+        box_hits: c.queries.iter().map(|q| soa.count_box(q)).sum(),
+        pairs: soa.count_pairs(),
+        cell_count: c.cells.iter().map(|&cell| soa.count_cell(cell)).sum(),
+    }
+}
+
+/// Times every workload on one slicemask index (built from `c.boxes`, ids = indices).
+fn time_bm<S: Storage, K: Kernel>(
+    name: &str,
+    bm: &mut BinaryMasks<3, S, K>,
+    c: &Case,
+    want: &Truth,
+    rows: &mut [Row; 6],
+) {
+    let boxes = c.boxes.as_slice();
+    // Check every answer first.
+    let box_hits: usize = c
+        .queries
+        .iter()
+        .map(|q| bm.overlapping(q).unwrap().exact(boxes).count())
+        .sum();
+    assert_eq!(box_hits, want.box_hits, "{name}: box query");
+    assert_eq!(bm.pairs().exact(boxes).count(), want.pairs, "{name}: pairs");
+    let cells: usize = c.cells.iter().map(|&x| bm.cell(x).unwrap().count()).sum();
+    assert_eq!(cells, want.cell_count, "{name}: cell count");
+    let mut buf = vec![0u32; c.p];
+    let by_iter: usize = c
+        .cells
+        .iter()
+        .map(|&x| {
+            let mut k = 0;
+            for id in bm.cell(x).unwrap().iter() {
+                buf[k] = id;
+                k += 1;
+            }
+            k
+        })
+        .sum();
+    assert_eq!(by_iter, want.cell_count, "{name}: cell ids (iter)");
+
+    let nq = c.queries.len();
+    rows[0].times.push((
+        name.into(),
+        time(nq, || {
+            let mut n = 0;
+            for q in &c.queries {
+                n += bm.overlapping(q).map_or(0, |x| x.exact(boxes).count());
+            }
+            n
+        }),
+    ));
+    rows[1]
+        .times
+        .push((name.into(), time(1, || bm.pairs().exact(boxes).count())));
+    let nc = c.cells.len();
+    rows[2].times.push((
+        name.into(),
+        time(nc, || {
+            let mut n = 0;
+            for &x in &c.cells {
+                n += bm.cell(black_box(x)).map_or(0, |x| x.count());
+            }
+            n
+        }),
+    ));
+    rows[3].times.push((
+        name.into(),
+        time(nc, || {
+            let mut n = 0;
+            for &x in &c.cells {
+                if let Ok(cands) = bm.cell(black_box(x)) {
+                    let mut k = 0;
+                    for id in cands.iter() {
+                        if let Some(slot) = buf.get_mut(k) {
+                            *slot = id;
+                        }
+                        k += 1;
+                    }
+                    n += k;
+                }
+            }
+            black_box(&buf);
+            n
+        }),
+    ));
+    rows[4].times.push((
+        name.into(),
+        time(nc, || {
+            let mut n = 0;
+            for &x in &c.cells {
+                if let Ok(cands) = bm.cell(black_box(x)) {
+                    let mut k = 0;
+                    let _ = cands.for_each(|id| {
+                        if let Some(slot) = buf.get_mut(k) {
+                            *slot = id;
+                        }
+                        k += 1;
+                        ControlFlow::<()>::Continue(())
+                    });
+                    n += k;
+                }
+            }
+            black_box(&buf);
+            n
+        }),
+    ));
+    let nm = 2 * c.moves.len();
+    rows[5].times.push((
+        name.into(),
+        time(nm, || {
+            for (id, from, to) in &c.moves {
+                let _ = bm.move_to(*id, to);
+                let _ = bm.move_to(*id, from);
+            }
+        }),
+    ));
+    bm.validate().expect("consistent after the moves");
+}
+
+const WORKLOADS: [&str; 6] = [
+    "box query, exact",
+    "all pairs, exact",
+    "cell count",
+    "cell ids into a buffer (iter)",
+    "cell ids into a buffer (for_each)",
+    "move one object",
+];
+
+fn p_aabb(b: &Aabb<3>) -> PAabb {
+    PAabb::new(Vector::from(b.lo), Vector::from(b.hi))
+}
+
+type RItem = GeomWithData<Rectangle<[f32; 3]>, u32>;
+
+fn peers(c: &Case, soa: &mut Soa, want: &Truth, rows: &mut [Row; 6]) {
+    let nq = c.queries.len();
+    let nc = c.cells.len();
+    // Brute force.
+    rows[0].times.push((
+        "brute SoA".into(),
+        time(nq, || {
+            c.queries.iter().map(|q| soa.count_box(q)).sum::<usize>()
+        }),
+    ));
+    rows[1]
+        .times
+        .push(("brute SoA".into(), time(1, || soa.count_pairs())));
+    rows[2].times.push((
+        "brute SoA".into(),
+        time(nc, || {
+            c.cells
+                .iter()
+                .map(|&x| soa.count_cell(black_box(x)))
+                .sum::<usize>()
+        }),
+    ));
+    let mut buf = vec![0u32; c.p];
+    let ids_time = time(nc, || {
+        let n: usize = c
+            .cells
+            .iter()
+            .map(|&x| soa.cell_ids(black_box(x), &mut buf))
+            .sum();
+        n
+    });
+    rows[3].times.push(("brute SoA".into(), ids_time));
+    rows[4].times.push(("brute SoA".into(), ids_time));
+    let nm = 2 * c.moves.len();
+    rows[5].times.push((
+        "brute SoA".into(),
+        time(nm, || {
+            for (id, from, to) in &c.moves {
+                soa.write(*id as usize, black_box(to));
+                soa.write(*id as usize, black_box(from));
+            }
+        }),
+    ));
+
+    // parry3d's Bvh: box queries (its AABB test is the exact test for boxes).
+    let leaves: Vec<PAabb> = c.boxes.iter().map(p_aabb).collect();
+    let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
+    let pq: Vec<PAabb> = c.queries.iter().map(p_aabb).collect();
+    let hits: usize = pq.iter().map(|q| bvh.intersect_aabb(q).count()).sum();
+    assert_eq!(hits, want.box_hits, "parry3d box query");
+    rows[0].times.push((
+        "parry3d Bvh".into(),
+        time(nq, || {
+            pq.iter()
+                .map(|q| bvh.intersect_aabb(q).count())
+                .sum::<usize>()
+        }),
+    ));
+
+    // rstar.
+    let items: Vec<RItem> = c
+        .boxes
+        .iter()
+        .enumerate()
+        .map(|(i, b)| GeomWithData::new(Rectangle::from_corners(b.lo, b.hi), i as u32))
+        .collect();
+    let mut tree = RTree::bulk_load(items);
+    let envelopes: Vec<AABB<[f32; 3]>> = c
+        .queries
+        .iter()
+        .map(|q| AABB::from_corners(q.lo, q.hi))
+        .collect();
+    let hits: usize = envelopes
+        .iter()
+        .map(|e| tree.locate_in_envelope_intersecting(*e).count())
+        .sum();
+    assert_eq!(hits, want.box_hits, "rstar box query");
+    rows[0].times.push((
+        "rstar".into(),
+        time(nq, || {
+            envelopes
+                .iter()
+                .map(|e| tree.locate_in_envelope_intersecting(*e).count())
+                .sum::<usize>()
+        }),
+    ));
+    let pairs = || {
+        tree.intersection_candidates_with_other_tree(&tree)
+            .filter(|(a, b)| a.data < b.data)
+            .count()
+    };
+    assert_eq!(pairs(), want.pairs, "rstar pairs");
+    rows[1].times.push(("rstar".into(), time(1, pairs)));
+    let moves = |tree: &mut RTree<RItem>| {
+        for (id, from, to) in &c.moves {
+            let old = GeomWithData::new(Rectangle::from_corners(from.lo, from.hi), *id);
+            let new = GeomWithData::new(Rectangle::from_corners(to.lo, to.hi), *id);
+            tree.remove(&old);
+            tree.insert(new);
+            tree.remove(&new);
+            tree.insert(old);
+        }
+    };
+    rows[5]
+        .times
+        .push(("rstar".into(), time(nm, || moves(&mut tree))));
+    assert_eq!(tree.size(), c.p, "rstar moves kept every object");
+}
+
+/// The slicemask configurations measured at `p`.
+fn slicemask_rows(c: &Case, want: &Truth, rows: &mut [Row; 6]) {
+    let grid = c.grid;
+    // The no_std core over fixed arrays, scalar kernel: W a constant.
+    macro_rules! fixed {
+        ($w:literal, $s:literal) => {{
+            let mut bm = BinaryMasks::new(grid, ArrayStorage::<3, $s, $w>::new())
+                .expect("fixed storage fits");
+            bm.build(&c.boxes).unwrap();
+            time_bm("fixed, plain", &mut bm, c, want, rows);
+            let mut bm = BinaryMasks::with_options(
+                grid,
+                ArrayStorage::<3, $s, $w>::new(),
+                Options::PLAIN.with_layout(Layout::PrefixSuffix),
+            )
+            .expect("fixed storage fits");
+            bm.build(&c.boxes).unwrap();
+            time_bm("fixed, prefix/suffix", &mut bm, c, want, rows);
+        }};
+    }
+    match c.p {
+        64 => fixed!(1, 32),
+        256 => fixed!(4, 32),
+        1024 => fixed!(16, 32),
+        4096 => fixed!(64, 64),
+        _ => {}
+    }
+    // The std index with the dispatched SIMD kernel, each option.
+    let options = [
+        ("growable, plain", Options::PLAIN),
+        (
+            "growable, prefix/suffix",
+            Options::PLAIN.with_layout(Layout::PrefixSuffix),
+        ),
+        (
+            "growable, summaries + curve ids",
+            Options::PLAIN.with_summaries(true).with_curve_ids(true),
+        ),
+    ];
+    for (name, o) in options {
+        let mut g = GrowableMasks::with_options(grid, c.p, o).expect("growable");
+        g.build(&c.boxes).unwrap();
+        let mut bm = g.as_inner().clone();
+        time_bm(name, &mut bm, c, want, rows);
+    }
+}
+
+fn header() -> String {
+    let cpu = record::cpu_model().unwrap_or_else(|| "unknown CPU".into());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load: Vec<&str> = load.split_whitespace().take(3).collect();
+    format!(
+        "CPU: {cpu}; dispatched kernel `{}`; {}; load average {} at the start.",
+        slicemask_simd::Dispatched::backend().name(),
+        record::utc_date(record::unix_now()),
+        load.join(" ")
+    )
+}
+
+fn table(rows: &[Row]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "## Small scenes (`small`)\n");
+    let _ = writeln!(
+        out,
+        "{}\n\nUniform boxes in the unit cube, side `0.5·(2/p)^(1/3)` (about two exact hits \
+         per query of the same size), `M = ceil(1/side)` slices per axis; 1,000 box queries, \
+         1,000 random cells, 256 objects moved there and back. ns per operation (minimum of \
+         7 rounds); in brackets the brute-force time divided by this one (above 1: faster \
+         than brute force). `fixed` is the no_std core over `ArrayStorage` (scalar kernel, \
+         W a constant); `growable` is slicemask-std's index with the dispatched SIMD kernel. \
+         Every answer was checked equal to brute force before timing. Generated by \
+         `cargo bench -p slicemask-benches --bench small`.\n",
+        header()
+    );
+    let mut names: Vec<String> = Vec::new();
+    for r in rows {
+        for (n, _) in &r.times {
+            if !names.contains(n) {
+                names.push(n.clone());
+            }
+        }
+    }
+    let _ = write!(out, "| workload | p |");
+    for n in &names {
+        let _ = write!(out, " {n} |");
+    }
+    let _ = write!(out, "\n|---|---:|");
+    for _ in &names {
+        let _ = write!(out, "---:|");
+    }
+    out.push('\n');
+    for r in rows {
+        let brute = r.get("brute SoA");
+        let _ = write!(out, "| {} | {} |", r.workload, r.p);
+        for n in &names {
+            let t = r.get(n);
+            if t.is_nan() {
+                let _ = write!(out, " – |");
+            } else if n == "brute SoA" {
+                let _ = write!(out, " {t:.1} |");
+            } else {
+                let _ = write!(out, " {t:.1} ({:.2}×) |", brute / t);
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn suite() {
+    let sizes: &[usize] = if quick() {
+        &[64, 256]
+    } else {
+        &[64, 256, 1024, 4096]
+    };
+    let mut all = Vec::new();
+    for &p in sizes {
+        let c = case(p);
+        let mut soa = Soa::new(&c.grid, &c.boxes);
+        let want = truth(&c, &soa);
+        let mut rows: [Row; 6] = core::array::from_fn(|i| Row {
+            workload: WORKLOADS[i],
+            p,
+            ..Row::default()
+        });
+        slicemask_rows(&c, &want, &mut rows);
+        peers(&c, &mut soa, &want, &mut rows);
+        eprintln!(
+            "p={p}: box query: fixed plain {:.1} ns, brute {:.1} ns, parry {:.1} ns",
+            rows[0].get("fixed, plain"),
+            rows[0].get("brute SoA"),
+            rows[0].get("parry3d Bvh")
+        );
+        all.extend(rows);
+    }
+    let text = table(&all);
+    if quick() {
+        eprintln!("--test: small.md not written");
+    } else {
+        let path = scene::workspace_root().join("benches/results/small.md");
+        let _ = std::fs::create_dir_all(path.parent().expect("a parent"));
+        std::fs::write(&path, &text).expect("write the result table");
+        eprintln!("wrote {}", path.display());
+    }
+    println!("{text}");
+}
+
+/// A criterion group over the p = 64 workloads, so `--test` runs them through criterion too.
+fn criterion_group_small(c: &mut Criterion) {
+    let case = case(64);
+    let mut bm =
+        BinaryMasks::new(case.grid, ArrayStorage::<3, 32, 1>::new()).expect("fixed storage");
+    bm.build(&case.boxes).unwrap();
+    let boxes = case.boxes.as_slice();
+    let mut group = c.benchmark_group("small");
+    group.bench_function("box query exact p=64", |b| {
+        b.iter(|| {
+            case.queries
+                .iter()
+                .map(|q| bm.overlapping(q).map_or(0, |x| x.exact(boxes).count()))
+                .sum::<usize>()
+        })
+    });
+    group.bench_function("cell count p=64", |b| {
+        b.iter(|| {
+            case.cells
+                .iter()
+                .map(|&x| bm.cell(x).map_or(0, |x| x.count()))
+                .sum::<usize>()
+        })
+    });
+    group.bench_function("pairs exact p=64", |b| {
+        b.iter(|| bm.pairs().exact(boxes).count())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, criterion_group_small);
+
+fn main() {
+    suite();
+    if quick() {
+        benches();
+    }
+}
