@@ -125,8 +125,9 @@ impl Soa {
     /// Exact overlaps of `q`: one pass the compiler vectorises (no early exit).
     #[inline]
     fn count_box(&self, q: &Aabb<3>) -> usize {
-        let (lo, hi) = (&self.lo, &self.hi);
-        let n = lo[0].len();
+        let n = self.lo[0].len();
+        let lo: [&[f32]; 3] = core::array::from_fn(|a| &self.lo[a][..n]);
+        let hi: [&[f32]; 3] = core::array::from_fn(|a| &self.hi[a][..n]);
         let mut count = 0usize;
         for i in 0..n {
             let hit = (lo[0][i] <= q.hi[0])
@@ -142,8 +143,9 @@ impl Soa {
 
     /// All exactly overlapping pairs `a < b`.
     fn count_pairs(&self) -> usize {
-        let (lo, hi) = (&self.lo, &self.hi);
-        let n = lo[0].len();
+        let n = self.lo[0].len();
+        let lo: [&[f32]; 3] = core::array::from_fn(|a| &self.lo[a][..n]);
+        let hi: [&[f32]; 3] = core::array::from_fn(|a| &self.hi[a][..n]);
         let mut count = 0usize;
         for a in 0..n {
             let q = Aabb::new(
@@ -166,8 +168,9 @@ impl Soa {
     /// Objects whose slice range holds `cell` (the candidates of the cell).
     #[inline]
     fn count_cell(&self, cell: [u32; 3]) -> usize {
-        let (lo, hi) = (&self.slo, &self.shi);
-        let n = lo[0].len();
+        let n = self.slo[0].len();
+        let lo: [&[u32]; 3] = core::array::from_fn(|a| &self.slo[a][..n]);
+        let hi: [&[u32]; 3] = core::array::from_fn(|a| &self.shi[a][..n]);
         let mut count = 0usize;
         for i in 0..n {
             let hit = (lo[0][i] <= cell[0])
@@ -184,9 +187,11 @@ impl Soa {
     /// The candidates of `cell` into `out`; returns how many.
     #[inline]
     fn cell_ids(&self, cell: [u32; 3], out: &mut [u32]) -> usize {
-        let (lo, hi) = (&self.slo, &self.shi);
+        let n = self.slo[0].len();
+        let lo: [&[u32]; 3] = core::array::from_fn(|a| &self.slo[a][..n]);
+        let hi: [&[u32]; 3] = core::array::from_fn(|a| &self.shi[a][..n]);
         let mut k = 0;
-        for i in 0..lo[0].len() {
+        for i in 0..n {
             let hit = (lo[0][i] <= cell[0])
                 & (hi[0][i] >= cell[0])
                 & (lo[1][i] <= cell[1])
