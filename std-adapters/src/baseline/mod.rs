@@ -9,6 +9,7 @@
 mod brute_force;
 mod formulas;
 mod harness;
+mod objects;
 mod residency;
 mod uniform_grid;
 
@@ -18,42 +19,7 @@ pub use harness::{IdVisitor, PairVisitor, SpatialIndex};
 pub use residency::ResidencyMasks;
 pub use uniform_grid::UniformGrid;
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-/// Lowest-free-id allocation, the rule BM follows, so all methods hand out the same ids.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct IdAllocator {
-    /// One past the highest id ever issued.
-    end: u32,
-    free: BinaryHeap<Reverse<u32>>,
-}
-
-impl IdAllocator {
-    pub(crate) fn next(&mut self) -> u32 {
-        match self.free.pop() {
-            Some(Reverse(id)) => id,
-            None => {
-                self.end += 1;
-                self.end - 1
-            }
-        }
-    }
-
-    pub(crate) fn release(&mut self, id: u32) {
-        self.free.push(Reverse(id));
-    }
-
-    /// Every id below `n` in use, none free.
-    pub(crate) fn reset(&mut self, n: u32) {
-        self.end = n;
-        self.free.clear();
-    }
-
-    pub(crate) fn heap_bytes(&self) -> usize {
-        self.free.capacity() * 4
-    }
-}
+pub(crate) use objects::Objects;
 
 use std::ops::ControlFlow;
 

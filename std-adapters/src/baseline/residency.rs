@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 use crate::{IdVisitor, PairVisitor, SpatialIndex};
 use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
 
-use super::IdAllocator;
+use super::Objects;
 
 /// Residency masks: object `i` keeps a row of `M^k` bits, bit `c` set iff it touches cell
 /// `c`. Q1 reads a row; Q2 tests one bit in every row, as the paper says.
@@ -15,9 +15,8 @@ pub struct ResidencyMasks<const D: usize> {
     /// Words per row: `ceil(M^k / 64)`.
     row_words: usize,
     rows: Vec<u64>,
-    live: Vec<bool>,
-    ids: IdAllocator,
-    len: usize,
+    /// Which ids are live; the rows hold the rest.
+    objects: Objects<()>,
 }
 
 impl<const D: usize> ResidencyMasks<D> {
@@ -29,9 +28,7 @@ impl<const D: usize> ResidencyMasks<D> {
             grid,
             row_words: cells.div_ceil(64),
             rows: Vec::new(),
-            live: Vec::new(),
-            ids: IdAllocator::default(),
-            len: 0,
+            objects: Objects::default(),
         })
     }
 
@@ -43,10 +40,7 @@ impl<const D: usize> ResidencyMasks<D> {
     }
 
     fn check_live(&self, id: ObjectId) -> Result<(), Error> {
-        match self.live.get(id as usize) {
-            Some(true) => Ok(()),
-            _ => Err(Error::UnknownId { id }),
-        }
+        self.objects.get(id)
     }
 
     fn has(&self, id: ObjectId, cell: u64) -> bool {
@@ -64,15 +58,12 @@ impl<const D: usize> ResidencyMasks<D> {
         self.rows
             .try_reserve(words.saturating_sub(self.rows.len()))
             .map_err(|_| failed(words))?;
-        self.live
-            .try_reserve(rows.saturating_sub(self.live.len()))
-            .map_err(|_| failed(rows))
+        self.objects.try_reserve(rows).map_err(|_| failed(rows))
     }
 
     fn write_row(&mut self, id: ObjectId, range: Option<&CellRange<D>>) {
         let id = id as usize;
-        if self.live.len() <= id {
-            self.live.resize(id + 1, false);
+        if self.rows.len() < (id + 1) * self.row_words {
             self.rows.resize((id + 1) * self.row_words, 0);
         }
         let row = &mut self.rows[id * self.row_words..(id + 1) * self.row_words];
@@ -83,11 +74,10 @@ impl<const D: usize> ResidencyMasks<D> {
                 row[(c / 64) as usize] |= 1 << (c % 64);
             }
         }
-        self.live[id] = range.is_some();
     }
 
     fn live_ids(&self) -> impl Iterator<Item = ObjectId> + '_ {
-        (0..self.live.len() as ObjectId).filter(|&i| self.live[i as usize])
+        self.objects.live().map(|(id, ())| id)
     }
 }
 
@@ -99,21 +89,18 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
         &self.grid
     }
     fn len(&self) -> usize {
-        self.len
+        self.objects.len()
     }
     fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
-        self.make_room(self.live.len() + 1)?;
-        let id = self.ids.next();
+        self.make_room(self.objects.slots() + 1)?;
+        let id = self.objects.insert(());
         self.write_row(id, Some(&range));
-        self.len += 1;
         Ok(id)
     }
     fn remove(&mut self, id: ObjectId) -> Result<(), Error> {
-        self.check_live(id)?;
+        self.objects.remove(id)?;
         self.write_row(id, None);
-        self.ids.release(id);
-        self.len -= 1;
         Ok(())
     }
     fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
@@ -125,19 +112,16 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
     fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
         let ranges = super::cover_all(&self.grid, boxes)?;
         self.make_room(boxes.len())?;
-        self.clear();
+        self.rows.clear();
         for (id, range) in ranges.iter().enumerate() {
             self.write_row(id as ObjectId, Some(range));
         }
-        self.ids.reset(boxes.len() as u32);
-        self.len = boxes.len();
+        self.objects.rebuild(ranges.iter().map(|_| ()));
         Ok(())
     }
     fn clear(&mut self) {
         self.rows.clear();
-        self.live.clear();
-        self.ids.reset(0);
-        self.len = 0;
+        self.objects.clear();
     }
     fn visit_cell(
         &self,
@@ -206,13 +190,13 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
         ControlFlow::Continue(())
     }
     fn memory_bytes(&self) -> usize {
-        self.rows.capacity() * 8 + self.live.capacity() + self.ids.heap_bytes()
+        self.rows.capacity() * 8 + self.objects.heap_bytes()
     }
 }
 
 impl<const D: usize> ResidencyMasks<D> {
     /// Bytes of the rows alone (what the paper's formula counts): `p · ceil(M^k/64) · 8`.
     pub fn row_bytes(&self) -> usize {
-        self.len * self.row_words * 8
+        self.objects.len() * self.row_words * 8
     }
 }

@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 use crate::{IdVisitor, PairVisitor, SpatialIndex};
 use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
 
-use super::IdAllocator;
+use super::Objects;
 
 /// Standard space subdivision: `M^k` cells, each with the ids of the objects touching it.
 ///
@@ -15,9 +15,7 @@ use super::IdAllocator;
 pub struct UniformGrid<const D: usize> {
     grid: Grid<D>,
     cells: Vec<Vec<ObjectId>>,
-    ranges: Vec<Option<CellRange<D>>>,
-    ids: IdAllocator,
-    len: usize,
+    objects: Objects<CellRange<D>>,
 }
 
 impl<const D: usize> UniformGrid<D> {
@@ -28,9 +26,7 @@ impl<const D: usize> UniformGrid<D> {
         Ok(Self {
             grid,
             cells: crate::growable::try_filled(cells, Vec::new())?,
-            ranges: Vec::new(),
-            ids: IdAllocator::default(),
-            len: 0,
+            objects: Objects::default(),
         })
     }
 
@@ -40,22 +36,10 @@ impl<const D: usize> UniformGrid<D> {
         Ok(&self.cells[self.grid.cell_index(cell) as usize])
     }
 
-    fn range_of(&self, id: ObjectId) -> Result<CellRange<D>, Error> {
-        self.ranges
-            .get(id as usize)
-            .copied()
-            .flatten()
-            .ok_or(Error::UnknownId { id })
-    }
-
-    fn place(&mut self, id: ObjectId, range: CellRange<D>) {
+    fn place(&mut self, id: ObjectId, range: &CellRange<D>) {
         for cell in range.cells() {
             self.cells[self.grid.cell_index(cell) as usize].push(id);
         }
-        if self.ranges.len() <= id as usize {
-            self.ranges.resize(id as usize + 1, None);
-        }
-        self.ranges[id as usize] = Some(range);
     }
 
     fn unplace(&mut self, id: ObjectId, range: &CellRange<D>) {
@@ -82,26 +66,22 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
         &self.grid
     }
     fn len(&self) -> usize {
-        self.len
+        self.objects.len()
     }
     fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
-        let id = self.ids.next();
-        self.place(id, range);
-        self.len += 1;
+        let id = self.objects.insert(range);
+        self.place(id, &range);
         Ok(id)
     }
     fn remove(&mut self, id: ObjectId) -> Result<(), Error> {
-        let range = self.range_of(id)?;
+        let range = self.objects.remove(id)?;
         self.unplace(id, &range);
-        self.ranges[id as usize] = None;
-        self.ids.release(id);
-        self.len -= 1;
         Ok(())
     }
     fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
         let new = self.grid.cover(b)?;
-        let old = self.range_of(id)?;
+        let old = self.objects.replace(id, new)?;
         // Only the cells the object leaves or enters change.
         for cell in old.cells().filter(|c| !new.contains(*c)) {
             let list = &mut self.cells[self.grid.cell_index(cell) as usize];
@@ -112,24 +92,20 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
         for cell in new.cells().filter(|c| !old.contains(*c)) {
             self.cells[self.grid.cell_index(cell) as usize].push(id);
         }
-        self.ranges[id as usize] = Some(new);
         Ok(())
     }
     fn build(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
         let ranges = super::cover_all(&self.grid, boxes)?;
-        self.clear();
-        for (id, range) in ranges.into_iter().enumerate() {
+        self.cells.iter_mut().for_each(Vec::clear);
+        for (id, range) in ranges.iter().enumerate() {
             self.place(id as ObjectId, range);
         }
-        self.ids.reset(boxes.len() as u32);
-        self.len = boxes.len();
+        self.objects.rebuild(ranges);
         Ok(())
     }
     fn clear(&mut self) {
         self.cells.iter_mut().for_each(Vec::clear);
-        self.ranges.clear();
-        self.ids.reset(0);
-        self.len = 0;
+        self.objects.clear();
     }
     fn visit_cell(
         &self,
@@ -152,7 +128,7 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
         for cell in q.cells() {
             for &id in &self.cells[self.grid.cell_index(cell) as usize] {
                 // Report each object from the first cell it shares with the query only.
-                let Some(range) = self.ranges[id as usize] else {
+                let Ok(range) = self.objects.get(id) else {
                     continue;
                 };
                 if first_common(&range, &q) == Some(cell) && visit(id).is_break() {
@@ -163,14 +139,13 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
         Ok(ControlFlow::Continue(()))
     }
     fn cells_of(&self, id: ObjectId) -> Result<CellRange<D>, Error> {
-        self.range_of(id)
+        self.objects.get(id)
     }
     fn visit_pairs(&self, visit: &mut PairVisitor<'_>) -> ControlFlow<()> {
         for (index, list) in self.cells.iter().enumerate() {
             for (i, &a) in list.iter().enumerate() {
                 for &b in &list[i + 1..] {
-                    let (ra, rb) = (self.ranges[a as usize], self.ranges[b as usize]);
-                    let (Some(ra), Some(rb)) = (ra, rb) else {
+                    let (Ok(ra), Ok(rb)) = (self.objects.get(a), self.objects.get(b)) else {
                         continue;
                     };
                     // A pair is reported from the first cell the two share.
@@ -186,8 +161,7 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
     fn memory_bytes(&self) -> usize {
         let lists: usize = self.cells.iter().map(|l| l.capacity() * 4).sum();
         let headers = self.cells.capacity() * size_of::<Vec<ObjectId>>();
-        let ranges = self.ranges.capacity() * size_of::<Option<CellRange<D>>>();
-        lists + headers + ranges + self.ids.heap_bytes()
+        lists + headers + self.objects.heap_bytes()
     }
 }
 
