@@ -54,22 +54,10 @@ pub trait SortedAnswers<const D: usize> {
 
 impl<const D: usize, T: SpatialIndex<D> + ?Sized> SortedAnswers<D> for T {
     fn cell_sorted(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error> {
-        let mut out = Vec::new();
-        let _ = self.visit_cell(cell, &mut |id| {
-            out.push(id);
-            ControlFlow::Continue(())
-        })?;
-        out.sort_unstable();
-        Ok(out)
+        sorted_visits(|visit| self.visit_cell(cell, visit))
     }
     fn box_sorted(&self, query: &Aabb<D>) -> Result<Vec<ObjectId>, Error> {
-        let mut out = Vec::new();
-        let _ = self.visit_box(query, &mut |id| {
-            out.push(id);
-            ControlFlow::Continue(())
-        })?;
-        out.sort_unstable();
-        Ok(out)
+        sorted_visits(|visit| self.visit_box(query, visit))
     }
     fn pairs_sorted(&self) -> Vec<(ObjectId, ObjectId)> {
         let mut out = Vec::new();
@@ -80,4 +68,17 @@ impl<const D: usize, T: SpatialIndex<D> + ?Sized> SortedAnswers<D> for T {
         out.sort_unstable();
         out
     }
+}
+
+/// Every id `query` visits (it runs the query with the visitor it is given), sorted.
+fn sorted_visits(
+    query: impl FnOnce(&mut IdVisitor<'_>) -> Result<ControlFlow<()>, Error>,
+) -> Result<Vec<ObjectId>, Error> {
+    let mut out = Vec::new();
+    let _ = query(&mut |id| {
+        out.push(id);
+        ControlFlow::Continue(())
+    })?;
+    out.sort_unstable();
+    Ok(out)
 }
