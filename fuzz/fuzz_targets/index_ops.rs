@@ -16,6 +16,8 @@
 
 #![no_main]
 
+use std::ops::ControlFlow;
+
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use slicemask::storage::{ArrayStorage, BufferStorage, Shape};
@@ -26,7 +28,7 @@ use slicemask_fuzz::{
 };
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
-use slicemask_std::GrowableMasks;
+use slicemask_std::{GrowableMasks, SpatialIndex};
 
 /// Masks per axis in the fixed arrays: the prefix/suffix layout of the largest axis here
 /// (8 slices) needs 16.
@@ -422,6 +424,41 @@ impl<'a, const D: usize> Harness<'a, D> {
         self.model.clear();
     }
 
+    /// Checks every subject's answer to one query (`what`: a cell or a box) against the
+    /// model's `all`: the visit up to `stop` (in id order where BM keeps it, as a set
+    /// elsewhere) and, for BM, the count and any that `count_any` asks it for.
+    fn check_query(
+        &self,
+        what: &str,
+        stop: Option<usize>,
+        all: &Result<Vec<ObjectId>, Error>,
+        visit: impl Fn(&dyn SpatialIndex<D>) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error>,
+        count_any: impl Fn(&dyn BmView<D>) -> (Result<usize, Error>, Result<bool, Error>),
+    ) {
+        for (name, ix) in &self.subjects {
+            let got = visit(ix.as_ref());
+            let bm = ix.bm();
+            match (&got, all) {
+                (Err(e), Err(w)) => assert_eq!(e, w, "{name}: {what} error"),
+                (Ok(got), Ok(all)) => {
+                    if bm.is_some_and(|b| b.in_id_order()) {
+                        let want = expected_prefix(all, stop);
+                        assert_eq!(*got, want, "{name}: {what} in id order");
+                    } else {
+                        check_unordered(name, what, got, all, stop);
+                    }
+                }
+                _ => panic!("{name}: {what} gave {got:?}, want {all:?}"),
+            }
+            if let Some(bm) = bm {
+                let len = all.as_ref().map(Vec::len).map_err(|&e| e);
+                let (count, any) = count_any(bm);
+                assert_eq!(count, len, "{name}: count of {what}");
+                assert_eq!(any, len.map(|n| n > 0), "{name}: any of {what}");
+            }
+        }
+    }
+
     fn cell(&self, cell: [u32; D], stop: Option<usize>) {
         let all = self.grid.check_cell(cell).map(|()| {
             self.live()
@@ -429,30 +466,15 @@ impl<'a, const D: usize> Harness<'a, D> {
                 .map(|(id, _)| id)
                 .collect::<Vec<_>>()
         });
+        self.check_query(
+            &format!("visit_cell({cell:?})"),
+            stop,
+            &all,
+            |ix| visit_cell(ix, cell, stop),
+            |bm| (bm.count_in_cell(cell), bm.any_in_cell(cell)),
+        );
         for (name, ix) in &self.subjects {
-            let got = visit_cell(ix.as_ref(), cell, stop);
-            let bm = ix.bm();
-            match (&got, &all) {
-                (Err(e), Err(w)) => assert_eq!(e, w, "{name}: visit_cell({cell:?}) error"),
-                (Ok(got), Ok(all)) => {
-                    if bm.is_some_and(|b| b.in_id_order()) {
-                        let want = expected_prefix(all, stop);
-                        assert_eq!(*got, want, "{name}: visit_cell({cell:?}) in id order");
-                    } else {
-                        check_unordered(name, &format!("visit_cell({cell:?})"), got, all, stop);
-                    }
-                }
-                _ => panic!("{name}: visit_cell({cell:?}) gave {got:?}, want {all:?}"),
-            }
-            if let Some(bm) = bm {
-                let len = all.as_ref().map(Vec::len).map_err(|&e| e);
-                assert_eq!(
-                    bm.count_in_cell(cell),
-                    len,
-                    "{name}: count_in_cell({cell:?})"
-                );
-                let any = len.map(|n| n > 0);
-                assert_eq!(bm.any_in_cell(cell), any, "{name}: any_in_cell({cell:?})");
+            if let Some(bm) = ix.bm() {
                 let mut cands = bm.cell_candidates(cell);
                 if !bm.in_id_order() {
                     if let Ok(c) = cands.as_mut() {
@@ -474,35 +496,13 @@ impl<'a, const D: usize> Harness<'a, D> {
     }
 
     fn query_box(&self, q: &Aabb<D>, stop: Option<usize>) {
-        let all = self.box_candidates(q);
-        for (name, ix) in &self.subjects {
-            let got = visit_box(ix.as_ref(), q, stop);
-            let bm = ix.bm();
-            match (&got, &all) {
-                (Err(e), Err(w)) => assert_eq!(e, w, "{name}: visit_box({q:?}) error"),
-                (Ok(got), Ok(all)) => {
-                    if bm.is_some_and(|b| b.in_id_order()) {
-                        assert_eq!(
-                            *got,
-                            expected_prefix(all, stop),
-                            "{name}: visit_box({q:?}) in id order"
-                        );
-                    } else {
-                        check_unordered(name, &format!("visit_box({q:?})"), got, all, stop);
-                    }
-                }
-                _ => panic!("{name}: visit_box({q:?}) gave {got:?}, want {all:?}"),
-            }
-            if let Some(bm) = bm {
-                let len = all.as_ref().map(Vec::len).map_err(|&e| e);
-                assert_eq!(bm.count_in_box(q), len, "{name}: count_in_box({q:?})");
-                assert_eq!(
-                    bm.any_in_box(q),
-                    len.map(|n| n > 0),
-                    "{name}: any_in_box({q:?})"
-                );
-            }
-        }
+        self.check_query(
+            &format!("visit_box({q:?})"),
+            stop,
+            &self.box_candidates(q),
+            |ix| visit_box(ix, q, stop),
+            |bm| (bm.count_in_box(q), bm.any_in_box(q)),
+        );
     }
 
     fn pairs(&self, stop: Option<usize>) {

@@ -3,10 +3,12 @@
 
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Kernel, MemoryReport, ObjectId, Options, Storage};
-use slicemask_std::SpatialIndex;
+use slicemask::{
+    Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Kernel, MemoryReport, ObjectId,
+    Options, Storage,
+};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
-use slicemask_std::GrowableMasks;
+use slicemask_std::{GrowableMasks, IdVisitor, SpatialIndex};
 
 // ---------------------------------------------------------------------------------------
 // The BM-only surface, object-safe.
@@ -204,18 +206,27 @@ pub fn stop_check(seen: usize, stop: Option<usize>) -> ControlFlow<()> {
     }
 }
 
+/// The ids a query visits, in visiting order, stopping after `stop` of them: `query` runs
+/// the query with the visitor it is given.
+fn collect_visits(
+    stop: Option<usize>,
+    query: impl FnOnce(&mut IdVisitor<'_>) -> Result<ControlFlow<()>, Error>,
+) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
+    let mut seen = Vec::new();
+    let flow = query(&mut |id| {
+        seen.push(id);
+        stop_check(seen.len(), stop)
+    })?;
+    Ok((seen, flow))
+}
+
 /// Ids visited by `visit_cell`, in visiting order.
 pub fn visit_cell<const D: usize>(
     ix: &dyn SpatialIndex<D>,
     cell: [u32; D],
     stop: Option<usize>,
 ) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
-    let mut seen = Vec::new();
-    let flow = ix.visit_cell(cell, &mut |id| {
-        seen.push(id);
-        stop_check(seen.len(), stop)
-    })?;
-    Ok((seen, flow))
+    collect_visits(stop, |visit| ix.visit_cell(cell, visit))
 }
 
 /// Ids visited by `visit_box`, in visiting order.
@@ -224,12 +235,7 @@ pub fn visit_box<const D: usize>(
     q: &Aabb<D>,
     stop: Option<usize>,
 ) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
-    let mut seen = Vec::new();
-    let flow = ix.visit_box(q, &mut |id| {
-        seen.push(id);
-        stop_check(seen.len(), stop)
-    })?;
-    Ok((seen, flow))
+    collect_visits(stop, |visit| ix.visit_box(q, visit))
 }
 
 /// Pairs visited by `visit_pairs`, in visiting order.
