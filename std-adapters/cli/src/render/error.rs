@@ -18,6 +18,22 @@ pub enum PrepError {
     /// The camera's `from`, `at` and `up` do not span a view (coincident points, `up`
     /// along the line of sight, or non-finite values).
     DegenerateCamera,
+    /// The scene's extent on an axis (padded or not) does not fit `f32`.
+    ExtentOverflow {
+        /// The axis.
+        axis: usize,
+        /// Low end of the extent.
+        lo: f32,
+        /// High end of the extent.
+        hi: f32,
+    },
+    /// The scene is too large to place a framing camera's eye in `f32`.
+    CameraTooLarge {
+        /// Low corner of the scene's bounds.
+        lo: [f32; 3],
+        /// High corner of the scene's bounds.
+        hi: [f32; 3],
+    },
 }
 
 impl fmt::Display for PrepError {
@@ -28,6 +44,14 @@ impl fmt::Display for PrepError {
             PrepError::DegenerateCamera => {
                 f.write_str("the camera's from, at and up do not make a view")
             }
+            PrepError::ExtentOverflow { axis, lo, hi } => write!(
+                f,
+                "the scene's extent on axis {axis} ({lo} to {hi}) overflows f32; the grid needs a finite size"
+            ),
+            PrepError::CameraTooLarge { lo, hi } => write!(
+                f,
+                "the scene (bounds {lo:?} to {hi:?}) is too large to place a camera in f32"
+            ),
         }
     }
 }
@@ -36,7 +60,7 @@ impl std::error::Error for PrepError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             PrepError::Grid(e) => Some(e),
-            PrepError::NoGeometry | PrepError::DegenerateCamera => None,
+            _ => None,
         }
     }
 }
@@ -80,7 +104,8 @@ pub enum RenderError {
 impl fmt::Display for RenderError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            RenderError::Read { path, source } => write!(f, "{}: {source}", path.display()),
+            // The readers' errors start with the file's name already.
+            RenderError::Read { source, .. } => write!(f, "{source}"),
             RenderError::Prepare { scene, source } => write!(f, "{scene}: {source}"),
             RenderError::Index {
                 scene,
