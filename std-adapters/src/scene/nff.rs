@@ -152,20 +152,24 @@ pub fn read_nff_with(r: impl BufRead, limits: &Limits) -> Result<Scene, SceneErr
 struct Lines<R>(LineReader<R>);
 
 impl<R: BufRead> Lines<R> {
-    /// The next non-empty line's number and tokens.
+    /// The next non-empty line's number and tokens. Comments are not decoded, so any bytes
+    /// may follow a `#`; the rest of the line must be UTF-8.
     fn next(&mut self) -> Result<Option<(usize, Vec<&str>)>, SceneError> {
-        loop {
-            let Some((_, text)) = self.0.next_line()? else {
+        let line = loop {
+            let Some((line, bytes)) = self.0.next_bytes()? else {
                 return Ok(None);
             };
-            if !uncomment(text).trim_ascii().is_empty() {
-                break;
+            let content = bytes.split(|&b| b == b'#').next().unwrap_or_default();
+            if !content.trim_ascii().is_empty() {
+                break line;
             }
-        }
-        // already checked to be UTF-8 by `next_line`
-        let text = std::str::from_utf8(self.0.bytes()).unwrap_or_default();
-        let tokens = uncomment(text).split_ascii_whitespace().collect();
-        Ok(Some((self.0.line(), tokens)))
+        };
+        let bytes = self.0.bytes();
+        let content = bytes.split(|&b| b == b'#').next().unwrap_or_default();
+        let Ok(text) = std::str::from_utf8(content) else {
+            return Err(parse_error(line, "line is not valid UTF-8 text"));
+        };
+        Ok(Some((line, text.split_ascii_whitespace().collect())))
     }
 
     /// Like `next`, but the end of the input is an error naming `what` was expected for the
@@ -181,14 +185,6 @@ impl<R: BufRead> Lines<R> {
                 ),
             )),
         }
-    }
-}
-
-/// The text before any `#`.
-fn uncomment(text: &str) -> &str {
-    match text.find('#') {
-        Some(at) => &text[..at],
-        None => text,
     }
 }
 
@@ -433,6 +429,16 @@ mod tests {
             other => panic!("{other:?}"),
         }
         parse_err("p 99999999999999999999\n", 1);
+    }
+
+    #[test]
+    fn latin1_comment_is_not_decoded() {
+        let s = read_nff(&b"# caf\xe9 scene\ns 0 0 0 1 # r\xe9sum\xe9\n"[..]).unwrap();
+        assert_eq!(s.sphere_count(), 1);
+        match read_nff(&b"s 0 0 0 1\ns 0 \xe9 0 1\n"[..]) {
+            Err(SceneError::Parse { line: 2, message }) => assert!(message.contains("UTF-8")),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
