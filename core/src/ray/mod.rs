@@ -93,15 +93,11 @@ impl<const D: usize> Ray<D> {
     /// A ray for `t` in `[0, ∞)`. The origin must be finite; the direction finite and not
     /// zero (it need not be unit length: `t` counts multiples of it).
     pub fn new(origin: [f32; D], direction: [f32; D]) -> Result<Self, RayError> {
-        for axis in 0..D {
-            if !origin[axis].is_finite() {
-                return Err(RayError::NonFiniteOrigin { axis });
-            }
+        if let Some(axis) = origin.iter().position(|x| !x.is_finite()) {
+            return Err(RayError::NonFiniteOrigin { axis });
         }
-        for axis in 0..D {
-            if !direction[axis].is_finite() {
-                return Err(RayError::NonFiniteDirection { axis });
-            }
+        if let Some(axis) = direction.iter().position(|x| !x.is_finite()) {
+            return Err(RayError::NonFiniteDirection { axis });
         }
         if direction.iter().all(|&d| d == 0.0) {
             return Err(RayError::ZeroDirection);
@@ -158,7 +154,11 @@ impl<const D: usize> Ray<D> {
     /// The point at distance `t`.
     #[inline]
     pub fn at(&self, t: f32) -> [f32; D] {
-        core::array::from_fn(|a| self.origin[a] + t * self.dir[a])
+        let mut p = self.origin;
+        for (p, &d) in p.iter_mut().zip(&self.dir) {
+            *p += t * d;
+        }
+        p
     }
 
     /// The part `[t0, t1]` of the accepted range inside the closed box `b`, or `None`.

@@ -65,20 +65,20 @@ pub fn test_slice<const D: usize, T: RayTest<D>>(
 /// Computed in `f64` from the closest approach of the ray to the centre, which keeps the
 /// discriminant accurate for far-away and tiny spheres alike.
 pub fn ray_sphere<const D: usize>(ray: &Ray<D>, center: [f32; D], radius: f32) -> Option<f32> {
-    let mut dd = 0.0f64;
-    let mut ld = 0.0f64;
-    for a in 0..D {
-        let d = f64::from(ray.dir[a]);
-        dd += d * d;
-        ld += (f64::from(center[a]) - f64::from(ray.origin[a])) * d;
-    }
+    let (origin, dir) = (ray.origin(), ray.direction());
+    // `l`: centre minus origin, per axis.
+    let axes = || {
+        center
+            .iter()
+            .zip(&origin)
+            .zip(&dir)
+            .map(|((&c, &o), &d)| (f64::from(c) - f64::from(o), f64::from(d)))
+    };
+    let (dd, ld) = axes().fold((0.0f64, 0.0f64), |(dd, ld), (l, d)| {
+        (dd + d * d, ld + l * d)
+    });
     let tc = ld / dd;
-    let mut dist2 = 0.0f64;
-    for a in 0..D {
-        let l = f64::from(center[a]) - f64::from(ray.origin[a]);
-        let v = l - tc * f64::from(ray.dir[a]);
-        dist2 += v * v;
-    }
+    let dist2: f64 = axes().map(|(l, d)| (l - tc * d) * (l - tc * d)).sum();
     let r = f64::from(radius);
     let h2 = r * r - dist2;
     if h2 < 0.0 || !h2.is_finite() {
@@ -97,19 +97,19 @@ pub fn ray_sphere<const D: usize>(ray: &Ray<D>, center: [f32; D], radius: f32) -
 pub fn moller_trumbore(ray: &Ray<3>, a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<f32> {
     let e1 = sub(b, a);
     let e2 = sub(c, a);
-    let p = cross(ray.dir, e2);
+    let p = cross(ray.direction(), e2);
     let det = dot(e1, p);
     if det == 0.0 || !det.is_finite() {
         return None;
     }
     let inv = 1.0 / det;
-    let s = sub(ray.origin, a);
+    let s = sub(ray.origin(), a);
     let u = dot(s, p) * inv;
     if !(0.0..=1.0).contains(&u) {
         return None;
     }
     let q = cross(s, e1);
-    let v = dot(ray.dir, q) * inv;
+    let v = dot(ray.direction(), q) * inv;
     if v < 0.0 || u + v > 1.0 {
         return None;
     }
@@ -123,45 +123,86 @@ pub fn moller_trumbore(ray: &Ray<3>, a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> O
 /// an edge or vertex shared by two triangles hits at least one of them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WatertightRay {
+    /// The origin, permuted.
     origin: [f32; 3],
-    /// Axis permutation: `kz` is the largest direction component.
-    k: [usize; 3],
+    /// Axis permutation: the last axis is the largest direction component.
+    perm: Permutation,
     shear: [f32; 3],
     t_min: f32,
     t_max: f32,
 }
 
+/// The axis order of a [`WatertightRay`]: `z` is the axis of the largest direction
+/// component, `x` and `y` follow it cyclically, swapped when that component is negative
+/// (to keep the triangles' winding). Constant indices per case: no bounds checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Permutation {
+    Z0,
+    Z0Swapped,
+    Z1,
+    Z1Swapped,
+    Z2,
+    Z2Swapped,
+}
+
+impl Permutation {
+    #[inline(always)]
+    fn apply(self, p: [f32; 3]) -> [f32; 3] {
+        let [a, b, c] = p;
+        match self {
+            Permutation::Z0 => [b, c, a],
+            Permutation::Z0Swapped => [c, b, a],
+            Permutation::Z1 => [c, a, b],
+            Permutation::Z1Swapped => [a, c, b],
+            Permutation::Z2 => [a, b, c],
+            Permutation::Z2Swapped => [b, a, c],
+        }
+    }
+}
+
 impl WatertightRay {
     /// Prepares `ray` (a few operations; do it once per ray).
     pub fn new(ray: &Ray<3>) -> Self {
-        let d = ray.dir;
-        let mut kz = 0;
-        for a in 1..3 {
-            if d[a].abs() > d[kz].abs() {
-                kz = a;
+        let [dx, dy, dz] = ray.direction().map(f32::abs);
+        let negative = |d: f32| d < 0.0;
+        let d = ray.direction();
+        // Ties go to the lower axis.
+        let perm = if dx >= dy && dx >= dz {
+            if negative(d[0]) {
+                Permutation::Z0Swapped
+            } else {
+                Permutation::Z0
             }
-        }
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if d[kz] < 0.0 {
-            core::mem::swap(&mut kx, &mut ky);
-        }
+        } else if dy >= dz {
+            if negative(d[1]) {
+                Permutation::Z1Swapped
+            } else {
+                Permutation::Z1
+            }
+        } else if negative(d[2]) {
+            Permutation::Z2Swapped
+        } else {
+            Permutation::Z2
+        };
+        let [px, py, pz] = perm.apply(d);
         Self {
-            origin: ray.origin,
-            k: [kx, ky, kz],
-            shear: [d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]],
-            t_min: ray.t_min,
-            t_max: ray.t_max,
+            origin: perm.apply(ray.origin()),
+            perm,
+            shear: [px / pz, py / pz, 1.0 / pz],
+            t_min: ray.t_min(),
+            t_max: ray.t_max(),
         }
     }
 
     /// `t` if the ray meets triangle `abc` within its range.
     #[inline]
     pub fn hit(&self, a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<f32> {
-        let [kx, ky, kz] = self.k;
         let [sx, sy, sz] = self.shear;
-        let o = self.origin;
-        let rel = |p: [f32; 3]| [p[kx] - o[kx], p[ky] - o[ky], p[kz] - o[kz]];
+        let [ox, oy, oz] = self.origin;
+        let rel = |p: [f32; 3]| {
+            let [x, y, z] = self.perm.apply(p);
+            [x - ox, y - oy, z - oz]
+        };
         let (a, b, c) = (rel(a), rel(b), rel(c));
         let (ax, ay) = (a[0] - sx * a[2], a[1] - sy * a[2]);
         let (bx, by) = (b[0] - sx * b[2], b[1] - sy * b[2]);
@@ -289,5 +330,36 @@ mod tests {
             let w = WatertightRay::new(&ray);
             assert!(w.hit(p, q, r).is_some() || w.hit(p, r, s).is_some(), "{x}");
         }
+    }
+
+    #[test]
+    fn watertight_agrees_with_moller_trumbore_on_every_axis_order() {
+        // A triangle around the point (0.3, 0.2, 0.1) + 2·axis, hit by a ray from the
+        // origin side along each signed axis (each permutation case) and a skewed one.
+        let mut cases = 0;
+        for axis in 0..3 {
+            for sign in [1.0f32, -1.0] {
+                for skew in [0.0f32, 0.05] {
+                    let mut d = [skew, 2.0 * skew, -skew];
+                    d[axis] = sign;
+                    let mut c = [0.3f32, 0.2, 0.1];
+                    c[axis] += 2.0 * sign;
+                    let (mut a, mut b, mut e) = (c, c, c);
+                    a[(axis + 1) % 3] -= 1.0;
+                    b[(axis + 1) % 3] += 1.0;
+                    b[(axis + 2) % 3] -= 1.0;
+                    e[(axis + 2) % 3] += 1.0;
+                    let ray = Ray::new([0.3, 0.2, 0.1], d).unwrap();
+                    let want = moller_trumbore(&ray, a, b, e).expect("a hit by construction");
+                    let got = WatertightRay::new(&ray).hit(a, b, e).expect("watertight hit");
+                    assert!((got - want).abs() < 1e-5, "axis {axis} {sign}: {got} vs {want}");
+                    // And the reversed ray misses.
+                    let back = Ray::new([0.3, 0.2, 0.1], d.map(|x| -x)).unwrap();
+                    assert_eq!(WatertightRay::new(&back).hit(a, b, e), None);
+                    cases += 1;
+                }
+            }
+        }
+        assert_eq!(cases, 12);
     }
 }
