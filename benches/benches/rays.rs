@@ -24,8 +24,8 @@ use rayon::prelude::*;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray, WatertightRay};
 use slicemask::Kernel;
-use slicemask_std::ray_grid::{GridRays, GridScratch};
 use slicemask_cli::render::{RayScene, View};
+use slicemask_std::ray_grid::{GridRays, GridScratch};
 use slicemask_std::scene::read_path;
 use slicemask_std::{DefaultKernel, VecStorage};
 
@@ -191,8 +191,13 @@ fn methods<'a>(p: &'a Prepared, summary: &'a mut [u64]) -> Methods<'a> {
     // The summaries were built (and timed) in `prepare`; this rebuilds them into `summary`.
     Methods {
         p,
-        bm: RayMasks::new(p.bm.as_inner(), summary).expect("summaries"),
-        ss: GridRays::new(&p.ss),
+        // The domain is the scene bounds: both walks stop there, as bvh's does.
+        bm: RayMasks::new(p.bm.as_inner(), summary)
+            .and_then(|r| r.with_object_bounds(*p.rs.grid.domain()))
+            .expect("summaries"),
+        ss: GridRays::new(&p.ss)
+            .with_object_bounds(*p.rs.grid.domain())
+            .expect("finite domain"),
     }
 }
 

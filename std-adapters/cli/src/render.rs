@@ -89,7 +89,10 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let bm = rs.build_bm().map_err(|e| format!("BM build: {e}"))?;
     let index = bm.as_inner();
     let mut summary = vec![0u64; RayMasks::words_needed(index)];
-    let rays = RayMasks::new(index, &mut summary).map_err(|e| format!("ray summaries: {e}"))?;
+    // Every primitive lies in the grid's domain (the scene bounds): walk no further.
+    let rays = RayMasks::new(index, &mut summary)
+        .and_then(|r| r.with_object_bounds(*rs.grid.domain()))
+        .map_err(|e| format!("ray summaries: {e}"))?;
     let setup = setup.elapsed();
 
     let default_res = scene
