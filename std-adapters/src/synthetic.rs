@@ -35,14 +35,36 @@ impl SplitMix64 {
 /// `n` boxes in the unit cube `[0, 1]^D`, each of edge `size · [0.5, 1.5)` on every axis,
 /// their lower corners uniform so that boxes may poke out of the top faces (and get clamped).
 pub fn uniform_boxes<const D: usize>(n: usize, size: f32, seed: u64) -> Vec<Aabb<D>> {
+    uniform_boxes_iter(n, size, seed).collect()
+}
+
+/// [`uniform_boxes`] for a user-given `n`: [`Error::AllocationFailed`](slicemask::Error)
+/// when memory cannot hold `n` boxes, instead of a "capacity overflow" panic or an abort.
+pub fn try_uniform_boxes<const D: usize>(
+    n: usize,
+    size: f32,
+    seed: u64,
+) -> Result<Vec<Aabb<D>>, slicemask::Error> {
+    let mut out = Vec::new();
+    out.try_reserve_exact(n)
+        .map_err(|_| slicemask::Error::AllocationFailed {
+            bytes: n.saturating_mul(size_of::<Aabb<D>>()),
+        })?;
+    out.extend(uniform_boxes_iter(n, size, seed));
+    Ok(out)
+}
+
+fn uniform_boxes_iter<const D: usize>(
+    n: usize,
+    size: f32,
+    seed: u64,
+) -> impl Iterator<Item = Aabb<D>> {
     let mut rng = SplitMix64::new(seed);
-    (0..n)
-        .map(|_| {
-            let lo: [f32; D] = core::array::from_fn(|_| rng.next_f32());
-            let hi = core::array::from_fn(|a| lo[a] + size * (0.5 + rng.next_f32()));
-            Aabb::new(lo, hi)
-        })
-        .collect()
+    (0..n).map(move |_| {
+        let lo: [f32; D] = core::array::from_fn(|_| rng.next_f32());
+        let hi = core::array::from_fn(|a| lo[a] + size * (0.5 + rng.next_f32()));
+        Aabb::new(lo, hi)
+    })
 }
 
 /// `n` boxes in `clusters` tight Gaussian-ish clumps inside the unit cube.

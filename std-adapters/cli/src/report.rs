@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId, SpatialIndex};
 
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, SortedAnswers, UniformGrid};
-use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
+use slicemask_std::synthetic::{try_uniform_boxes, uniform_boxes, unit_domain, SplitMix64};
 use slicemask_std::GrowableMasks;
 
 /// What the main job builds: `objects` boxes of edge about `size` in the unit cube of
@@ -90,7 +90,7 @@ pub fn run(config: JobConfig) -> Result<JobReport, String> {
 
 fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
     let grid = Grid::<D>::uniform(unit_domain(), config.slices)?;
-    let boxes = uniform_boxes::<D>(config.objects, config.size, config.seed);
+    let boxes = try_uniform_boxes::<D>(config.objects, config.size, config.seed)?;
     let mut bm = GrowableMasks::with_capacity(grid, config.objects)?;
     let mut ss = UniformGrid::new(grid)?;
     let mut rm = ResidencyMasks::new(grid)?;
@@ -109,7 +109,7 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
     });
     let indexes: [&dyn SpatialIndex<D>; 3] = [&*bm, &ss, &rm];
     checks.push(check_cells(&indexes, &oracle, &bm));
-    checks.push(check_boxes(&indexes, &oracle, &bm, &boxes, config));
+    checks.push(check_boxes(&indexes, &oracle, &bm, &boxes, config)?);
     checks.push(check_cells_of(&indexes, &oracle));
     checks.push(check_pairs(&indexes, &oracle));
 
@@ -182,12 +182,12 @@ fn check_boxes<const D: usize>(
     bm: &GrowableMasks<D>,
     boxes: &[Aabb<D>],
     config: JobConfig,
-) -> Check {
-    let queries = uniform_boxes::<D>(
+) -> Result<Check, Error> {
+    let queries = try_uniform_boxes::<D>(
         config.box_queries,
         2.0 * config.size,
         config.seed ^ 0x626f78,
-    );
+    )?;
     let (mut answers, mut passed) = (0, true);
     for q in &queries {
         let want = oracle.box_sorted(q);
@@ -206,12 +206,12 @@ fn check_boxes<const D: usize>(
         passed &= exact == truth;
         answers += n as u64;
     }
-    Check {
+    Ok(Check {
         question: "box, random, 2x object size (+ exact filter)".into(),
         count: queries.len(),
         answers,
         passed,
-    }
+    })
 }
 
 fn check_cells_of<const D: usize>(
@@ -336,5 +336,35 @@ impl fmt::Display for JobReport {
             "SOME CHECKS FAILED"
         };
         write!(f, "{verdict}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 15 finding 9: `--box-queries 2^64-1` (and as many objects) panicked with
+    /// "capacity overflow"; now the job fails with the allocation error.
+    #[test]
+    fn huge_counts_are_errors_not_panics() {
+        let small = JobConfig {
+            objects: 10,
+            slices: 4,
+            ..JobConfig::default()
+        };
+        for config in [
+            JobConfig {
+                box_queries: usize::MAX,
+                ..small
+            },
+            JobConfig {
+                objects: usize::MAX,
+                ..small
+            },
+        ] {
+            let err = run(config).expect_err("no memory holds usize::MAX boxes");
+            assert!(err.contains("could not reserve"), "{err}");
+        }
+        assert!(run(small).is_ok_and(|r| r.passed()));
     }
 }
