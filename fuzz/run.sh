@@ -3,8 +3,8 @@
 #
 #   fuzz/run.sh [SECONDS] [TARGET...]
 #
-# SECONDS per target (default 60); TARGETs default to all four: kernels, index_ops,
-# hostile_input, scene_readers. Installs the nightly toolchain and cargo-fuzz if missing.
+# SECONDS per target (default 60); TARGETs default to all five: kernels, index_ops,
+# hostile_input, scene_readers, rays. Installs the nightly toolchain and cargo-fuzz if missing.
 # Corpora grow in fuzz/corpus/<target> (only the committed seed-* files are tracked);
 # findings land in fuzz/artifacts/<target>/ and fail the run. Builds go to fuzz/target.
 # Prints, per target, exec/s, total execs and findings; exits 1 on any finding.
@@ -17,7 +17,7 @@ seconds="${1:-60}"
 if [ $# -gt 0 ]; then shift; fi
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(kernels index_ops hostile_input scene_readers)
+    targets=(kernels index_ops hostile_input scene_readers rays)
 fi
 case "$seconds" in
     '' | *[!0-9]*) echo "usage: fuzz/run.sh [SECONDS] [TARGET...]" >&2; exit 2 ;;
@@ -37,7 +37,7 @@ logs="$here/target/fuzz-logs"
 mkdir -p "$logs"
 
 # One build of every target first, so each run's time is spent fuzzing.
-if [ ${#targets[@]} -eq 4 ]; then
+if [ ${#targets[@]} -eq 5 ]; then
     cargo +nightly fuzz build
 else
     for t in "${targets[@]}"; do cargo +nightly fuzz build "$t"; done
