@@ -351,8 +351,13 @@ mod tests {
                     e[(axis + 2) % 3] += 1.0;
                     let ray = Ray::new([0.3, 0.2, 0.1], d).unwrap();
                     let want = moller_trumbore(&ray, a, b, e).expect("a hit by construction");
-                    let got = WatertightRay::new(&ray).hit(a, b, e).expect("watertight hit");
-                    assert!((got - want).abs() < 1e-5, "axis {axis} {sign}: {got} vs {want}");
+                    let got = WatertightRay::new(&ray)
+                        .hit(a, b, e)
+                        .expect("watertight hit");
+                    assert!(
+                        (got - want).abs() < 1e-5,
+                        "axis {axis} {sign}: {got} vs {want}"
+                    );
                     // And the reversed ray misses.
                     let back = Ray::new([0.3, 0.2, 0.1], d.map(|x| -x)).unwrap();
                     assert_eq!(WatertightRay::new(&back).hit(a, b, e), None);
