@@ -2,7 +2,8 @@
 //! file holds its state and the updates; the queries are in [`crate::query`].
 
 use crate::kernel::{Kernel, Scalar};
-use crate::layout::{Layout, Options};
+use crate::layout::{IdOrder, Layout, Options};
+use crate::query::broad_phase::{coordinate_key, SweepTracker};
 use crate::storage::{Storage, MAX_WORDS};
 use crate::{Aabb, CellRange, Error, Grid};
 
@@ -28,6 +29,9 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// Index of the first mask of each axis.
     pub(crate) axis_base: [usize; D],
     pub(crate) len: usize,
+    /// The axis along which live slots are sorted by first slice, if known (the broad
+    /// phase's fast path).
+    pub(crate) sweep_axis: Option<usize>,
     pub(crate) storage: S,
     pub(crate) kernel: K,
 }
@@ -97,6 +101,7 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             options,
             axis_base,
             len,
+            sweep_axis: None,
             storage,
             kernel: Scalar,
         })
@@ -111,6 +116,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             options: self.options,
             axis_base: self.axis_base,
             len: self.len,
+            sweep_axis: self.sweep_axis,
             storage: self.storage,
             kernel,
         }
@@ -320,6 +326,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
         self.occupy(slot, &range);
+        self.keep_sweep_order(slot as usize);
         if !self.options.curve_ids {
             return Ok(slot);
         }
@@ -388,7 +395,29 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 self.update_axis(axis, slot, Some(was), Some(is));
             }
         }
+        if let Some(axis) = self.sweep_axis {
+            if old.lo.get(axis) != new.lo.get(axis) {
+                self.keep_sweep_order(slot as usize);
+            }
+        }
         Ok(())
+    }
+
+    /// After live slot `slot` changed its first slice on the sweep axis (or appeared),
+    /// keeps the sweep order only if it still holds next to `slot`.
+    fn keep_sweep_order(&mut self, slot: usize) {
+        let Some(axis) = self.sweep_axis else {
+            return;
+        };
+        let first = |s: usize| self.cells_of_live(s as ObjectId).lo.get(axis).copied();
+        let here = first(slot);
+        let live = self.live_mask();
+        let before = neighbour_slot(live, slot, false).map(first);
+        let after = neighbour_slot(live, slot, true).map(first);
+        let sorted = before.is_none_or(|b| b <= here) && after.is_none_or(|a| here <= a);
+        if !sorted {
+            self.sweep_axis = None;
+        }
     }
 
     /// Sets object `id`'s bits on `axis` from covering slices `old` to covering `new`
@@ -457,12 +486,15 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         self.clear();
         if !self.options.curve_ids {
+            let mut order = SweepTracker::new();
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
                     self.place(id as ObjectId, &range);
+                    order.push(&range);
                 }
             }
             self.finish_placing();
+            self.sweep_axis = order.sorted_axis();
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -567,24 +599,43 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// valid): sorts them along the curve, then gives them slots `0..n`.
     fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
         let grid = self.grid;
+        let sweep_axis = match self.options.id_order {
+            IdOrder::Morton => None,
+            IdOrder::Sweep => {
+                let mut spread = SweepTracker::new();
+                for &w in &self.id_map()[..n] {
+                    if let Ok(range) = grid.cover(&boxes[low(w) as usize]) {
+                        spread.push(&range);
+                    }
+                }
+                Some(spread.best_axis())
+            }
+        };
         let map = self.storage.parts_mut().id_map;
-        // Key: the top 32 bits of the Morton code above the id, so one u64 sort orders
-        // by curve position, ties by id.
+        // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis)
+        // above the id, so one u64 sort orders by curve position, ties by id.
         for w in map[..n].iter_mut() {
             let id = low(*w) as usize;
-            *w = (u64::from(curve_key(&grid, &boxes[id])) << 32) | id as u64;
+            let key = match sweep_axis {
+                Some(axis) => coordinate_key(boxes[id].lo[axis]),
+                None => curve_key(&grid, &boxes[id]),
+            };
+            *w = (u64::from(key) << 32) | id as u64;
         }
         map[..n].sort_unstable();
         map[..n].iter_mut().for_each(|w| *w |= !LOW); // no id has a slot yet
         map[n..].fill(!0); // free slots, free ids
+        let mut order = SweepTracker::new();
         for slot in 0..n {
             let id = low(self.id_map()[slot]) as usize;
             if let Ok(range) = grid.cover(&boxes[id]) {
                 self.place(slot as ObjectId, &range);
+                order.push(&range);
             }
             self.map(slot, id);
         }
         self.finish_placing();
+        self.sweep_axis = order.sorted_axis();
     }
 
     /// Removes every object.
@@ -607,6 +658,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         parts.masks[..used].fill(0);
         parts.summaries[..summaries].fill(0);
         self.len = 0;
+        // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
+        self.sweep_axis = Some(0);
     }
 
     /// The slices object `id` covers on each axis, read from the masks (`id` live). An axis
@@ -673,6 +726,35 @@ fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
         }
     }
     key
+}
+
+/// The nearest set bit of `words` above (`up`) or below `slot`.
+fn neighbour_slot(words: &[u64], slot: usize, up: bool) -> Option<usize> {
+    let (word, bit) = (slot / 64, slot % 64);
+    let own = *words.get(word)?;
+    if up {
+        let here = own & (!1u64 << bit);
+        if here != 0 {
+            return Some(64 * word + here.trailing_zeros() as usize);
+        }
+        let (k, &w) = words
+            .iter()
+            .enumerate()
+            .skip(word + 1)
+            .find(|(_, &w)| w != 0)?;
+        Some(64 * k + w.trailing_zeros() as usize)
+    } else {
+        let here = own & ((1u64 << bit) - 1);
+        if here != 0 {
+            return Some(64 * word + 63 - here.leading_zeros() as usize);
+        }
+        let (k, &w) = words[..word]
+            .iter()
+            .enumerate()
+            .rev()
+            .find(|(_, &w)| w != 0)?;
+        Some(64 * k + 63 - w.leading_zeros() as usize)
+    }
 }
 
 /// The first `s` in `0..n` where `pred` turns false (`pred` true then false), or `n`.

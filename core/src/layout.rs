@@ -17,6 +17,20 @@ pub enum Layout {
     PrefixSuffix,
 }
 
+/// The order in which `build` and `reorder` number objects internally when
+/// [`Options::curve_ids`] is on (callers keep their own ids through the id map).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum IdOrder {
+    /// Along the Morton curve of the box centres: near objects share words, which makes
+    /// summaries sparse for cell and box queries.
+    #[default]
+    Morton,
+    /// By the lower box face along the axis whose extent, in slices, is largest relative
+    /// to the boxes' mean width (the order of sort-and-sweep). Self pairs then read only a
+    /// contiguous run of words per object (see [`crate::query::broad_phase`]).
+    Sweep,
+}
+
 /// Construction options of a [`BinaryMasks`](crate::BinaryMasks) index.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Options {
@@ -29,6 +43,8 @@ pub struct Options {
     /// (and `reorder`), so that near objects share words; callers keep their own ids
     /// through an id map of 8 bytes per object slot.
     pub curve_ids: bool,
+    /// Which order curve ids follow.
+    pub id_order: IdOrder,
 }
 
 impl Options {
@@ -37,6 +53,7 @@ impl Options {
         layout: Layout::Slices,
         summaries: false,
         curve_ids: false,
+        id_order: IdOrder::Morton,
     };
 
     /// These options with `layout`.
@@ -54,6 +71,13 @@ impl Options {
     /// These options with curve-ordered ids on or off.
     pub const fn with_curve_ids(mut self, on: bool) -> Self {
         self.curve_ids = on;
+        self
+    }
+
+    /// These options with curve ids on, in `order`.
+    pub const fn with_id_order(mut self, order: IdOrder) -> Self {
+        self.curve_ids = true;
+        self.id_order = order;
         self
     }
 

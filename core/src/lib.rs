@@ -46,7 +46,7 @@ pub use geom::Aabb;
 pub use grid::{CellRange, Grid};
 pub use index::{BinaryMasks, ObjectId, MAX_DIMS};
 pub use kernel::{Kernel, Scalar};
-pub use layout::{Layout, Options};
+pub use layout::{IdOrder, Layout, Options};
 pub use spatial::{IdVisitor, PairVisitor, SpatialIndex};
 pub use storage::Storage;
 pub use validate::Inconsistency;

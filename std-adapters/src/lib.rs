@@ -5,6 +5,7 @@
 //! - [`GrowableMasks`]: capacity and subdivisions chosen at run time, growing on demand;
 //! - [`baseline`]: the paper's SS and RM methods and a brute-force oracle, same trait;
 //! - [`bits`]: bitvec interop;
+//! - [`broad_phase`]: pair events per frame, and self pairs on all cores;
 //! - [`scene`]: OBJ, PLY (gzipped too) and NFF readers;
 //! - [`synthetic`]: seeded scenes;
 //! - [`ray_grid`]: rays through SS (3D-DDA with mailboxing), to compare with BM's rays;
@@ -13,6 +14,7 @@
 
 pub mod baseline;
 pub mod bits;
+pub mod broad_phase;
 mod growable;
 pub mod ray_grid;
 pub mod render;

@@ -2,6 +2,7 @@
 //! (the paper's Q2), boxes, the cells of one object (Q1) and self candidate pairs. All of
 //! them go through one evaluator, [`plan`].
 
+pub mod broad_phase;
 mod cell;
 mod cells_of;
 mod pairs;

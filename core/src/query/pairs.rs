@@ -16,6 +16,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         &self,
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        if self.sweep_axis.is_some() {
+            return self.for_each_pair_from_slots(0..self.capacity(), None, &mut visit);
+        }
         for a in self.slots() {
             let plan = self.plan(&self.cells_of_live(a as ObjectId));
             let id_a = self.id_at(a);
@@ -31,7 +34,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Number of candidate pairs.
     pub fn count_pairs(&self) -> usize {
-        if self.options.curve_ids {
+        if self.options.curve_ids || self.sweep_axis.is_some() {
             // Through the ids, so a corrupt map counts exactly what `for_each_pair` visits.
             let mut n = 0;
             let _ = self.for_each_pair(|_, _| {

@@ -1,0 +1,384 @@
+//! The broad phase: self pairs in `O(p + pairs)` words when the slots are in sweep order.
+//!
+//! # The algorithm
+//! When the live slots are sorted by the first slice they cover along one axis `x` (the
+//! *sweep axis*; [`IdOrder::Sweep`](crate::IdOrder::Sweep) numbers objects that way, and a
+//! caller may simply build from boxes sorted by their lower `x` face), the partners `b > a`
+//! of object `a` at slice granularity are exactly the slots after `a` whose first `x`
+//! slice is at most `a`'s last one: one contiguous run of slots starting right after `a`.
+//! So for each object the broad phase reads only the words of that run, ANDs the object's
+//! masks on the other axes into them (the `x` masks only tell where the run ends: the first
+//! live slot missing from `a`'s `x` masks), and, with the caller's boxes, applies the exact
+//! box test to every surviving bit at once. Each pair is found once, from its lower slot;
+//! no scratch is needed at all.
+//!
+//! For boxes of bounded overlap the run holds about `p·(w + 1/M)` objects on the sweep axis
+//! (`w` the box width), which is `64` objects per word: the word count is
+//! `O(p + pairs)` times a small constant where the old per-object region query read every
+//! word above the object, `O(p²/64)`.
+//!
+//! # Why sweep order and not Morton order or cells
+//! Measured in `benches/benches/pairs.rs` (`benches/results/pairs.md`): with Morton-ordered
+//! ids the partners also lie in few words, but nothing short of the summaries says which,
+//! and the summary level alone is `O(p/4096)` words per object, so the cost stays
+//! quadratic with a small constant. A cell-by-cell formulation with a reference-point rule
+//! (report a pair only in the cell holding the maximum of both boxes' first slices) visits
+//! all `M^k` cells, each an AND over `W` words: `O(M^k·W)` before a single pair, and a pair
+//! in many cells is tested in each. The sweep run is contiguous, needs no summaries and no
+//! per-cell work, so it is the one kept.
+//!
+//! Without sweep order (after inserts, or moves that changed an object's first slice on
+//! the sweep axis past a neighbour's) the index falls back to one region query per object
+//! over the slots above it, and [`BinaryMasks::reorder`] restores the order.
+
+use core::ops::{ControlFlow, Range};
+
+use super::plan::Visit;
+use crate::index::ObjectId;
+use crate::kernel::Kernel;
+use crate::layout::Layout;
+use crate::{Aabb, BinaryMasks, CellRange, Storage};
+
+impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+    /// The axis along which the live slots are sorted by their first covered slice, if they
+    /// are: then self pairs read only `O(p + pairs)` words. Set by `build` and `reorder`,
+    /// kept by removals and by moves and inserts that keep the order.
+    pub fn sweep_axis(&self) -> Option<usize> {
+        self.sweep_axis
+    }
+
+    /// Calls `visit(a, b)` with `a < b` once for every pair of objects whose boxes in
+    /// `boxes` (indexed by id, the boxes the index was built from) overlap, by the exact
+    /// closed-box test, until `visit` breaks. Ids missing from `boxes`, or whose box is
+    /// bad, take part in no pair.
+    pub fn for_each_overlapping_pair<B>(
+        &self,
+        boxes: &[Aabb<D>],
+        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
+    ) -> ControlFlow<B> {
+        self.for_each_pair_from_slots(0..self.capacity(), Some(boxes), &mut visit)
+    }
+
+    /// The part of the self pairs whose lower slot lies in `slots` (the unit of parallel
+    /// work: disjoint slot ranges give disjoint pair sets whose union is every pair). With
+    /// `boxes`, only pairs whose boxes overlap exactly; without, every candidate pair (the
+    /// slice ranges overlap on every axis). Pairs are `(a, b)` with `a < b` in ids.
+    pub fn for_each_pair_from_slots<B>(
+        &self,
+        slots: Range<usize>,
+        boxes: Option<&[Aabb<D>]>,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
+    ) -> ControlFlow<B> {
+        let slots = slots.start.min(self.capacity())..slots.end.min(self.capacity());
+        match self.sweep_axis.filter(|&axis| axis < D) {
+            Some(axis) => self.sweep_pairs(axis, slots, boxes, visit),
+            None => self.region_pairs(slots, boxes, visit),
+        }
+    }
+
+    /// The slices live slot `a` covers: from its box when the caller gave boxes (`O(1)`),
+    /// else read from the masks. `None`: the caller has no usable box for it.
+    #[inline]
+    fn pair_range<'b>(
+        &self,
+        id: ObjectId,
+        slot: usize,
+        boxes: Option<&'b [Aabb<D>]>,
+    ) -> Option<(CellRange<D>, Option<&'b Aabb<D>>)> {
+        match boxes {
+            Some(boxes) => {
+                let b = boxes.get(id as usize)?;
+                Some((self.grid.cover(b).ok()?, Some(b)))
+            }
+            None => Some((self.cells_of_live(slot as ObjectId), None)),
+        }
+    }
+
+    /// The sweep formulation (slots sorted by first slice along `axis`).
+    fn sweep_pairs<B>(
+        &self,
+        axis: usize,
+        slots: Range<usize>,
+        boxes: Option<&[Aabb<D>]>,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
+    ) -> ControlFlow<B> {
+        let w = self.words_per_mask();
+        let parts = self.storage.parts();
+        let (live, masks) = (parts.live, parts.masks);
+        for a in self.slots_in(slots) {
+            let id_a = self.id_at(a);
+            let Some((range, box_a)) = self.pair_range(id_a, a, boxes) else {
+                continue;
+            };
+            let terms = SweepTerms::new(self, &range, axis, masks);
+            // Bits strictly above `a` in its own word.
+            let mut above = !1u64 << (a % 64);
+            for i in a / 64..w {
+                let run = terms.sweep_word(i);
+                let mut hits = terms.other_words(i) & run & above;
+                while hits != 0 {
+                    let b = 64 * i + hits.trailing_zeros() as usize;
+                    hits &= hits - 1;
+                    let id_b = self.id_at(b);
+                    if id_b == id_a {
+                        continue; // two slots with one id: only a corrupt reopened map
+                    }
+                    let overlaps = match (box_a, boxes) {
+                        (Some(box_a), Some(boxes)) => boxes
+                            .get(id_b as usize)
+                            .is_some_and(|box_b| box_a.intersects(box_b)),
+                        _ => true,
+                    };
+                    if overlaps {
+                        visit(id_a.min(id_b), id_a.max(id_b))?;
+                    }
+                }
+                // A live slot after `a` outside `a`'s sweep slices starts after them, and so
+                // does every later slot: the run ends in this word.
+                let past = live.get(i).copied().unwrap_or(0) & !run & above;
+                if past != 0 {
+                    break;
+                }
+                above = !0;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Without sweep order: one region query per object over the slots above it.
+    fn region_pairs<B>(
+        &self,
+        slots: Range<usize>,
+        boxes: Option<&[Aabb<D>]>,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
+    ) -> ControlFlow<B> {
+        let mut stopped = None;
+        for a in self.slots_in(slots) {
+            let id_a = self.id_at(a);
+            let Some((range, box_a)) = self.pair_range(id_a, a, boxes) else {
+                continue;
+            };
+            let plan = self.plan(&range);
+            let mut visit_b = |b: usize| {
+                let id_b = self.id_at(b);
+                let overlaps = match (box_a, boxes) {
+                    (Some(box_a), Some(boxes)) => boxes
+                        .get(id_b as usize)
+                        .is_some_and(|box_b| box_a.intersects(box_b)),
+                    _ => true,
+                };
+                if id_b == id_a || !overlaps {
+                    return ControlFlow::Continue(());
+                }
+                match visit(id_a.min(id_b), id_a.max(id_b)) {
+                    ControlFlow::Continue(()) => ControlFlow::Continue(()),
+                    ControlFlow::Break(b) => {
+                        stopped = Some(b);
+                        ControlFlow::Break(())
+                    }
+                }
+            };
+            let _ = self.run_plan(&plan, a + 1, &mut Visit(&mut visit_b));
+            if let Some(b) = stopped.take() {
+                return ControlFlow::Break(b);
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// The live slots in `range`, in increasing order.
+    fn slots_in(&self, range: Range<usize>) -> impl Iterator<Item = usize> + '_ {
+        let live = self.live_mask();
+        let (start, stop) = (range.start, range.end);
+        let (first, end) = (start / 64, stop.div_ceil(64).min(live.len()));
+        let words = live.get(first..end).unwrap_or(&[]);
+        words.iter().enumerate().flat_map(move |(k, &word)| {
+            let i = first + k;
+            let mut word = word;
+            core::iter::from_fn(move || loop {
+                if word == 0 {
+                    return None;
+                }
+                let slot = 64 * i + word.trailing_zeros() as usize;
+                word &= word - 1;
+                if start <= slot && slot < stop {
+                    return Some(slot);
+                }
+            })
+        })
+    }
+}
+
+/// One object's masks for the sweep: per axis the run of masks whose OR (plain layout) or
+/// the two masks whose AND (prefix/suffix) is the set of objects sharing a slice with it.
+struct SweepTerms<'a, const D: usize> {
+    layout: Layout,
+    w: usize,
+    /// The sweep axis's masks.
+    sweep: &'a [u64],
+    /// The other axes' masks, one entry per axis (empty for the sweep axis).
+    others: [&'a [u64]; D],
+}
+
+impl<'a, const D: usize> SweepTerms<'a, D> {
+    fn new<S: Storage, K: Kernel>(
+        index: &BinaryMasks<D, S, K>,
+        range: &CellRange<D>,
+        sweep_axis: usize,
+        masks: &'a [u64],
+    ) -> Self {
+        let w = index.words_per_mask();
+        let layout = index.options.layout;
+        let axis_masks = |axis: usize| -> &'a [u64] {
+            let (lo, hi) = (range.lo[axis], range.hi[axis]);
+            let (first, count) = match layout {
+                Layout::Slices => (index.low_mask_index(axis, lo), (hi - lo) as usize + 1),
+                // H[lo] then L[hi]: two masks `M` apart, kept as the run between them and
+                // read at its two ends.
+                Layout::PrefixSuffix => {
+                    let (low, high) = (
+                        index.low_mask_index(axis, hi),
+                        index.high_mask_index(axis, lo),
+                    );
+                    (low, high - low + 1)
+                }
+            };
+            masks.get(first * w..(first + count) * w).unwrap_or(&[])
+        };
+        let mut others = [&[][..]; D];
+        for (axis, slot) in others.iter_mut().enumerate() {
+            if axis != sweep_axis {
+                *slot = axis_masks(axis);
+            }
+        }
+        Self {
+            layout,
+            w,
+            sweep: axis_masks(sweep_axis),
+            others,
+        }
+    }
+
+    /// Word `i` of the set of objects sharing a slice with the object on one axis.
+    #[inline(always)]
+    fn axis_word(&self, run: &[u64], i: usize) -> u64 {
+        match self.layout {
+            Layout::Slices => {
+                let (mut acc, mut k) = (0, i);
+                while let Some(&m) = run.get(k) {
+                    acc |= m;
+                    k += self.w;
+                }
+                acc
+            }
+            Layout::PrefixSuffix => {
+                let low = run.get(i).copied().unwrap_or(0);
+                let high = run
+                    .len()
+                    .checked_sub(self.w)
+                    .and_then(|last| run.get(last + i))
+                    .copied()
+                    .unwrap_or(0);
+                low & high
+            }
+        }
+    }
+
+    /// Word `i` of the sweep axis's set.
+    #[inline(always)]
+    fn sweep_word(&self, i: usize) -> u64 {
+        self.axis_word(self.sweep, i)
+    }
+
+    /// Word `i` of the AND of the other axes' sets.
+    #[inline(always)]
+    fn other_words(&self, i: usize) -> u64 {
+        self.others
+            .iter()
+            .filter(|run| !run.is_empty())
+            .fold(!0, |acc, run| acc & self.axis_word(run, i))
+    }
+}
+
+/// Follows slice ranges in slot order to tell on which axes the first slice never
+/// decreases, and which axis a sweep should use.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SweepTracker<const D: usize> {
+    previous: Option<[u32; D]>,
+    sorted: [bool; D],
+    lowest: [u32; D],
+    highest: [u32; D],
+    width_sum: [u64; D],
+    count: u64,
+}
+
+impl<const D: usize> SweepTracker<D> {
+    pub(crate) fn new() -> Self {
+        Self {
+            previous: None,
+            sorted: [true; D],
+            lowest: [u32::MAX; D],
+            highest: [0; D],
+            width_sum: [0; D],
+            count: 0,
+        }
+    }
+
+    /// The next slot's slices.
+    pub(crate) fn push(&mut self, range: &CellRange<D>) {
+        for axis in 0..D {
+            let lo = range.lo[axis];
+            if let Some(previous) = self.previous {
+                self.sorted[axis] &= previous[axis] <= lo;
+            }
+            self.lowest[axis] = self.lowest[axis].min(lo);
+            self.highest[axis] = self.highest[axis].max(lo);
+            let width = u64::from(range.hi[axis].saturating_sub(lo)) + 1;
+            self.width_sum[axis] = self.width_sum[axis].saturating_add(width);
+        }
+        self.previous = Some(range.lo);
+        self.count += 1;
+    }
+
+    /// How many box widths the first slices span on `axis`: the larger, the fewer objects
+    /// a sweep along it meets per object.
+    fn spread(&self, axis: usize) -> f64 {
+        if self.count == 0 {
+            return 0.0;
+        }
+        let span = f64::from(self.highest[axis].saturating_sub(self.lowest[axis])) + 1.0;
+        let mean_width = self.width_sum[axis] as f64 / self.count as f64;
+        span / mean_width
+    }
+
+    /// The axis a sweep order should sort along: the largest [`Self::spread`].
+    pub(crate) fn best_axis(&self) -> usize {
+        (0..D).fold(0, |best, axis| {
+            if self.spread(axis) > self.spread(best) {
+                axis
+            } else {
+                best
+            }
+        })
+    }
+
+    /// The best axis on which the slots seen are sorted, if any.
+    pub(crate) fn sorted_axis(&self) -> Option<usize> {
+        (0..D)
+            .filter(|&axis| self.sorted[axis])
+            .fold(None, |best, axis| match best {
+                Some(b) if self.spread(b) >= self.spread(axis) => Some(b),
+                _ => Some(axis),
+            })
+    }
+}
+
+/// An order-preserving `u32` key of a finite `f32` (for sorting by a coordinate).
+pub(crate) fn coordinate_key(x: f32) -> u32 {
+    let bits = x.to_bits();
+    if bits >> 31 == 1 {
+        !bits
+    } else {
+        bits | 1 << 31
+    }
+}

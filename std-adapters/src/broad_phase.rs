@@ -1,0 +1,218 @@
+//! The broad phase for moving scenes: a frame API reporting the pairs that started and
+//! stopped overlapping, and the core's self pairs on all cores.
+//!
+//! [`BroadPhase`] keeps the index, the boxes and every object's current partners. After a
+//! batch of moves, [`BroadPhase::step`] queries only the moved objects' new boxes and
+//! compares each answer with that object's old partners, so a frame costs the moved
+//! objects and their neighbours (one box query each), not the whole scene. Build it with
+//! summaries and sweep-ordered ids ([`IdOrder::Sweep`](slicemask::IdOrder)): near objects
+//! then share words, and a box query reads few of them.
+
+use std::ops::ControlFlow;
+
+use rayon::prelude::*;
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage};
+
+use crate::{DefaultKernel, GrowableMasks};
+
+/// The pairs, `a < b`, whose boxes overlap exactly, found on all cores: the slots are cut
+/// into runs and each run's pairs (those whose lower slot lies in it) found on its own.
+/// The result is the same set as [`BinaryMasks::for_each_overlapping_pair`] gives, in
+/// run order.
+pub fn parallel_pairs<const D: usize, S, K>(
+    index: &BinaryMasks<D, S, K>,
+    boxes: &[Aabb<D>],
+) -> Vec<(ObjectId, ObjectId)>
+where
+    S: Storage + Sync,
+    K: Kernel,
+{
+    let capacity = index.capacity();
+    // Several runs per thread so that a dense part of the scene does not hold one back.
+    let runs = (4 * rayon::current_num_threads()).clamp(1, capacity.div_ceil(64).max(1));
+    let step = capacity.div_ceil(runs).max(1);
+    let parts: Vec<Vec<(ObjectId, ObjectId)>> = (0..runs)
+        .into_par_iter()
+        .map(|run| {
+            let mut out = Vec::new();
+            let slots = run * step..(run + 1) * step;
+            let _ = index.for_each_pair_from_slots(slots, Some(boxes), &mut |a, b| {
+                out.push((a, b));
+                ControlFlow::<()>::Continue(())
+            });
+            out
+        })
+        .collect();
+    parts.concat()
+}
+
+/// What changed in one frame: pairs `(a, b)`, `a < b`, each listed once.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PairEvents {
+    /// Pairs overlapping now that did not before the frame.
+    pub started: Vec<(ObjectId, ObjectId)>,
+    /// Pairs that overlapped before the frame and do not now.
+    pub stopped: Vec<(ObjectId, ObjectId)>,
+}
+
+/// An index, its boxes and the current overlapping pairs, updated frame by frame.
+#[derive(Clone, Debug)]
+pub struct BroadPhase<const D: usize, K: Kernel = DefaultKernel> {
+    index: GrowableMasks<D, K>,
+    boxes: Vec<Aabb<D>>,
+    /// Every object's partners, sorted by id.
+    partners: Vec<Vec<ObjectId>>,
+    /// Per object: moved in the current frame (scratch kept between frames).
+    moved: Vec<bool>,
+    /// The moved objects' new partners (scratch kept between frames).
+    found: Vec<Vec<ObjectId>>,
+}
+
+impl<const D: usize> BroadPhase<D> {
+    /// Builds the index over `boxes` (box `i` is object `i`) with `options` and finds
+    /// every overlapping pair.
+    pub fn new(grid: Grid<D>, options: Options, boxes: &[Aabb<D>]) -> Result<Self, Error> {
+        let mut index = GrowableMasks::with_options(grid, boxes.len(), options)?;
+        index.build(boxes)?;
+        let mut partners = vec![Vec::new(); boxes.len()];
+        let _ = index.for_each_overlapping_pair(boxes, |a, b| {
+            partners[a as usize].push(b);
+            partners[b as usize].push(a);
+            ControlFlow::<()>::Continue(())
+        });
+        partners.iter_mut().for_each(|p| p.sort_unstable());
+        Ok(Self {
+            index,
+            boxes: boxes.to_vec(),
+            partners,
+            moved: vec![false; boxes.len()],
+            found: Vec::new(),
+        })
+    }
+}
+
+impl<const D: usize, K: Kernel> BroadPhase<D, K> {
+    /// The index.
+    pub fn index(&self) -> &GrowableMasks<D, K> {
+        &self.index
+    }
+
+    /// The current boxes, by id.
+    pub fn boxes(&self) -> &[Aabb<D>] {
+        &self.boxes
+    }
+
+    /// The partners of object `id` now, sorted (empty for an unknown id).
+    pub fn partners(&self, id: ObjectId) -> &[ObjectId] {
+        self.partners.get(id as usize).map_or(&[], Vec::as_slice)
+    }
+
+    /// Every overlapping pair now, `a < b`, sorted.
+    pub fn pairs(&self) -> Vec<(ObjectId, ObjectId)> {
+        let mut out = Vec::new();
+        for (a, partners) in self.partners.iter().enumerate() {
+            let a = a as ObjectId;
+            out.extend(partners.iter().filter(|&&b| b > a).map(|&b| (a, b)));
+        }
+        out
+    }
+
+    /// Restores the sweep order of the slots after many frames of moves (objects keep
+    /// their ids; the partners do not change), so box queries read few words again.
+    pub fn reorder(&mut self) -> Result<(), Error> {
+        self.index.reorder(&self.boxes)
+    }
+
+    /// Moves objects (`(id, new box)`; a later move of the same id wins) and reports the
+    /// pairs that started and stopped overlapping. Every move is checked first: an unknown
+    /// id or a bad box is an error and nothing changes.
+    pub fn step(&mut self, moves: &[(ObjectId, Aabb<D>)]) -> Result<PairEvents, Error> {
+        for &(id, b) in moves {
+            if id as usize >= self.boxes.len() {
+                return Err(Error::UnknownId { id });
+            }
+            self.index.grid().cover(&b)?;
+        }
+        let mut order: Vec<ObjectId> = Vec::with_capacity(moves.len());
+        for &(id, b) in moves {
+            // Checked above: a known id and a box in the domain.
+            self.index.move_to(id, &b)?;
+            self.boxes[id as usize] = b;
+            if !std::mem::replace(&mut self.moved[id as usize], true) {
+                order.push(id);
+            }
+        }
+        // New partners of every moved object, found before any list changes.
+        self.found.resize_with(order.len(), Vec::new);
+        for (&m, found) in order.iter().zip(self.found.iter_mut()) {
+            found.clear();
+            let query = self.boxes[m as usize];
+            let _ = self.index.for_each_overlapping(&query, &self.boxes, |b| {
+                if b != m {
+                    found.push(b);
+                }
+                ControlFlow::Continue(())
+            })?;
+            found.sort_unstable();
+        }
+        let mut events = PairEvents::default();
+        for (&m, found) in order.iter().zip(&self.found) {
+            // A pair of two moved objects is reported from its lower id only.
+            let reports = |b: ObjectId| !self.moved[b as usize] || m < b;
+            let old = &self.partners[m as usize];
+            for_each_difference(found, old, |b| {
+                if reports(b) {
+                    events.started.push((m.min(b), m.max(b)));
+                }
+            });
+            for_each_difference(old, found, |b| {
+                if reports(b) {
+                    events.stopped.push((m.min(b), m.max(b)));
+                }
+            });
+        }
+        // Unmoved partners learn about the moved objects; moved ones take their new lists.
+        for &(a, b) in &events.started {
+            for (x, y) in [(a, b), (b, a)] {
+                if !self.moved[x as usize] {
+                    let list = &mut self.partners[x as usize];
+                    if let Err(at) = list.binary_search(&y) {
+                        list.insert(at, y);
+                    }
+                }
+            }
+        }
+        for &(a, b) in &events.stopped {
+            for (x, y) in [(a, b), (b, a)] {
+                if !self.moved[x as usize] {
+                    let list = &mut self.partners[x as usize];
+                    if let Ok(at) = list.binary_search(&y) {
+                        list.remove(at);
+                    }
+                }
+            }
+        }
+        for (&m, found) in order.iter().zip(self.found.iter_mut()) {
+            std::mem::swap(&mut self.partners[m as usize], found);
+            self.moved[m as usize] = false;
+        }
+        Ok(events)
+    }
+}
+
+/// Calls `f` with every element of sorted `a` missing from sorted `b`.
+fn for_each_difference(a: &[ObjectId], b: &[ObjectId], mut f: impl FnMut(ObjectId)) {
+    let mut rest = b;
+    for &x in a {
+        while let Some((&y, tail)) = rest.split_first() {
+            if y < x {
+                rest = tail;
+            } else {
+                break;
+            }
+        }
+        if rest.first() != Some(&x) {
+            f(x);
+        }
+    }
+}
