@@ -10,15 +10,19 @@
 
 use std::ops::ControlFlow;
 
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage};
+use slicemask::{Aabb, Error, Grid, Kernel, ObjectId, Options};
+#[cfg(feature = "parallel")]
+use slicemask::{BinaryMasks, Storage};
 
 use crate::{DefaultKernel, GrowableMasks};
 
 /// The pairs, `a < b`, whose boxes overlap exactly, found on all cores: the slots are cut
 /// into runs and each run's pairs (those whose lower slot lies in it) found on its own.
 /// The result is the same set as [`BinaryMasks::for_each_overlapping_pair`] gives, in
-/// run order.
+/// run order. (Feature `parallel`.)
+#[cfg(feature = "parallel")]
 pub fn parallel_pairs<const D: usize, S, K>(
     index: &BinaryMasks<D, S, K>,
     boxes: &[Aabb<D>],
