@@ -285,7 +285,7 @@ fn compare_frames(c: &mut Criterion, p: usize, rows: &mut Vec<Row>) {
         let b = &mut moved[id as usize];
         for a in 0..3 {
             let d = (rng.next_f32() - 0.5) * (b.hi[a] - b.lo[a]);
-            b.lo[a] = (b.lo[a] + d).max(0.0);
+            b.lo[a] = (b.lo[a] + d).clamp(0.0, 1.0);
             b.hi[a] = (b.hi[a] + d).max(b.lo[a]);
         }
     }
