@@ -121,6 +121,54 @@ fn bm_pairs<const D: usize>(ix: &GrowableMasks<D>, boxes: &[Aabb<D>], sink: &mut
     });
 }
 
+/// The caller's side of a sweep with plain ids: the boxes sorted by their lower face on
+/// the axis of largest spread (in box widths), the permutation back to the caller's ids,
+/// and a plain index over the sorted boxes (so slots, ids and box order agree and every
+/// box read is sequential).
+struct Presorted<const D: usize> {
+    index: GrowableMasks<D>,
+    boxes: Vec<Aabb<D>>,
+    ids: Vec<u32>,
+}
+
+impl<const D: usize> Presorted<D> {
+    fn new(grid: Grid<D>, boxes: &[Aabb<D>]) -> Self {
+        let spread = |a: usize| {
+            let (lo, hi) = boxes.iter().fold((f32::MAX, f32::MIN), |(l, h), b| {
+                (l.min(b.lo[a]), h.max(b.lo[a]))
+            });
+            let width: f64 = boxes.iter().map(|b| f64::from(b.hi[a] - b.lo[a])).sum();
+            f64::from(hi - lo) * boxes.len() as f64 / width.max(1e-30)
+        };
+        let axis = (0..D).fold(0, |best, a| if spread(a) > spread(best) { a } else { best });
+        let mut ids: Vec<u32> = (0..boxes.len() as u32).collect();
+        ids.sort_unstable_by(|&x, &y| {
+            boxes[x as usize].lo[axis].total_cmp(&boxes[y as usize].lo[axis])
+        });
+        let sorted: Vec<Aabb<D>> = ids.iter().map(|&i| boxes[i as usize]).collect();
+        let mut index =
+            GrowableMasks::with_options(grid, boxes.len(), Options::PLAIN).expect("index");
+        index.build(&sorted).expect("boxes fit");
+        assert_eq!(
+            index.sweep_axis(),
+            Some(axis),
+            "sorted input gives the fast path"
+        );
+        Self {
+            index,
+            boxes: sorted,
+            ids,
+        }
+    }
+
+    fn pairs(&self, sink: &mut PairSink) {
+        let _ = self.index.for_each_overlapping_pair(&self.boxes, |a, b| {
+            sink.hit(self.ids[a as usize], self.ids[b as usize]);
+            ControlFlow::<()>::Continue(())
+        });
+    }
+}
+
 /// `p` uniform boxes in the unit cube (or square) with about two overlaps per box.
 fn two_overlaps<const D: usize>(p: usize, seed: u64) -> Vec<Aabb<D>> {
     // Edges `size·[0.5, 1.5)`: overlap probability per pair about (2·size)^D, so
@@ -159,7 +207,36 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     let mut par = parallel_pairs(ix.as_inner(), boxes);
     par.sort_unstable();
     assert_eq!(par, truth, "{label}: parallel pairs disagree");
+    let pre = Presorted::new(grid, boxes);
+    let mut pre_sink = PairSink::collecting();
+    pre.pairs(&mut pre_sink);
+    assert_eq!(
+        sorted(&pre_sink),
+        truth,
+        "{label}: presorted pairs disagree"
+    );
     let n = truth.len();
+    let target = if label.starts_with("uniform") {
+        2.0
+    } else {
+        1.0
+    };
+    let presorted = measure(c, &format!("slicemask-presorted/{label}"), || {
+        let mut s = PairSink::counting();
+        pre.pairs(&mut s);
+        black_box(s.count);
+    });
+    rows.push(Row {
+        scenario: format!("{label}: pairs, structure prebuilt, boxes presorted by the caller"),
+        p,
+        pairs: n,
+        ours_name: "slicemask sweep, plain ids".into(),
+        ours: presorted,
+        peer_name: "parry3d Bvh".into(),
+        peer: f64::NAN,
+        target: Some(target),
+    });
+    let presorted_row = rows.len() - 1;
     let ours = measure(c, &format!("slicemask/{label}"), || {
         let mut s = PairSink::counting();
         bm_pairs(&ix, boxes, &mut s);
@@ -173,15 +250,16 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     let parallel = measure(c, &format!("slicemask-parallel/{label}"), || {
         black_box(parallel_pairs(ix.as_inner(), boxes).len());
     });
+    rows[presorted_row].peer = peer;
     rows.push(Row {
-        scenario: format!("{label}: pairs, structure prebuilt"),
+        scenario: format!("{label}: pairs, structure prebuilt, sweep-ordered ids (id map)"),
         p,
         pairs: n,
-        ours_name: "slicemask sweep".into(),
+        ours_name: "slicemask sweep, IdOrder::Sweep".into(),
         ours,
         peer_name: "parry3d Bvh".into(),
         peer,
-        target: Some(2.0),
+        target: Some(target),
     });
     rows.push(Row {
         scenario: format!("{label}: pairs, parallel ({} threads)", rayon_threads()),
@@ -193,13 +271,40 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         peer,
         target: None,
     });
+    if p <= 10_000 && build {
+        // The previous algorithm, for the record: Morton ids with summaries, one region
+        // query per object over the slots above it.
+        let morton = Options::PLAIN
+            .with_summaries(true)
+            .with_id_order(IdOrder::Morton);
+        let mut old = GrowableMasks::with_options(grid, p, morton).expect("index");
+        old.build(boxes).expect("boxes fit");
+        let mut s = PairSink::collecting();
+        bm_pairs(&old, boxes, &mut s);
+        assert_eq!(sorted(&s), truth, "{label}: Morton region pairs disagree");
+        let region = measure(c, &format!("slicemask-morton-region/{label}"), || {
+            let mut s = PairSink::counting();
+            bm_pairs(&old, boxes, &mut s);
+            black_box(s.count);
+        });
+        rows.push(Row {
+            scenario: format!("{label}: pairs, Morton ids + summaries, region query per object"),
+            p,
+            pairs: n,
+            ours_name: "slicemask Morton (previous)".into(),
+            ours: region,
+            peer_name: "parry3d Bvh".into(),
+            peer,
+            target: None,
+        });
+    }
     if !build {
         return;
     }
     let ours = measure(c, &format!("slicemask-build/{label}"), || {
-        let ix = bm_build(grid, boxes);
+        let pre = Presorted::new(grid, boxes);
         let mut s = PairSink::counting();
-        bm_pairs(&ix, boxes, &mut s);
+        pre.pairs(&mut s);
         black_box(s.count);
     });
     let peer = measure(c, &format!("parry-build/{label}"), || {
@@ -210,10 +315,10 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         black_box(s.count);
     });
     rows.push(Row {
-        scenario: format!("{label}: build + pairs"),
+        scenario: format!("{label}: build (sort included) + pairs"),
         p,
         pairs: n,
-        ours_name: "slicemask sweep".into(),
+        ours_name: "slicemask sweep, plain ids".into(),
         ours,
         peer_name: "parry3d Bvh".into(),
         peer,
@@ -240,9 +345,22 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
         truth,
         "{label}: slicemask and broccoli disagree"
     );
+    let pre = Presorted::new(pair_grid(boxes, 1024), boxes);
+    let mut pre_sink = PairSink::collecting();
+    pre.pairs(&mut pre_sink);
+    assert_eq!(
+        sorted(&pre_sink),
+        truth,
+        "{label}: presorted pairs disagree"
+    );
     let ours = measure(c, &format!("slicemask/{label}"), || {
         let mut s = PairSink::counting();
         bm_pairs(&ix, boxes, &mut s);
+        black_box(s.count);
+    });
+    let presorted = measure(c, &format!("slicemask-presorted/{label}"), || {
+        let mut s = PairSink::counting();
+        pre.pairs(&mut s);
         black_box(s.count);
     });
     let peer = measure(c, &format!("broccoli/{label}"), || {
@@ -251,10 +369,20 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
         black_box(s.count);
     });
     rows.push(Row {
-        scenario: format!("{label}: pairs"),
+        scenario: format!("{label}: pairs, boxes presorted by the caller"),
         p: boxes.len(),
         pairs: truth.len(),
-        ours_name: "slicemask sweep".into(),
+        ours_name: "slicemask sweep, plain ids".into(),
+        ours: presorted,
+        peer_name: "broccoli find_colliding_pairs".into(),
+        peer,
+        target: Some(2.0),
+    });
+    rows.push(Row {
+        scenario: format!("{label}: pairs, sweep-ordered ids (id map)"),
+        p: boxes.len(),
+        pairs: truth.len(),
+        ours_name: "slicemask sweep, IdOrder::Sweep".into(),
         ours,
         peer_name: "broccoli find_colliding_pairs".into(),
         peer,
@@ -354,17 +482,17 @@ fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64)> {
         let boxes = two_overlaps::<3>(p, 7 + p as u64);
         let label = format!("scaling-uniform-p{p}");
         let sc = scene_of(&label, boxes.clone());
-        let ix = bm_build(pair_grid(&boxes, 256), &boxes);
+        let pre = Presorted::new(pair_grid(&boxes, 256), &boxes);
         let mut parry = peers::parry_bvh();
         drop(parry.build(&sc));
         let mut s = PairSink::counting();
-        bm_pairs(&ix, &boxes, &mut s);
+        pre.pairs(&mut s);
         let mut t = PairSink::counting();
         parry.pairs(&boxes, &mut t);
         assert_eq!(s.count, t.count, "{label}: pair counts differ");
         let ours = measure(c, &format!("slicemask/{label}"), || {
             let mut s = PairSink::counting();
-            bm_pairs(&ix, &boxes, &mut s);
+            pre.pairs(&mut s);
             black_box(s.count);
         });
         let peer = measure(c, &format!("parry/{label}"), || {
@@ -425,6 +553,10 @@ fn main() {
     let curve = scaling(&mut c, sizes);
     c.final_summary();
     if mode.quick {
+        return;
+    }
+    if rows.iter().any(|r| r.ours == 0.0 || r.peer == 0.0) {
+        println!("pairs bench: a filtered run (some functions not measured): tables not written");
         return;
     }
     let root = scene::workspace_root();

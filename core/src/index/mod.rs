@@ -37,6 +37,9 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// The axis along which live slots are sorted by first slice, if known (the broad
     /// phase's fast path).
     pub(crate) sweep_axis: Option<usize>,
+    /// Whether the slots are also sorted by the exact lower face on the sweep axis of the
+    /// boxes they were built from (cleared by any move or insert).
+    pub(crate) sweep_exact: bool,
     pub(crate) storage: S,
     pub(crate) kernel: K,
 }
@@ -107,6 +110,7 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             axis_base,
             len,
             sweep_axis: None,
+            sweep_exact: false,
             storage,
             kernel: Scalar,
         })
@@ -122,6 +126,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             axis_base: self.axis_base,
             len: self.len,
             sweep_axis: self.sweep_axis,
+            sweep_exact: self.sweep_exact,
             storage: self.storage,
             kernel,
         }

@@ -13,6 +13,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
         self.occupy(slot, &range);
+        self.sweep_exact = false;
         self.keep_sweep_order(slot as usize);
         if !self.options.curve_ids {
             return Ok(slot);
@@ -75,6 +76,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 self.update_axis(axis, slot, Some(was), Some(is));
             }
         }
+        self.sweep_exact = false;
         if let Some(axis) = self.sweep_axis {
             if old.lo.get(axis) != new.lo.get(axis) {
                 self.keep_sweep_order(slot as usize);
@@ -170,11 +172,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
                     self.place(id as ObjectId, &range);
-                    order.push(&range);
+                    order.push(&range, b);
                 }
             }
             self.finish_placing();
             self.sweep_axis = order.sorted_axis();
+            self.sweep_exact = order.exactly_sorted(self.sweep_axis);
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -274,8 +277,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             IdOrder::Sweep => {
                 let mut spread = SweepTracker::new();
                 for &w in &self.storage.parts().id_map[..n] {
-                    if let Ok(range) = grid.cover(&boxes[low(w) as usize]) {
-                        spread.push(&range);
+                    let b = &boxes[low(w) as usize];
+                    if let Ok(range) = grid.cover(b) {
+                        spread.push(&range, b);
                     }
                 }
                 Some(spread.best_axis())
@@ -300,12 +304,13 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
             if let Ok(range) = grid.cover(&boxes[id]) {
                 self.place(slot as ObjectId, &range);
-                order.push(&range);
+                order.push(&range, &boxes[id]);
             }
             self.map(slot, id);
         }
         self.finish_placing();
         self.sweep_axis = order.sorted_axis();
+        self.sweep_exact = order.exactly_sorted(self.sweep_axis);
     }
 
     /// The id map over the capacity's slots, mutably (empty without curve ids).
@@ -336,6 +341,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.len = 0;
         // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
         self.sweep_axis = Some(0);
+        self.sweep_exact = true;
     }
 }
 

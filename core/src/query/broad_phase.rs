@@ -18,14 +18,15 @@
 //! word above the object, `O(p²/64)`.
 //!
 //! # Why sweep order and not Morton order or cells
-//! Measured in `benches/benches/pairs.rs` (`benches/results/pairs.md`): with Morton-ordered
-//! ids the partners also lie in few words, but nothing short of the summaries says which,
-//! and the summary level alone is `O(p/4096)` words per object, so the cost stays
-//! quadratic with a small constant. A cell-by-cell formulation with a reference-point rule
-//! (report a pair only in the cell holding the maximum of both boxes' first slices) visits
-//! all `M^k` cells, each an AND over `W` words: `O(M^k·W)` before a single pair, and a pair
-//! in many cells is tested in each. The sweep run is contiguous, needs no summaries and no
-//! per-cell work, so it is the one kept.
+//! Morton-ordered ids with summaries (the region query per object over the slots above it,
+//! which is also the fallback below) is measured beside the sweep in the `pairs` bench
+//! (`benches/results/pairs.md`): the partners lie in few words there too, but nothing short
+//! of the summaries says which, and the summary level alone is `p/4096` words per mask and
+//! object, so the cost stays quadratic with a small constant. A cell-by-cell formulation
+//! with a reference-point rule (report a pair only in the cell holding the maximum of both
+//! boxes' first slices) was not built: it visits all `M^k` cells, each an AND over `W`
+//! words, `O(M^k·W)` before a single pair, where the sweep run is contiguous, needs no
+//! summaries and no per-cell work.
 //!
 //! Without sweep order (after inserts, or moves that changed an object's first slice on
 //! the sweep axis past a neighbour's) the index falls back to one region query per object
@@ -105,6 +106,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let w = self.words_per_mask();
         let parts = self.storage.parts();
         let (live, masks) = (parts.live, parts.masks);
+        // With boxes in exact sweep order the exact test decides the sweep axis and the
+        // boxes where the run ends, so the sweep masks are not read.
+        let exact_order = self.sweep_exact && boxes.is_some();
         for a in self.slots_in(slots) {
             let id_a = self.id_at(a);
             let Some((range, box_a)) = self.pair_range(id_a, a, boxes) else {
@@ -114,7 +118,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             // Bits strictly above `a` in its own word.
             let mut above = !1u64 << (a % 64);
             for i in a / 64..w {
-                let run = terms.sweep_word(i);
+                let run = if exact_order { !0 } else { terms.sweep_word(i) };
                 let mut hits = terms.other_words(i) & run & above;
                 while hits != 0 {
                     let b = 64 * i + hits.trailing_zeros() as usize;
@@ -133,13 +137,27 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                         visit(id_a.min(id_b), id_a.max(id_b))?;
                     }
                 }
+                let later = live.get(i).copied().unwrap_or(0) & above;
+                above = !0;
+                if later == 0 {
+                    continue;
+                }
+                if let (Some(box_a), Some(boxes), true) = (box_a, boxes, exact_order) {
+                    // Sorted by the exact face: the run ends at the first slot starting
+                    // after `a` ends; the last live slot of this word tells.
+                    let last = 64 * i + 63 - later.leading_zeros() as usize;
+                    if let Some(b) = boxes.get(self.id_at(last) as usize) {
+                        if b.lo[axis] > box_a.hi[axis] {
+                            break;
+                        }
+                        continue;
+                    }
+                }
                 // A live slot after `a` outside `a`'s sweep slices starts after them, and so
                 // does every later slot: the run ends in this word.
-                let past = live.get(i).copied().unwrap_or(0) & !run & above;
-                if past != 0 {
+                if later & !run != 0 {
                     break;
                 }
-                above = !0;
             }
         }
         ControlFlow::Continue(())
@@ -305,7 +323,9 @@ impl<'a, const D: usize> SweepTerms<'a, D> {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SweepTracker<const D: usize> {
     previous: Option<[u32; D]>,
+    previous_face: Option<[f32; D]>,
     sorted: [bool; D],
+    exactly: [bool; D],
     lowest: [u32; D],
     highest: [u32; D],
     width_sum: [u64; D],
@@ -316,7 +336,9 @@ impl<const D: usize> SweepTracker<D> {
     pub(crate) fn new() -> Self {
         Self {
             previous: None,
+            previous_face: None,
             sorted: [true; D],
+            exactly: [true; D],
             lowest: [u32::MAX; D],
             highest: [0; D],
             width_sum: [0; D],
@@ -324,12 +346,15 @@ impl<const D: usize> SweepTracker<D> {
         }
     }
 
-    /// The next slot's slices.
-    pub(crate) fn push(&mut self, range: &CellRange<D>) {
+    /// The next slot's slices and box.
+    pub(crate) fn push(&mut self, range: &CellRange<D>, b: &Aabb<D>) {
         for axis in 0..D {
             let lo = range.lo[axis];
             if let Some(previous) = self.previous {
                 self.sorted[axis] &= previous[axis] <= lo;
+            }
+            if let Some(previous) = self.previous_face {
+                self.exactly[axis] &= previous[axis] <= b.lo[axis];
             }
             self.lowest[axis] = self.lowest[axis].min(lo);
             self.highest[axis] = self.highest[axis].max(lo);
@@ -337,6 +362,7 @@ impl<const D: usize> SweepTracker<D> {
             self.width_sum[axis] = self.width_sum[axis].saturating_add(width);
         }
         self.previous = Some(range.lo);
+        self.previous_face = Some(b.lo);
         self.count += 1;
     }
 
@@ -360,6 +386,13 @@ impl<const D: usize> SweepTracker<D> {
                 best
             }
         })
+    }
+
+    /// Whether the slots seen are sorted by the boxes' exact lower faces on `axis`.
+    pub(crate) fn exactly_sorted(&self, axis: Option<usize>) -> bool {
+        axis.and_then(|a| self.exactly.get(a))
+            .copied()
+            .unwrap_or(false)
     }
 
     /// The best axis on which the slots seen are sorted, if any.
