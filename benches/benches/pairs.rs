@@ -115,7 +115,7 @@ fn bm_build<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D
 }
 
 fn bm_pairs<const D: usize>(ix: &GrowableMasks<D>, boxes: &[Aabb<D>], sink: &mut PairSink) {
-    let _ = ix.for_each_overlapping_pair(boxes, |a, b| {
+    let _ = ix.pairs().exact(boxes).for_each(|a, b| {
         sink.hit(a, b);
         ControlFlow::<()>::Continue(())
     });
@@ -162,10 +162,14 @@ impl<const D: usize> Presorted<D> {
     }
 
     fn pairs(&self, sink: &mut PairSink) {
-        let _ = self.index.for_each_overlapping_pair(&self.boxes, |a, b| {
-            sink.hit(self.ids[a as usize], self.ids[b as usize]);
-            ControlFlow::<()>::Continue(())
-        });
+        let _ = self
+            .index
+            .pairs()
+            .exact(self.boxes.as_slice())
+            .for_each(|a, b| {
+                sink.hit(self.ids[a as usize], self.ids[b as usize]);
+                ControlFlow::<()>::Continue(())
+            });
     }
 }
 

@@ -20,8 +20,7 @@ use crate::{DefaultKernel, GrowableMasks};
 
 /// The pairs, `a < b`, whose boxes overlap exactly, found on all cores: the slots are cut
 /// into runs and each run's pairs (those whose lower slot lies in it) found on its own.
-/// The result is the same set as [`BinaryMasks::for_each_overlapping_pair`] gives, in
-/// run order. (Feature `parallel`.)
+/// The result is the same set as `index.pairs().exact(boxes)` gives, in run order. (Feature `parallel`.)
 #[cfg(feature = "parallel")]
 pub fn parallel_pairs<const D: usize, S, K>(
     index: &BinaryMasks<D, S, K>,
@@ -40,10 +39,13 @@ where
         .map(|run| {
             let mut out = Vec::new();
             let slots = run * step..(run + 1) * step;
-            let _ = index.for_each_pair_from_slots(slots, Some(boxes), &mut |a, b| {
-                out.push((a, b));
-                ControlFlow::<()>::Continue(())
-            });
+            let _ = index
+                .pairs()
+                .exact(boxes)
+                .for_each_from_slots(slots, |a, b| {
+                    out.push((a, b));
+                    ControlFlow::<()>::Continue(())
+                });
             out
         })
         .collect();
@@ -79,7 +81,7 @@ impl<const D: usize> BroadPhase<D> {
         let mut index = GrowableMasks::with_options(grid, boxes.len(), options)?;
         index.build(boxes)?;
         let mut partners = vec![Vec::new(); boxes.len()];
-        let _ = index.for_each_overlapping_pair(boxes, |a, b| {
+        let _ = index.pairs().exact(boxes).for_each(|a, b| {
             partners[a as usize].push(b);
             partners[b as usize].push(a);
             ControlFlow::<()>::Continue(())
@@ -151,12 +153,16 @@ impl<const D: usize, K: Kernel> BroadPhase<D, K> {
         for (&m, found) in order.iter().zip(self.found.iter_mut()) {
             found.clear();
             let query = self.boxes[m as usize];
-            let _ = self.index.for_each_overlapping(&query, &self.boxes, |b| {
-                if b != m {
-                    found.push(b);
-                }
-                ControlFlow::Continue(())
-            })?;
+            let _ = self
+                .index
+                .overlapping(&query)?
+                .exact(self.boxes.as_slice())
+                .for_each(|b| {
+                    if b != m {
+                        found.push(b);
+                    }
+                    ControlFlow::<()>::Continue(())
+                });
             found.sort_unstable();
         }
         let mut events = PairEvents::default();

@@ -17,7 +17,8 @@ pub struct VecStorage {
 }
 
 impl VecStorage {
-    /// Zeroed storage of the given shape.
+    /// Zeroed storage of the given shape. Aborts the process if memory cannot hold it;
+    /// [`VecStorage::try_new`] reports that as an error instead.
     pub fn new(shape: Shape) -> Self {
         let w = shape.words_per_mask.max(1);
         Self {
@@ -27,6 +28,32 @@ impl VecStorage {
             id_map: vec![!0; shape.id_map_words()],
         }
     }
+
+    /// Zeroed storage of the given shape, or [`Error::AllocationFailed`] when its size
+    /// overflows or memory cannot be reserved for it.
+    pub fn try_new(shape: Shape) -> Result<Self, Error> {
+        let w = shape.words_per_mask.max(1);
+        let words = |per: usize| per.checked_mul(shape.masks);
+        let overflow = Error::AllocationFailed { bytes: usize::MAX };
+        Ok(Self {
+            live: try_filled(w, 0)?,
+            masks: try_filled(words(w).ok_or(overflow)?, 0)?,
+            summaries: try_filled(words(shape.summary_words_per_mask()).ok_or(overflow)?, 0)?,
+            id_map: try_filled(shape.id_map_words(), !0)?,
+        })
+    }
+}
+
+/// A vector of `n` copies of `value`, or [`Error::AllocationFailed`] if memory cannot be
+/// reserved for it: the one way a user-given size reaches an allocation here.
+pub(crate) fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>, Error> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| Error::AllocationFailed {
+            bytes: n.saturating_mul(size_of::<T>()),
+        })?;
+    v.resize(n, value);
+    Ok(v)
 }
 
 impl Storage for VecStorage {
@@ -93,7 +120,7 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         kernel: K,
     ) -> Result<Self, Error> {
         check_capacity(capacity)?;
-        let storage = VecStorage::new(options.shape(&grid, capacity));
+        let storage = VecStorage::try_new(options.shape(&grid, capacity))?;
         let inner = BinaryMasks::with_options(grid, storage, options)?.with_kernel(kernel);
         Ok(Self { inner })
     }
@@ -115,7 +142,7 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         let (grid, options) = (*self.inner.grid(), self.inner.options());
         let old_shape = options.shape(&grid, 64 * w);
         let shape = options.shape(&grid, 64 * new_w);
-        let mut storage = VecStorage::new(shape);
+        let mut storage = VecStorage::try_new(shape)?;
         storage.live[..w].copy_from_slice(self.inner.live_mask());
         // Mask by mask: the old words and summaries, then zeros for the new ids.
         for (old, new) in self
@@ -140,6 +167,10 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
             // Ids and slots below the old capacity keep their entries; the rest are free.
             let old = self.inner.capacity();
             storage.id_map[..old].copy_from_slice(&old_map(&self.inner)[..old]);
+            // The new free slots keep the new free ids (the matching inserts read).
+            for (slot, w) in storage.id_map.iter_mut().enumerate().skip(old) {
+                *w = (!0u64 << 32) | slot as u64;
+            }
         }
         let kernel = self.inner.kernel();
         self.inner = BinaryMasks::open(grid, storage, options)?.with_kernel(kernel);
@@ -210,7 +241,7 @@ impl<const D: usize, K: Kernel> Deref for GrowableMasks<D, K> {
     }
 }
 
-impl<const D: usize, K: Kernel> slicemask::SpatialIndex<D> for GrowableMasks<D, K> {
+impl<const D: usize, K: Kernel> crate::SpatialIndex<D> for GrowableMasks<D, K> {
     fn method(&self) -> &'static str {
         "BM (growable)"
     }
@@ -238,24 +269,24 @@ impl<const D: usize, K: Kernel> slicemask::SpatialIndex<D> for GrowableMasks<D, 
     fn visit_cell(
         &self,
         cell: [u32; D],
-        visit: &mut slicemask::IdVisitor<'_>,
+        visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
-        self.inner.for_each_in_cell(cell, visit)
+        Ok(self.inner.cell(cell)?.for_each(visit))
     }
     fn visit_box(
         &self,
         query: &Aabb<D>,
-        visit: &mut slicemask::IdVisitor<'_>,
+        visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
-        self.inner.for_each_in_box(query, visit)
+        Ok(self.inner.overlapping(query)?.for_each(visit))
     }
     fn cells_of(&self, id: ObjectId) -> Result<slicemask::CellRange<D>, Error> {
         self.inner.cells_of(id)
     }
-    fn visit_pairs(&self, visit: &mut slicemask::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
-        self.inner.for_each_pair(visit)
+    fn visit_pairs(&self, visit: &mut crate::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
+        self.inner.pairs().for_each(visit)
     }
     fn memory_bytes(&self) -> usize {
-        slicemask::SpatialIndex::memory_bytes(&self.inner)
+        crate::SpatialIndex::memory_bytes(&self.inner)
     }
 }

@@ -74,13 +74,13 @@ fn collect(mut run: impl FnMut(&mut dyn FnMut(ObjectId, ObjectId))) -> PairSet {
 fn index_pairs<const D: usize>(ix: &GrowableMasks<D>, boxes: Option<&[Aabb<D>]>) -> PairSet {
     collect(|sink| {
         let _ = match boxes {
-            Some(boxes) => ix.for_each_overlapping_pair(boxes, |a, b| {
+            Some(boxes) => ix.pairs().exact(boxes).for_each(|a, b| {
                 sink(a, b);
                 ControlFlow::<()>::Continue(())
             }),
-            None => ix.for_each_pair(|a, b| {
+            None => ix.pairs().for_each(|a, b| {
                 sink(a, b);
-                ControlFlow::Continue(())
+                ControlFlow::<()>::Continue(())
             }),
         };
     })
@@ -116,16 +116,19 @@ fn check_scene<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], extra_capa
             candidates,
             "candidate pairs, {options:?}"
         );
-        assert_eq!(ix.count_pairs(), candidates.len(), "count, {options:?}");
+        assert_eq!(ix.pairs().count(), candidates.len(), "count, {options:?}");
         // Disjoint slot ranges partition the pairs.
         let cap = ix.capacity();
         let mut parts = PairSet::new();
         for start in (0..cap).step_by(37) {
             let part = collect(|sink| {
-                let _ = ix.for_each_pair_from_slots(start..start + 37, Some(boxes), &mut |a, b| {
-                    sink(a, b);
-                    ControlFlow::<()>::Continue(())
-                });
+                let _ = ix
+                    .pairs()
+                    .exact(boxes)
+                    .for_each_from_slots(start..start + 37, |a, b| {
+                        sink(a, b);
+                        ControlFlow::<()>::Continue(())
+                    });
             });
             assert!(parts.is_disjoint(&part), "slot parts overlap, {options:?}");
             parts.extend(part);
@@ -338,7 +341,7 @@ fn visit_break_stops_and_returns_the_value() {
         let mut ix = GrowableMasks::with_options(grid, 10, options).expect("ix");
         ix.build(&boxes).expect("build");
         let mut seen = 0;
-        let flow = ix.for_each_overlapping_pair(&boxes, |a, b| {
+        let flow = ix.pairs().exact(boxes.as_slice()).for_each(|a, b| {
             seen += 1;
             if seen == 3 {
                 ControlFlow::Break((a, b))

@@ -2,25 +2,32 @@
 
 use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
+use crate::curve::morton_key;
 use crate::kernel::Kernel;
 use crate::layout::{IdOrder, Layout};
 use crate::query::broad_phase::{coordinate_key, SweepTracker};
-use crate::{Aabb, CellRange, Error, Grid, Storage};
+use crate::{Aabb, CellRange, Error, Storage};
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Adds an object with box `b` and returns its id: the lowest free one.
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
-        self.occupy(slot, &range);
         self.sweep_exact = false;
-        self.keep_sweep_order(slot as usize);
         if !self.options.curve_ids {
+            self.occupy(slot, &range);
+            self.keep_sweep_order(slot as usize);
             return Ok(slot);
         }
-        // As many ids as slots are free, so a free id exists below the capacity.
-        let id = self.ids_map().free_id().unwrap_or(0);
+        // A sound map has as many free ids as free slots, and the free slot's word names
+        // one (see `id_map.rs`); a corrupt reopened map may not.
+        let id = self
+            .ids_map()
+            .free_id_for(slot as usize)
+            .ok_or(Error::CorruptIdMap)?;
+        self.occupy(slot, &range);
         self.map(slot as usize, id);
+        self.keep_sweep_order(slot as usize);
         Ok(id as ObjectId)
     }
 
@@ -32,8 +39,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn first_free(&self) -> Result<ObjectId, Error> {
         let live = self.live_mask();
         live.iter()
-            .position(|&w| w != !0)
-            .map(|i| (i * 64) as u32 + live[i].trailing_ones())
+            .enumerate()
+            .find(|(_, &w)| w != !0)
+            .map(|(i, w)| (i * 64) as u32 + w.trailing_ones())
             .ok_or(Error::CapacityExhausted {
                 capacity: self.capacity(),
             })
@@ -256,9 +264,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Ok(());
         }
         for id in self.ids() {
-            let b = boxes.get(id as usize).ok_or(Error::BufferSize {
-                expected: id as usize + 1,
-                got: boxes.len(),
+            let b = boxes.get(id as usize).ok_or(Error::MissingBox {
+                id,
+                boxes: boxes.len(),
             })?;
             self.grid.cover(b)?;
         }
@@ -292,7 +300,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let id = low(*w) as usize;
             let key = match sweep_axis {
                 Some(axis) => coordinate_key(boxes[id].lo[axis]),
-                None => curve_key(&grid, &boxes[id]),
+                None => morton_key(grid.domain(), &boxes[id]),
             };
             *w = (u64::from(key) << 32) | id as u64;
         }
@@ -308,6 +316,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             }
             self.map(slot, id);
         }
+        self.ids_map_mut().match_free(n);
         self.finish_placing();
         self.sweep_axis = order.sorted_axis();
         self.sweep_exact = order.exactly_sorted(self.sweep_axis);
@@ -369,24 +378,4 @@ fn neighbour_slot(words: &[u64], slot: usize, up: bool) -> Option<usize> {
         let (k, &w) = below.iter().enumerate().rev().find(|(_, &w)| w != 0)?;
         Some(64 * k + 63 - w.leading_zeros() as usize)
     }
-}
-
-/// The top 32 bits of the Morton code of the box centre, quantised to the domain.
-fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
-    let bits = (32 / D as u32).max(1);
-    let domain = grid.domain();
-    let mut q = [0u32; D];
-    for axis in 0..D {
-        let (lo, hi) = (f64::from(domain.lo[axis]), f64::from(domain.hi[axis]));
-        let c = 0.5 * (f64::from(b.lo[axis]) + f64::from(b.hi[axis]));
-        let t = ((c - lo) / (hi - lo)).clamp(0.0, 1.0);
-        q[axis] = (t * ((1u64 << bits) - 1) as f64) as u32;
-    }
-    let mut key = 0u32;
-    for bit in (0..bits).rev() {
-        for &qa in &q {
-            key = (key << 1) | ((qa >> bit) & 1);
-        }
-    }
-    key
 }

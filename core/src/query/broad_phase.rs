@@ -34,6 +34,7 @@
 
 use core::ops::{ControlFlow, Range};
 
+use super::candidates::BoxSource;
 use super::plan::Visit;
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
@@ -48,28 +49,15 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.sweep_axis
     }
 
-    /// Calls `visit(a, b)` with `a < b` once for every pair of objects whose boxes in
-    /// `boxes` (indexed by id, the boxes the index was built from) overlap, by the exact
-    /// closed-box test, until `visit` breaks. Ids missing from `boxes`, or whose box is
-    /// bad, take part in no pair.
-    pub fn for_each_overlapping_pair<B>(
-        &self,
-        boxes: &[Aabb<D>],
-        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
-    ) -> ControlFlow<B> {
-        self.for_each_pair_from_slots(0..self.capacity(), Some(boxes), &mut visit)
-    }
-
-    /// The part of the self pairs whose lower slot lies in `slots` (the unit of parallel
-    /// work: disjoint slot ranges give disjoint pair sets whose union is every pair). With
-    /// `boxes`, only pairs whose boxes overlap exactly; without, every candidate pair (the
-    /// slice ranges overlap on every axis). Pairs are `(a, b)` with `a < b` in ids.
-    pub fn for_each_pair_from_slots<B>(
+    /// The pairs whose lower slot lies in `slots`: with `boxes`, those whose boxes
+    /// overlap exactly; without, every candidate pair. Sweep when the order allows it,
+    /// else one region query per object.
+    pub(crate) fn sweep_or_region_pairs<R, B: BoxSource<D>>(
         &self,
         slots: Range<usize>,
-        boxes: Option<&[Aabb<D>]>,
-        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
-    ) -> ControlFlow<B> {
+        boxes: Option<&B>,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
         let slots = slots.start.min(self.capacity())..slots.end.min(self.capacity());
         match self.sweep_axis.filter(|&axis| axis < D) {
             Some(axis) => self.sweep_pairs(axis, slots, boxes, visit),
@@ -80,29 +68,29 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The slices live slot `a` covers: from its box when the caller gave boxes (`O(1)`),
     /// else read from the masks. `None`: the caller has no usable box for it.
     #[inline]
-    fn pair_range<'b>(
+    fn pair_range<B: BoxSource<D>>(
         &self,
         id: ObjectId,
         slot: usize,
-        boxes: Option<&'b [Aabb<D>]>,
-    ) -> Option<(CellRange<D>, Option<&'b Aabb<D>>)> {
+        boxes: Option<&B>,
+    ) -> Option<(CellRange<D>, Option<Aabb<D>>)> {
         match boxes {
             Some(boxes) => {
-                let b = boxes.get(id as usize)?;
-                Some((self.grid.cover(b).ok()?, Some(b)))
+                let b = boxes.get(id)?;
+                Some((self.grid.cover(&b).ok()?, Some(b)))
             }
             None => Some((self.cells_of_live(slot as ObjectId), None)),
         }
     }
 
     /// The sweep formulation (slots sorted by first slice along `axis`).
-    fn sweep_pairs<B>(
+    fn sweep_pairs<R, B: BoxSource<D>>(
         &self,
         axis: usize,
         slots: Range<usize>,
-        boxes: Option<&[Aabb<D>]>,
-        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
-    ) -> ControlFlow<B> {
+        boxes: Option<&B>,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
         let w = self.words_per_mask();
         let parts = self.storage.parts();
         let (live, masks) = (parts.live, parts.masks);
@@ -127,10 +115,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     if id_b == id_a {
                         continue; // two slots with one id: only a corrupt reopened map
                     }
-                    let overlaps = match (box_a, boxes) {
-                        (Some(box_a), Some(boxes)) => boxes
-                            .get(id_b as usize)
-                            .is_some_and(|box_b| box_a.intersects(box_b)),
+                    let overlaps = match (&box_a, boxes) {
+                        (Some(box_a), Some(boxes)) => boxes.overlaps(id_b, box_a),
                         _ => true,
                     };
                     if overlaps {
@@ -142,11 +128,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 if later == 0 {
                     continue;
                 }
-                if let (Some(box_a), Some(boxes), true) = (box_a, boxes, exact_order) {
+                if let (Some(box_a), Some(boxes), true) = (&box_a, boxes, exact_order) {
                     // Sorted by the exact face: the run ends at the first slot starting
                     // after `a` ends; the last live slot of this word tells.
                     let last = 64 * i + 63 - later.leading_zeros() as usize;
-                    if let Some(b) = boxes.get(self.id_at(last) as usize) {
+                    if let Some(b) = boxes.get(self.id_at(last)) {
                         if b.lo[axis] > box_a.hi[axis] {
                             break;
                         }
@@ -164,12 +150,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// Without sweep order: one region query per object over the slots above it.
-    fn region_pairs<B>(
+    fn region_pairs<R, B: BoxSource<D>>(
         &self,
         slots: Range<usize>,
-        boxes: Option<&[Aabb<D>]>,
-        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<B>,
-    ) -> ControlFlow<B> {
+        boxes: Option<&B>,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
         let mut stopped = None;
         for a in self.slots_in(slots) {
             let id_a = self.id_at(a);
@@ -179,10 +165,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let plan = self.plan(&range);
             let mut visit_b = |b: usize| {
                 let id_b = self.id_at(b);
-                let overlaps = match (box_a, boxes) {
-                    (Some(box_a), Some(boxes)) => boxes
-                        .get(id_b as usize)
-                        .is_some_and(|box_b| box_a.intersects(box_b)),
+                let overlaps = match (&box_a, boxes) {
+                    (Some(box_a), Some(boxes)) => boxes.overlaps(id_b, box_a),
                     _ => true,
                 };
                 if id_b == id_a || !overlaps {

@@ -7,6 +7,7 @@
 //! built-in [`sphereflake`]. Rows are traced on all cores (rayon), with a progress bar on
 //! a terminal, and written as an 8-bit RGB PNG.
 
+mod error;
 mod flake;
 mod prep;
 mod shapes;
@@ -20,20 +21,22 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use slicemask::query::{RayMasks, RayScratch};
-use slicemask::ray::{Ray, RayStats, WatertightRay};
+use slicemask::ray::{cross, dot, sub, Ray, RayStats, WatertightRay};
 use slicemask::Kernel;
 
+pub use error::{PrepError, RenderError};
 pub use flake::sphereflake;
 pub use prep::{grid_for, morton_order, RayScene, View};
 pub use shapes::{hit_primitive, normal_at, ray_cone};
 
-use shapes::{add, dot, normalize, scale, sub};
-use slicemask_std::scene::{read_path, Light, Primitive, Scene};
+use slicemask_std::scene::{read_path_with, Light, Limits, Primitive, Scene};
+
+use shapes::{add, normalize, scale};
 
 /// Options of `slicemask render`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct RenderArgs {
-    /// Scene file (.obj, .ply, .nff, optionally .gz); none renders the built-in sphereflake.
+    /// Scene file (.obj, .ply, .nff, .stl, optionally .gz); none renders the built-in sphereflake.
     pub scene: Option<PathBuf>,
     /// Output PNG.
     #[arg(short = 'o', long, default_value = "render.png")]
@@ -53,6 +56,42 @@ pub struct RenderArgs {
     /// No shadow rays.
     #[arg(long)]
     pub no_shadows: bool,
+    /// Limits of the scene readers.
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// The scene readers' [`Limits`] as flags (defaults: `Limits::default()`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct LimitArgs {
+    /// Longest line of a text scene file, in bytes.
+    #[arg(long, default_value_t = Limits::default().max_line_bytes)]
+    pub max_line_bytes: usize,
+    /// Most primitives (triangles, spheres, cones) in a scene.
+    #[arg(long, default_value_t = Limits::default().max_primitives)]
+    pub max_primitives: usize,
+    /// Most vertices in a mesh.
+    #[arg(long, default_value_t = Limits::default().max_vertices)]
+    pub max_vertices: usize,
+    /// Most corners of one polygon.
+    #[arg(long, default_value_t = Limits::default().max_face_vertices)]
+    pub max_face_vertices: usize,
+    /// Most bytes read from a scene file, counted after decompression.
+    #[arg(long, default_value_t = Limits::default().max_decompressed_bytes)]
+    pub max_decompressed_bytes: u64,
+}
+
+impl LimitArgs {
+    /// The reader limits these flags name.
+    pub fn limits(&self) -> Limits {
+        let mut limits = Limits::default();
+        limits.max_line_bytes = self.max_line_bytes;
+        limits.max_primitives = self.max_primitives;
+        limits.max_vertices = self.max_vertices;
+        limits.max_face_vertices = self.max_face_vertices;
+        limits.max_decompressed_bytes = self.max_decompressed_bytes;
+        limits
+    }
 }
 
 /// What a primitive looks like.
@@ -79,17 +118,27 @@ impl Material {
     }
 }
 
-/// Renders as `args` says, writes the PNG, and returns the summary line.
-pub fn run(args: &RenderArgs) -> Result<String, String> {
+/// Renders as `args` says, writes the PNG, and returns the summary line. Every error about a
+/// scene file names the file.
+pub fn run(args: &RenderArgs) -> Result<String, RenderError> {
     let (scene, name, materials) = load(args)?;
     let n = scene.len();
     let setup = Instant::now();
-    let rs = RayScene::new(&scene.primitives, args.slices)?;
+    let prepare = |source| RenderError::Prepare {
+        scene: name.clone(),
+        source,
+    };
+    let index_error = |what, source| RenderError::Index {
+        scene: name.clone(),
+        what,
+        source,
+    };
+    let rs = RayScene::new(&scene.primitives, args.slices).map_err(prepare)?;
     let materials: Vec<Material> = rs.original.iter().map(|&i| materials[i as usize]).collect();
-    let bm = rs.build_bm().map_err(|e| format!("BM build: {e}"))?;
+    let bm = rs.build_bm().map_err(|e| index_error("BM build", e))?;
     let index = bm.as_inner();
     let mut summary = vec![0u64; RayMasks::words_needed(index)];
-    let rays = RayMasks::new(index, &mut summary).map_err(|e| format!("ray summaries: {e}"))?;
+    let rays = RayMasks::new(index, &mut summary).map_err(|e| index_error("ray summaries", e))?;
     let setup = setup.elapsed();
 
     let default_res = scene
@@ -97,10 +146,11 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         .map_or([768, 576], |c| c.resolution.map(|x| x.max(1)));
     let width = args.width.unwrap_or(default_res[0]);
     let height = args.height.unwrap_or(default_res[1]);
-    let camera = scene
-        .camera
-        .unwrap_or_else(|| rs.framing_camera([width, height]));
-    let view = View::new(&camera, width, height)?;
+    let camera = match scene.camera {
+        Some(camera) => camera,
+        None => rs.try_framing_camera([width, height]).map_err(prepare)?,
+    };
+    let view = View::new(&camera, width, height).map_err(prepare)?;
     let lights = if scene.lights.is_empty() {
         default_lights(&camera)
     } else {
@@ -124,11 +174,10 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     } else {
         ProgressBar::hidden()
     };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows ({eta})")
-            .map_err(|e| e.to_string())?
-            .progress_chars("=> "),
-    );
+    // The template is a constant; were it refused, the plain default bar would do.
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows ({eta})") {
+        bar.set_style(style.progress_chars("=> "));
+    }
     bar.set_message(format!("rendering {name}"));
     let totals = [const { AtomicU64::new(0) }; 4];
     let mut image = vec![0u8; width as usize * height as usize * 3];
@@ -188,7 +237,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
 }
 
 /// The scene, its name for the summary, and a material per primitive (input order).
-fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
+fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), RenderError> {
     match &args.scene {
         None => {
             let (scene, levels) = sphereflake(args.depth);
@@ -218,9 +267,17 @@ fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
             ))
         }
         Some(path) => {
-            let scene = read_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let scene = read_path_with(path, &args.limits.limits()).map_err(|source| {
+                RenderError::Read {
+                    path: path.clone(),
+                    source,
+                }
+            })?;
             if scene.is_empty() {
-                return Err(format!("{}: the scene has no geometry", path.display()));
+                return Err(RenderError::Prepare {
+                    scene: path.display().to_string(),
+                    source: PrepError::NoGeometry,
+                });
             }
             let materials = scene
                 .primitives
@@ -233,10 +290,7 @@ fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), String> {
                     })
                 })
                 .collect();
-            let name = path.file_name().map_or_else(
-                || path.display().to_string(),
-                |f| f.to_string_lossy().into(),
-            );
+            let name = path.display().to_string();
             Ok((scene, name, materials))
         }
     }
@@ -247,8 +301,8 @@ fn default_lights(camera: &slicemask_std::scene::Camera) -> Vec<Light> {
     let back = sub(camera.from, camera.at);
     let dist = dot(back, back).sqrt();
     let fwd = normalize(scale(back, -1.0));
-    let right = normalize(shapes::cross(fwd, camera.up));
-    let up = shapes::cross(right, fwd);
+    let right = normalize(cross(fwd, camera.up));
+    let up = cross(right, fwd);
     let place = |r: f32, u: f32, b: f32| {
         add(
             camera.at,
@@ -336,13 +390,116 @@ impl Shader<'_> {
     }
 }
 
-fn write_png(path: &PathBuf, width: u32, height: u32, rgb: &[u8]) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let file = File::create(path).map_err(|e| err(&e))?;
+fn write_png(path: &PathBuf, width: u32, height: u32, rgb: &[u8]) -> Result<(), RenderError> {
+    let io_error = |source| RenderError::Write {
+        path: path.clone(),
+        source,
+    };
+    let png_error = |e: png::EncodingError| io_error(std::io::Error::other(e));
+    let file = File::create(path).map_err(io_error)?;
     let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(|e| err(&e))?;
-    writer.write_image_data(rgb).map_err(|e| err(&e))?;
-    writer.finish().map_err(|e| err(&e))
+    let mut writer = enc.write_header().map_err(png_error)?;
+    writer.write_image_data(rgb).map_err(png_error)?;
+    writer.finish().map_err(png_error)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        render: RenderArgs,
+    }
+
+    fn args(extra: &[&str]) -> RenderArgs {
+        let mut argv = vec!["render"];
+        argv.extend_from_slice(extra);
+        Cli::parse_from(argv).render
+    }
+
+    /// A scratch file holding `text`.
+    fn scratch(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("slicemask-render-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_missing_scene_file_is_named() {
+        let path = PathBuf::from("no/such/dir/scene.obj");
+        let mut args = args(&["--width", "2", "--height", "2"]);
+        args.scene = Some(path.clone());
+        args.output = PathBuf::from("never-written.png");
+        let err = run(&args).unwrap_err();
+        assert!(matches!(&err, RenderError::Read { path: p, .. } if *p == path));
+        assert!(err.to_string().starts_with("no/such/dir/scene.obj: "));
+    }
+
+    #[test]
+    fn limit_flags_reach_the_reader() {
+        let a = args(&[]);
+        assert_eq!(a.limits.limits(), Limits::default());
+        let a = args(&[
+            "--max-line-bytes",
+            "10",
+            "--max-primitives",
+            "11",
+            "--max-vertices",
+            "12",
+            "--max-face-vertices",
+            "13",
+            "--max-decompressed-bytes",
+            "14",
+        ]);
+        let l = a.limits.limits();
+        assert_eq!(
+            (
+                l.max_line_bytes,
+                l.max_primitives,
+                l.max_vertices,
+                l.max_face_vertices,
+                l.max_decompressed_bytes
+            ),
+            (10, 11, 12, 13, 14)
+        );
+        let path = scratch("long.obj", "v 0 0 0\nv 1 0 0 # a long comment\n");
+        let mut a = args(&["--max-line-bytes", "16"]);
+        a.scene = Some(path.clone());
+        let e = run(&a).unwrap_err().to_string();
+        let want = format!("{}: line 2: ", path.display());
+        assert!(
+            e.starts_with(&want) && e.contains("--max-line-bytes"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn every_scene_error_names_the_file() {
+        // issue 15 item 14: spheres at ±3e38, and a radius of 3.4e38 with no camera in the file
+        for (name, text) in [
+            ("far.nff", "s 0 -3e38 0 1\ns 0 3e38 0 1\n"),
+            ("huge.nff", "s 0 0 0 3.4e38\n"),
+        ] {
+            let path = scratch(name, text);
+            let mut a = args(&[]);
+            a.scene = Some(path.clone());
+            a.output = path.with_extension("png");
+            let e = run(&a).unwrap_err().to_string();
+            assert!(e.starts_with(&path.display().to_string()), "{e}");
+            assert!(e.contains("overflows f32"), "{e}");
+            assert!(!e.contains("camera"), "{e}");
+        }
+        let path = scratch("empty.obj", "# nothing\n");
+        let mut a = args(&[]);
+        a.scene = Some(path.clone());
+        let e = run(&a).unwrap_err().to_string();
+        assert!(e.starts_with(&path.display().to_string()), "{e}");
+    }
 }

@@ -1,15 +1,20 @@
 //! The two methods the paper compares BM with, as real, updatable indexes behind the same
-//! [`SpatialIndex`](slicemask::SpatialIndex) trait, the same grid and the same boundary rule:
+//! [`SpatialIndex`] trait, the same grid and the same boundary rule:
 //! - [`UniformGrid`] (SS): a list of object ids per cell, as in POV-Ray;
 //! - [`ResidencyMasks`] (RM): a bit per cell for every object (Cychosz, Graphics Gems III);
 //!
-//! and [`BruteForce`], the oracle all of them are checked against.
+//! and [`BruteForce`], the oracle all of them are checked against; [`PaperFormulas`], the
+//! paper's memory formulas and ratios ν1, ν2, ν3 the report sets beside measured bytes.
 
 mod brute_force;
+mod formulas;
+mod harness;
 mod residency;
 mod uniform_grid;
 
 pub use brute_force::BruteForce;
+pub use formulas::PaperFormulas;
+pub use harness::{IdVisitor, PairVisitor, SpatialIndex};
 pub use residency::ResidencyMasks;
 pub use uniform_grid::UniformGrid;
 
@@ -52,16 +57,14 @@ impl IdAllocator {
 
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, SpatialIndex};
+use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
 
-/// The number of cells of `grid` as a `usize`, or the error if memory could not hold one
-/// entry per cell.
+/// The number of cells of `grid` as a `usize`, or [`Error::TooManyCells`] if it does not
+/// fit (then no structure can hold one entry per cell).
 pub(crate) fn addressable_cells<const D: usize>(grid: &Grid<D>) -> Result<usize, Error> {
-    usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
-        axis: 0,
-        requested: grid.slices()[0] as usize,
-        max: 0,
-    })
+    grid.checked_cell_count()
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or(Error::TooManyCells)
 }
 
 /// The cell range of every box, or the first box's error: `build` checks all before it
