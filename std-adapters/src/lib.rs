@@ -6,6 +6,7 @@
 //! - [`auto`]: `GrowableMasks::auto(&boxes)`, the configuration chosen for the scene;
 //! - [`baseline`]: the paper's SS and RM methods and a brute-force oracle behind one
 //!   harness trait, [`SpatialIndex`], which BM implements too;
+//! - [`broad_phase`]: pair events per frame, and self pairs on all cores;
 //! - [`scene`]: OBJ, PLY (gzipped too) and NFF readers;
 //! - [`synthetic`]: seeded scenes;
 //! - [`ray_grid`]: rays through SS (3D-DDA with mailboxing), to compare with BM's rays;
@@ -14,6 +15,7 @@
 
 pub mod auto;
 pub mod baseline;
+pub mod broad_phase;
 mod growable;
 pub mod ray_grid;
 pub mod scene;

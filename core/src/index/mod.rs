@@ -37,6 +37,12 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// With curve ids: every id below this one is in use (a lower bound of the lowest free
     /// id, so inserts in a row find theirs without rescanning the map; 0 is always sound).
     pub(crate) free_id_floor: usize,
+    /// The axis along which live slots are sorted by first slice, if known (the broad
+    /// phase's fast path).
+    pub(crate) sweep_axis: Option<usize>,
+    /// Whether the slots are also sorted by the exact lower face on the sweep axis of the
+    /// boxes they were built from (cleared by any move or insert).
+    pub(crate) sweep_exact: bool,
     pub(crate) storage: S,
     pub(crate) kernel: K,
 }
@@ -110,6 +116,8 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             axis_base,
             len,
             free_id_floor: 0,
+            sweep_axis: None,
+            sweep_exact: false,
             storage,
             kernel: Scalar,
         })
@@ -125,6 +133,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             axis_base: self.axis_base,
             len: self.len,
             free_id_floor: self.free_id_floor,
+            sweep_axis: self.sweep_axis,
+            sweep_exact: self.sweep_exact,
             storage: self.storage,
             kernel,
         }

@@ -4,7 +4,8 @@ use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
 use crate::curve::morton_key;
 use crate::kernel::Kernel;
-use crate::layout::Layout;
+use crate::layout::{IdOrder, Layout};
+use crate::query::broad_phase::{coordinate_key, SweepTracker};
 use crate::{Aabb, CellRange, Error, Storage};
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
@@ -12,8 +13,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
+        self.sweep_exact = false;
         if !self.options.curve_ids {
             self.occupy(slot, &range);
+            self.keep_sweep_order(slot as usize);
             return Ok(slot);
         }
         // The lowest free id, searched from the floor below which every id is in use, so
@@ -26,6 +29,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.occupy(slot, &range);
         self.map(slot as usize, id);
         self.free_id_floor = id + 1;
+        self.keep_sweep_order(slot as usize);
         Ok(id as ObjectId)
     }
 
@@ -83,7 +87,30 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 self.update_axis(axis, slot, Some(was), Some(is));
             }
         }
+        self.sweep_exact = false;
+        if let Some(axis) = self.sweep_axis {
+            if old.lo.get(axis) != new.lo.get(axis) {
+                self.keep_sweep_order(slot as usize);
+            }
+        }
         Ok(())
+    }
+
+    /// After live slot `slot` changed its first slice on the sweep axis (or appeared),
+    /// keeps the sweep order only if it still holds next to `slot`.
+    fn keep_sweep_order(&mut self, slot: usize) {
+        let Some(axis) = self.sweep_axis else {
+            return;
+        };
+        let first = |s: usize| self.cells_of_live(s as ObjectId).lo.get(axis).copied();
+        let here = first(slot);
+        let live = self.live_mask();
+        let before = neighbour_slot(live, slot, false).map(first);
+        let after = neighbour_slot(live, slot, true).map(first);
+        let sorted = before.is_none_or(|b| b <= here) && after.is_none_or(|a| here <= a);
+        if !sorted {
+            self.sweep_axis = None;
+        }
     }
 
     /// Sets object `id`'s bits on `axis` from covering slices `old` to covering `new`
@@ -152,12 +179,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         self.clear();
         if !self.options.curve_ids {
+            let mut order = SweepTracker::new();
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
                     self.place(id as ObjectId, &range);
+                    order.push(&range, b);
                 }
             }
             self.finish_placing();
+            self.sweep_axis = order.sorted_axis();
+            self.sweep_exact = order.exactly_sorted(self.sweep_axis);
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -253,25 +284,46 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// valid): sorts them along the curve, then gives them slots `0..n`.
     fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
         let grid = self.grid;
+        let sweep_axis = match self.options.id_order {
+            IdOrder::Morton => None,
+            IdOrder::Sweep => {
+                let mut spread = SweepTracker::new();
+                for &w in &self.storage.parts().id_map[..n] {
+                    let b = &boxes[low(w) as usize];
+                    if let Ok(range) = grid.cover(b) {
+                        spread.push(&range, b);
+                    }
+                }
+                Some(spread.best_axis())
+            }
+        };
         let map = self.storage.parts_mut().id_map;
-        // Key: the top 32 bits of the Morton code above the id, so one u64 sort orders
-        // by curve position, ties by id.
+        // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis)
+        // above the id, so one u64 sort orders by curve position, ties by id.
         for w in map[..n].iter_mut() {
             let id = low(*w) as usize;
-            *w = (u64::from(morton_key(grid.domain(), &boxes[id])) << 32) | id as u64;
+            let key = match sweep_axis {
+                Some(axis) => coordinate_key(boxes[id].lo[axis]),
+                None => morton_key(grid.domain(), &boxes[id]),
+            };
+            *w = (u64::from(key) << 32) | id as u64;
         }
         map[..n].sort_unstable();
         map[..n].iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
         map[n..].fill(!0); // free slots, free ids
+        let mut order = SweepTracker::new();
         for slot in 0..n {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
             if let Ok(range) = grid.cover(&boxes[id]) {
                 self.place(slot as ObjectId, &range);
+                order.push(&range, &boxes[id]);
             }
             self.map(slot, id);
         }
         self.ids_map_mut().match_free(n);
         self.finish_placing();
+        self.sweep_axis = order.sorted_axis();
+        self.sweep_exact = order.exactly_sorted(self.sweep_axis);
     }
 
     /// The id map over the capacity's slots, mutably (empty without curve ids).
@@ -301,5 +353,34 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         parts.masks[..used].fill(0);
         parts.summaries[..summaries].fill(0);
         self.len = 0;
+        // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
+        self.sweep_axis = Some(0);
+        self.sweep_exact = true;
+    }
+}
+
+/// The nearest set bit of `words` above (`up`) or below `slot`.
+fn neighbour_slot(words: &[u64], slot: usize, up: bool) -> Option<usize> {
+    let (word, bit) = (slot / 64, slot % 64);
+    let own = *words.get(word)?;
+    if up {
+        let here = own & (!1u64 << bit);
+        if here != 0 {
+            return Some(64 * word + here.trailing_zeros() as usize);
+        }
+        let (k, &w) = words
+            .iter()
+            .enumerate()
+            .skip(word + 1)
+            .find(|(_, &w)| w != 0)?;
+        Some(64 * k + w.trailing_zeros() as usize)
+    } else {
+        let here = own & ((1u64 << bit) - 1);
+        if here != 0 {
+            return Some(64 * word + 63 - here.leading_zeros() as usize);
+        }
+        let below = words.get(..word).unwrap_or(&[]);
+        let (k, &w) = below.iter().enumerate().rev().find(|(_, &w)| w != 0)?;
+        Some(64 * k + 63 - w.leading_zeros() as usize)
     }
 }
