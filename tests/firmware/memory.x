@@ -1,0 +1,7 @@
+/* MPS2 AN386 (Cortex-M4) as qemu-system-arm models it: 4 MiB of code memory at 0,
+   4 MiB of data memory at 0x20000000. */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 4M
+  RAM : ORIGIN = 0x20000000, LENGTH = 4M
+}

@@ -1,0 +1,76 @@
+//! The minimal firmware use: build an index of 256 boxes (3 axes × 16 slices) in an
+//! `ArrayStorage`, then cell and box queries, each checked against brute force.
+#![no_std]
+#![no_main]
+
+use core::ops::ControlFlow;
+
+use cortex_m_rt::entry;
+use slicemask::storage::ArrayStorage;
+use slicemask::{Aabb, BinaryMasks, Grid};
+use slicemask_firmware::{
+    Console, LatticeBox, Rng, SLICES, brute_box, brute_cells, cell_number, cells, mix,
+};
+
+const OBJECTS: usize = 256;
+const QUERIES: u32 = 64;
+
+#[entry]
+fn main() -> ! {
+    let mut out = Console::open();
+    let mut rng = Rng::new(2012);
+    let mut model = [None::<LatticeBox>; OBJECTS];
+    let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); OBJECTS];
+    for (m, b) in model.iter_mut().zip(boxes.iter_mut()) {
+        let l = rng.lattice_box(12);
+        *m = Some(l);
+        *b = l.aabb();
+    }
+    let Ok(grid) = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), SLICES) else {
+        out.fail("grid")
+    };
+    let Ok(mut index) = BinaryMasks::new(grid, ArrayStorage::<3, SLICES, 4>::new()) else {
+        out.fail("new")
+    };
+    if index.build(&boxes).is_err() {
+        out.fail("build");
+    }
+    out.check("len", index.len() as u64, OBJECTS as u64);
+
+    let (mut count, mut print) = (0u64, 0u64);
+    for cell in cells() {
+        let n = cell_number(cell);
+        match index.cell_candidates(cell) {
+            Ok(ids) => ids.for_each(|id| {
+                count += 1;
+                print = print.wrapping_add(mix(n, id));
+            }),
+            Err(_) => out.fail("cell"),
+        }
+    }
+    let (brute_count, brute_print) = brute_cells(&model);
+    out.check("cell_count", count, brute_count);
+    out.check("cell_ids", print, brute_print);
+
+    let (mut counted, mut brute_counted, mut print, mut brute_print) = (0, 0, 0u64, 0u64);
+    for n in 0..QUERIES {
+        let q = rng.lattice_box(40);
+        let [(c, p), _] = brute_box(&model, &q, n);
+        brute_counted += c;
+        brute_print = brute_print.wrapping_add(p);
+        match index.count_in_box(&q.aabb()) {
+            Ok(c) => counted += c as u64,
+            Err(_) => out.fail("box"),
+        }
+        let visited = index.for_each_in_box(&q.aabb(), |id| {
+            print = print.wrapping_add(mix(n, id));
+            ControlFlow::Continue(())
+        });
+        if visited.is_err() {
+            out.fail("box visit");
+        }
+    }
+    out.check("box_count", counted, brute_counted);
+    out.check("box_ids", print, brute_print);
+    out.done()
+}

@@ -1,0 +1,303 @@
+//! Shared parts of the firmware binaries: the panic handler that cannot link, output over
+//! semihosting without `core::fmt`, a seeded scene on a lattice, and brute-force answers.
+//!
+//! The scene's coordinates are `(n + 0.5) / 128` for integer `n` in `0..128`, so with 16
+//! slices per axis over the unit cube a coordinate lies in slice `n / 8` exactly, whatever
+//! rounding the core uses. The brute-force answers below work on those integers only:
+//! they share no code with the index.
+#![no_std]
+
+use cortex_m_semihosting::{debug, hio};
+use slicemask::Aabb;
+
+// A panic anywhere in the linked program references this symbol, which nothing defines:
+// the link fails, so a binary that links has no reachable panic path.
+#[cfg(not(feature = "locate-panics"))]
+unsafe extern "C" {
+    safe fn slicemask_firmware_found_a_panic_path() -> !;
+}
+
+#[cfg(not(feature = "locate-panics"))]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    slicemask_firmware_found_a_panic_path()
+}
+
+// With `locate-panics` the binaries link with their panic paths, so that
+// `locate-panics.sh` can list the functions that branch to `core::panicking`.
+#[cfg(feature = "locate-panics")]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    exit(false)
+}
+
+/// Lattice steps per axis.
+pub const LATTICE: u8 = 128;
+/// Slices per axis of the test grid (lattice steps per slice: `LATTICE / SLICES`).
+pub const SLICES: usize = 16;
+const STEPS_PER_SLICE: u8 = LATTICE / SLICES as u8;
+
+/// A line of output, sent over semihosting when complete.
+pub struct Console {
+    out: Option<hio::HostStream>,
+    buf: [u8; 160],
+    len: usize,
+}
+
+impl Console {
+    /// Opens the host's standard output (output is dropped if there is none).
+    pub fn open() -> Self {
+        Self {
+            out: hio::hstdout().ok(),
+            buf: [0; 160],
+            len: 0,
+        }
+    }
+
+    /// Appends text.
+    pub fn text(&mut self, s: &str) -> &mut Self {
+        for &b in s.as_bytes() {
+            if let Some(slot) = self.buf.get_mut(self.len) {
+                *slot = b;
+                self.len += 1;
+            }
+        }
+        self
+    }
+
+    /// Appends a number in decimal.
+    pub fn num(&mut self, mut n: u64) -> &mut Self {
+        let mut digits = [0u8; 20];
+        let mut count = 0;
+        loop {
+            if let Some(d) = digits.get_mut(count) {
+                *d = b'0' + (n % 10) as u8;
+            }
+            count += 1;
+            n /= 10;
+            if n == 0 {
+                break;
+            }
+        }
+        for &d in digits.iter().take(count).rev() {
+            if let Some(slot) = self.buf.get_mut(self.len) {
+                *slot = d;
+                self.len += 1;
+            }
+        }
+        self
+    }
+
+    /// Ends the line and sends it.
+    pub fn end(&mut self) {
+        self.text("\n");
+        if let (Some(out), Some(line)) = (self.out.as_mut(), self.buf.get(..self.len)) {
+            let _ = out.write_all(line);
+        }
+        self.len = 0;
+    }
+
+    /// Prints `CHECK name index brute`; the CI script compares the two values.
+    pub fn check(&mut self, name: &str, index: u64, brute: u64) {
+        self.text("CHECK ")
+            .text(name)
+            .text(" ")
+            .num(index)
+            .text(" ")
+            .num(brute)
+            .end();
+    }
+
+    /// Prints `INFO name value`.
+    pub fn info(&mut self, name: &str, value: u64) {
+        self.text("INFO ").text(name).text(" ").num(value).end();
+    }
+
+    /// Prints `DONE` and ends the program successfully.
+    pub fn done(&mut self) -> ! {
+        self.text("DONE").end();
+        exit(true)
+    }
+
+    /// Prints `ERROR what` and ends the program with a failure.
+    pub fn fail(&mut self, what: &str) -> ! {
+        self.text("ERROR ").text(what).end();
+        exit(false)
+    }
+}
+
+fn exit(success: bool) -> ! {
+    debug::exit(if success {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
+    loop {
+        core::hint::spin_loop();
+    }
+}
+
+/// A box on the lattice: inclusive integer corners in `0..LATTICE`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LatticeBox {
+    /// Lower corner.
+    pub lo: [u8; 3],
+    /// Upper corner.
+    pub hi: [u8; 3],
+}
+
+/// The coordinate of lattice point `n`.
+pub fn coord(n: u8) -> f32 {
+    (f32::from(n) + 0.5) / f32::from(LATTICE)
+}
+
+impl LatticeBox {
+    /// The box in space.
+    pub fn aabb(&self) -> Aabb<3> {
+        Aabb::new(self.lo.map(coord), self.hi.map(coord))
+    }
+
+    /// First and last slice on `axis`.
+    pub fn slices(&self, axis: usize) -> (u8, u8) {
+        let (lo, hi) = (self.lo.get(axis), self.hi.get(axis));
+        (
+            lo.map_or(0, |v| v / STEPS_PER_SLICE),
+            hi.map_or(0, |v| v / STEPS_PER_SLICE),
+        )
+    }
+
+    /// Whether the box covers cell `cell`.
+    pub fn covers_cell(&self, cell: [u32; 3]) -> bool {
+        (0..3).all(|a| {
+            let (lo, hi) = self.slices(a);
+            let c = cell.get(a).copied().unwrap_or(0);
+            u32::from(lo) <= c && c <= u32::from(hi)
+        })
+    }
+
+    /// Whether the slice ranges of the two boxes overlap on every axis.
+    pub fn slices_overlap(&self, other: &Self) -> bool {
+        (0..3).all(|a| {
+            let ((alo, ahi), (blo, bhi)) = (self.slices(a), other.slices(a));
+            alo <= bhi && blo <= ahi
+        })
+    }
+
+    /// Whether the two boxes overlap (closed boxes).
+    pub fn intersects(&self, other: &Self) -> bool {
+        self.lo
+            .iter()
+            .zip(self.hi.iter())
+            .zip(other.lo.iter().zip(other.hi.iter()))
+            .all(|((alo, ahi), (blo, bhi))| alo <= bhi && blo <= ahi)
+    }
+}
+
+/// A small seeded generator (xorshift32).
+pub struct Rng(u32);
+
+impl Rng {
+    /// A generator from a non-zero seed.
+    pub fn new(seed: u32) -> Self {
+        Self(seed | 1)
+    }
+
+    /// The next value.
+    pub fn next(&mut self) -> u32 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        self.0 = x;
+        x
+    }
+
+    /// A value in `0..n` (`n > 0`).
+    pub fn below(&mut self, n: u32) -> u32 {
+        self.next() % n.max(1)
+    }
+
+    /// A box on the lattice, at most `size` steps wide on each axis.
+    pub fn lattice_box(&mut self, size: u8) -> LatticeBox {
+        let mut b = LatticeBox::default();
+        for a in 0..3 {
+            let lo = self.below(u32::from(LATTICE)) as u8;
+            let room = LATTICE - 1 - lo;
+            let width = self.below(u32::from(size.min(room)) + 1) as u8;
+            if let (Some(l), Some(h)) = (b.lo.get_mut(a), b.hi.get_mut(a)) {
+                *l = lo;
+                *h = lo + width;
+            }
+        }
+        b
+    }
+}
+
+/// An order-independent fingerprint of one (query, id) answer; answers are summed.
+pub fn mix(query: u32, id: u32) -> u64 {
+    let mut x = (u64::from(query) << 32 | u64::from(id)).wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// The linear number of a cell, x fastest.
+pub fn cell_number(cell: [u32; 3]) -> u32 {
+    let m = SLICES as u32;
+    cell.iter().rev().fold(0, |n, &c| n * m + c)
+}
+
+/// Every cell of the test grid, x fastest.
+pub fn cells() -> impl Iterator<Item = [u32; 3]> {
+    let m = SLICES as u32;
+    (0..m * m * m).map(move |n| [n % m, n / m % m, n / (m * m)])
+}
+
+/// Brute force over a model (`model[id]` is object `id`'s box, if live): the count and
+/// fingerprint of the objects covering every cell, summed over the cells.
+pub fn brute_cells(model: &[Option<LatticeBox>]) -> (u64, u64) {
+    let (mut count, mut print) = (0u64, 0u64);
+    for cell in cells() {
+        for (id, b) in model.iter().enumerate() {
+            if b.is_some_and(|b| b.covers_cell(cell)) {
+                count += 1;
+                print = print.wrapping_add(mix(cell_number(cell), id as u32));
+            }
+        }
+    }
+    (count, print)
+}
+
+/// Brute force: count and fingerprint of the objects whose slices overlap query `q`'s
+/// (slice granularity) and, second, of those whose boxes overlap it exactly.
+pub fn brute_box(model: &[Option<LatticeBox>], q: &LatticeBox, n: u32) -> [(u64, u64); 2] {
+    let mut out = [(0u64, 0u64); 2];
+    for (id, b) in model.iter().enumerate() {
+        let Some(b) = b else { continue };
+        let f = mix(n, id as u32);
+        if b.slices_overlap(q) {
+            out[0].0 += 1;
+            out[0].1 = out[0].1.wrapping_add(f);
+        }
+        if b.intersects(q) {
+            out[1].0 += 1;
+            out[1].1 = out[1].1.wrapping_add(f);
+        }
+    }
+    out
+}
+
+/// Brute force: count and fingerprint of the pairs `a < b` whose slices overlap.
+pub fn brute_pairs(model: &[Option<LatticeBox>]) -> (u64, u64) {
+    let (mut count, mut print) = (0u64, 0u64);
+    for (a, ba) in model.iter().enumerate() {
+        let Some(ba) = ba else { continue };
+        for (b, bb) in model.iter().enumerate().skip(a + 1) {
+            if bb.is_some_and(|bb| ba.slices_overlap(&bb)) {
+                count += 1;
+                print = print.wrapping_add(mix(a as u32, b as u32));
+            }
+        }
+    }
+    (count, print)
+}
