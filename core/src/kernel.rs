@@ -62,18 +62,20 @@ pub fn common_len(srcs: &[&[u64]]) -> usize {
     }
 }
 
-/// The AND of word `i` over every slice in `srcs` (`!0` for an empty list).
+/// The AND of word `i` over every slice in `srcs` (`!0` for an empty list); a slice too
+/// short to have word `i` reads as zero there, as the length rule says.
 #[inline(always)]
 pub fn and_word(srcs: &[&[u64]], i: usize) -> u64 {
-    srcs.iter().fold(!0u64, |acc, s| acc & s[i])
+    srcs.iter()
+        .fold(!0u64, |acc, s| acc & s.get(i).copied().unwrap_or(0))
 }
 
 /// Visits the set bits of one word; the shared tail of every backend's iteration.
 #[inline(always)]
 pub fn visit_word(mut word: u64, base: usize, visit: &mut BitVisitor<'_>) -> ControlFlow<()> {
     while word != 0 {
-        visit(base + word.trailing_zeros() as usize)?;
-        word &= word - 1;
+        visit(base.wrapping_add(word.trailing_zeros() as usize))?;
+        word &= word.wrapping_sub(1);
     }
     ControlFlow::Continue(())
 }
@@ -121,15 +123,15 @@ impl Kernel for Scalar {
         visit: &mut BitVisitor<'_>,
     ) -> ControlFlow<()> {
         for (i, &w) in words.iter().enumerate() {
-            visit_word(w, base + 64 * i, visit)?;
+            visit_word(w, base.wrapping_add(64 * i), visit)?;
         }
         ControlFlow::Continue(())
     }
 
     #[inline]
     fn and_many_into(self, dst: &mut [u64], srcs: &[&[u64]]) {
-        let n = dst.len().min(common_len(srcs));
-        for (i, d) in dst[..n].iter_mut().enumerate() {
+        let n = common_len(srcs);
+        for (i, d) in dst.iter_mut().take(n).enumerate() {
             *d = and_word(srcs, i);
         }
     }
@@ -154,7 +156,7 @@ impl Kernel for Scalar {
         visit: &mut BitVisitor<'_>,
     ) -> ControlFlow<()> {
         for i in 0..common_len(srcs) {
-            visit_word(and_word(srcs, i), base + 64 * i, visit)?;
+            visit_word(and_word(srcs, i), base.wrapping_add(64 * i), visit)?;
         }
         ControlFlow::Continue(())
     }

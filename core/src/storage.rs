@@ -13,6 +13,25 @@ use crate::Error;
 /// The most words per mask any storage may have: ids must fit in `u32`.
 pub const MAX_WORDS: usize = (u32::MAX as usize) / 64;
 
+/// Block `i` of `words`, in blocks of `len` words (mask `i`, say); empty if it lies past
+/// the end, so a caller's length rule turns a bad block number into an empty answer.
+#[inline(always)]
+pub(crate) fn block(words: &[u64], i: usize, len: usize) -> &[u64] {
+    let start = i.saturating_mul(len);
+    words
+        .get(start..start.saturating_add(len))
+        .unwrap_or_default()
+}
+
+/// Block `i` of `words`, mutably; empty if it lies past the end.
+#[inline(always)]
+pub(crate) fn block_mut(words: &mut [u64], i: usize, len: usize) -> &mut [u64] {
+    let start = i.saturating_mul(len);
+    words
+        .get_mut(start..start.saturating_add(len))
+        .unwrap_or_default()
+}
+
 /// The parts of a storage.
 #[derive(Debug)]
 pub struct Parts<'a> {
@@ -214,15 +233,19 @@ impl<'a> BufferStorage<'a> {
     /// Wraps `buf`, which must hold exactly `shape.words()` words.
     pub fn with_shape(buf: &'a mut [u64], shape: Shape) -> Result<Self, Error> {
         let w = shape.words_per_mask;
+        let wrong = Error::BufferSize {
+            expected: shape.words(),
+            got: buf.len(),
+        };
         if w == 0 || w > MAX_WORDS || buf.len() != shape.words() {
-            return Err(Error::BufferSize {
-                expected: shape.words(),
-                got: buf.len(),
-            });
+            return Err(wrong);
         }
-        let (live, rest) = buf.split_at_mut(w);
-        let (masks, rest) = rest.split_at_mut(w * shape.masks);
-        let (summaries, id_map) = rest.split_at_mut(shape.summary_words_per_mask() * shape.masks);
+        // The length matches the shape, so the splits succeed; checked anyway, as an error.
+        let mask_words = w.saturating_mul(shape.masks);
+        let summary_words = shape.summary_words_per_mask().saturating_mul(shape.masks);
+        let (live, rest) = buf.split_at_mut_checked(w).ok_or(wrong)?;
+        let (masks, rest) = rest.split_at_mut_checked(mask_words).ok_or(wrong)?;
+        let (summaries, id_map) = rest.split_at_mut_checked(summary_words).ok_or(wrong)?;
         Ok(Self {
             live,
             masks,

@@ -144,7 +144,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn check_slices(&self, axis: usize, i: usize, live: u64) -> Result<(), Inconsistency> {
         let (mut union, mut ended, mut prev) = (0u64, 0u64, 0u64);
         for slice in 0..self.grid.slices()[axis] {
-            let cur = self.mask(self.low_mask_index(axis, slice))[i];
+            let cur = word_at(self.mask(self.low_mask_index(axis, slice)), i);
             let ghost = cur & !live;
             if ghost != 0 {
                 let object = first(ghost, i);
@@ -176,8 +176,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let m = self.grid.slices()[axis];
         let (mut covered, mut prev_low, mut prev_high) = (0u64, 0u64, !0u64);
         for slice in 0..m {
-            let low = self.mask(self.low_mask_index(axis, slice))[i];
-            let high = self.mask(self.high_mask_index(axis, slice))[i];
+            let low = word_at(self.mask(self.low_mask_index(axis, slice)), i);
+            let high = word_at(self.mask(self.high_mask_index(axis, slice)), i);
             let ghost = (low | high) & !live;
             if ghost != 0 {
                 let object = first(ghost, i);
@@ -216,8 +216,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 }
             }
             // No summary bit past the last word.
-            let tail = summary.len() * 64 - words.len();
-            if tail > 0 && summary[summary.len() - 1] >> (64 - tail) != 0 {
+            let tail = summary.len().saturating_mul(64).saturating_sub(words.len());
+            let last = summary.last().copied().unwrap_or(0);
+            if (1..64).contains(&tail) && last >> (64 - tail) != 0 {
                 return Err(Inconsistency::Summary {
                     mask,
                     word: words.len(),
@@ -228,8 +229,15 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 }
 
+/// Word `i` of `words`, zero past the end (a mask is never shorter than the live mask in
+/// an index that opened, but a zero costs nothing and cannot panic).
+#[inline(always)]
+fn word_at(words: &[u64], i: usize) -> u64 {
+    words.get(i).copied().unwrap_or(0)
+}
+
 fn first(bits: u64, i: usize) -> ObjectId {
-    (64 * i + bits.trailing_zeros() as usize) as ObjectId
+    (64usize.wrapping_mul(i) + bits.trailing_zeros() as usize) as ObjectId
 }
 
 fn uncovered(bits: u64, i: usize, axis: usize) -> Result<(), Inconsistency> {

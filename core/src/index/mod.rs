@@ -9,7 +9,7 @@ pub(crate) use id_map::{high, low, IdMap, NONE};
 
 use crate::kernel::{Kernel, Scalar};
 use crate::layout::{Layout, Options};
-use crate::storage::{Storage, MAX_WORDS};
+use crate::storage::{block, Storage, MAX_WORDS};
 use crate::{CellRange, Error, Grid};
 
 /// An object id: the bit position of the object in every mask.
@@ -73,7 +73,9 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
                 return Err(Error::TooManySubdivisions {
                     axis,
                     requested: m as usize,
-                    max: (room - used) * m as usize / needed,
+                    max: ((room - used) * m as usize)
+                        .checked_div(needed)
+                        .unwrap_or(0),
                 });
             }
             axis_base[axis] = used;
@@ -256,12 +258,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// All mask words in use, mask after mask (for snapshots and checks).
     pub fn mask_words(&self) -> &[u64] {
-        &self.storage.parts().masks[..self.mask_count() * self.words_per_mask()]
+        let used = self.mask_count().saturating_mul(self.words_per_mask());
+        block(self.storage.parts().masks, 0, used)
     }
 
     /// All summary words in use (empty without summaries).
     pub fn summary_words(&self) -> &[u64] {
-        &self.storage.parts().summaries[..self.mask_count() * self.summary_words_per_mask()]
+        let used = self
+            .mask_count()
+            .saturating_mul(self.summary_words_per_mask());
+        block(self.storage.parts().summaries, 0, used)
     }
 
     /// The mask of slice `slice` on `axis` in the plain layout; `None` if either is out of
@@ -286,15 +292,17 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The words of mask `m`.
     #[inline(always)]
     pub(crate) fn mask(&self, m: usize) -> &[u64] {
-        let w = self.words_per_mask();
-        &self.storage.parts().masks[m * w..(m + 1) * w]
+        block(self.storage.parts().masks, m, self.words_per_mask())
     }
 
     /// The summary words of mask `m`.
     #[inline(always)]
     pub(crate) fn summary(&self, m: usize) -> &[u64] {
-        let sw = self.summary_words_per_mask();
-        &self.storage.parts().summaries[m * sw..(m + 1) * sw]
+        block(
+            self.storage.parts().summaries,
+            m,
+            self.summary_words_per_mask(),
+        )
     }
 
     /// Mask `L[s]` (prefix layout) or `S[s]` (plain) of `axis`.
@@ -347,7 +355,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     // L[s] holds the object iff s >= lo; H[s] iff s <= hi: binary searches.
                     let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
                     let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
-                    range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m - 1);
+                    range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m.saturating_sub(1));
                     range.hi[axis] = partition_point(m, in_high).saturating_sub(1);
                 }
             }

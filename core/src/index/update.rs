@@ -4,6 +4,7 @@ use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
+use crate::storage::block_mut;
 use crate::{Aabb, CellRange, Error, Grid, Storage};
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
@@ -29,8 +30,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn first_free(&self) -> Result<ObjectId, Error> {
         let live = self.live_mask();
         live.iter()
-            .position(|&w| w != !0)
-            .map(|i| (i * 64) as u32 + live[i].trailing_ones())
+            .enumerate()
+            .find(|(_, &w)| w != !0)
+            .map(|(i, w)| (i * 64) as u32 + w.trailing_ones())
             .ok_or(Error::CapacityExhausted {
                 capacity: self.capacity(),
             })
@@ -91,7 +93,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             Layout::Slices => {
                 let span = |r: Option<(u32, u32)>| r.unwrap_or((m, 0));
                 let (lo, hi) = (span(old).0.min(span(new).0), span(old).1.max(span(new).1));
-                for s in lo..=hi.min(m - 1) {
+                for s in lo..=hi.min(m.saturating_sub(1)) {
                     let covers = |r: (u32, u32)| r.0 <= s && s <= r.1;
                     let is = member(new, &covers);
                     if member(old, &covers) != is {
@@ -120,12 +122,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn set_mask_bit(&mut self, m: usize, id: ObjectId, on: bool) {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
         let parts = self.storage.parts_mut();
-        let mask = &mut parts.masks[m * w..(m + 1) * w];
+        let mask = block_mut(parts.masks, m, w);
         set_bit(mask, id as usize, on);
         if sw > 0 {
             let word = id as usize / 64;
-            let nonzero = mask[word] != 0;
-            set_bit(&mut parts.summaries[m * sw..(m + 1) * sw], word, nonzero);
+            let nonzero = mask.get(word).is_some_and(|&x| x != 0);
+            set_bit(block_mut(parts.summaries, m, sw), word, nonzero);
         }
     }
 
@@ -187,27 +189,26 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     self.low_mask_index(axis, s - 1),
                     self.low_mask_index(axis, s),
                 );
-                let masks = self.storage.parts_mut().masks;
-                let (lower, upper) = masks.split_at_mut(at * w);
-                self.kernel.or_into(&mut upper[..w], &lower[below * w..]);
+                or_block(self.kernel, self.storage.parts_mut().masks, at, below, w);
             }
             for s in (0..m.saturating_sub(1)).rev() {
                 let (at, above) = (
                     self.high_mask_index(axis, s),
                     self.high_mask_index(axis, s + 1),
                 );
-                let masks = self.storage.parts_mut().masks;
-                let (lower, upper) = masks.split_at_mut(above * w);
-                self.kernel
-                    .or_into(&mut lower[at * w..at * w + w], &upper[..w]);
+                or_block(self.kernel, self.storage.parts_mut().masks, at, above, w);
             }
         }
         let sw = self.summary_words_per_mask();
         if sw > 0 {
             let used = self.mask_count();
             let parts = self.storage.parts_mut();
-            for (mask, summary) in parts.masks[..used * w]
-                .chunks(w)
+            let used_words = parts.masks.len().min(used.saturating_mul(w));
+            for (mask, summary) in parts
+                .masks
+                .get(..used_words)
+                .unwrap_or_default()
+                .chunks(w.max(1))
                 .zip(parts.summaries.chunks_mut(sw))
             {
                 summary.fill(0);
@@ -243,18 +244,22 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
         let grid = self.grid;
         let map = self.storage.parts_mut().id_map;
+        let n = n.min(map.len());
+        let (placed, free) = map.split_at_mut(n);
         // Key: the top 32 bits of the Morton code above the id, so one u64 sort orders
-        // by curve position, ties by id.
-        for w in map[..n].iter_mut() {
+        // by curve position, ties by id. An id without a box (not so for any caller)
+        // sorts last and is placed nowhere.
+        for w in placed.iter_mut() {
             let id = low(*w) as usize;
-            *w = (u64::from(curve_key(&grid, &boxes[id])) << 32) | id as u64;
+            let key = boxes.get(id).map_or(u32::MAX, |b| curve_key(&grid, b));
+            *w = (u64::from(key) << 32) | id as u64;
         }
-        map[..n].sort_unstable();
-        map[..n].iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
-        map[n..].fill(!0); // free slots, free ids
+        heapsort(placed);
+        placed.iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
+        free.fill(!0); // free slots, free ids
         for slot in 0..n {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
-            if let Ok(range) = grid.cover(&boxes[id]) {
+            if let Some(Ok(range)) = boxes.get(id).map(|b| grid.cover(b)) {
                 self.place(slot as ObjectId, &range);
             }
             self.map(slot, id);
@@ -281,26 +286,35 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Empties the live mask, masks and summaries (not the id map).
     fn clear_masks(&mut self) {
-        let used = self.mask_count() * self.words_per_mask();
-        let summaries = self.mask_count() * self.summary_words_per_mask();
+        let used = self.mask_count().saturating_mul(self.words_per_mask());
+        let summaries = self
+            .mask_count()
+            .saturating_mul(self.summary_words_per_mask());
         let parts = self.storage.parts_mut();
         parts.live.fill(0);
-        parts.masks[..used].fill(0);
-        parts.summaries[..summaries].fill(0);
+        parts.masks.iter_mut().take(used).for_each(|w| *w = 0);
+        parts
+            .summaries
+            .iter_mut()
+            .take(summaries)
+            .for_each(|w| *w = 0);
         self.len = 0;
     }
 }
 
-/// The top 32 bits of the Morton code of the box centre, quantised to the domain.
+/// The top 32 bits of the Morton code of the box centre, quantised to the domain. In
+/// `f32`, as a single-precision FPU computes it: the key only orders, so a rounding
+/// difference just moves an object along the curve. (`as` saturates; NaN becomes 0.)
 fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
     let bits = (32 / D as u32).max(1);
     let domain = grid.domain();
     let mut q = [0u32; D];
-    for axis in 0..D {
-        let (lo, hi) = (f64::from(domain.lo[axis]), f64::from(domain.hi[axis]));
-        let c = 0.5 * (f64::from(b.lo[axis]) + f64::from(b.hi[axis]));
+    let top = ((1u64 << bits) - 1) as f32;
+    for (axis, q) in q.iter_mut().enumerate() {
+        let (lo, hi) = (domain.lo[axis], domain.hi[axis]);
+        let c = 0.5 * b.lo[axis] + 0.5 * b.hi[axis];
         let t = ((c - lo) / (hi - lo)).clamp(0.0, 1.0);
-        q[axis] = (t * ((1u64 << bits) - 1) as f64) as u32;
+        *q = (t * top) as u32;
     }
     let mut key = 0u32;
     for bit in (0..bits).rev() {
@@ -309,4 +323,60 @@ fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
         }
     }
     key
+}
+
+/// `words` block `dst` `|=` block `src` (blocks of `w` words, `dst != src`); nothing
+/// happens to a block that lies past the end.
+fn or_block<K: Kernel>(kernel: K, words: &mut [u64], dst: usize, src: usize, w: usize) {
+    let (first, second) = (dst.min(src), dst.max(src));
+    let Some((lower, upper)) = words.split_at_mut_checked(second.saturating_mul(w)) else {
+        return;
+    };
+    let low_block = block_mut(lower, first, w);
+    let high_block = upper.get_mut(..w).unwrap_or_default();
+    if dst < src {
+        kernel.or_into(low_block, high_block);
+    } else {
+        kernel.or_into(high_block, low_block);
+    }
+}
+
+/// Sorts in place: a heapsort, small, without the standard sort's panic on an
+/// inconsistent order and without its code size (it is linked wherever `build` is).
+fn heapsort(v: &mut [u64]) {
+    for root in (0..v.len() / 2).rev() {
+        sift_down(v, root);
+    }
+    for end in (1..v.len()).rev() {
+        let Some((last, heap)) = v.get_mut(..=end).and_then(|h| h.split_last_mut()) else {
+            break;
+        };
+        if let Some(first) = heap.first_mut() {
+            core::mem::swap(first, last);
+        }
+        sift_down(heap, 0);
+    }
+}
+
+/// Moves `v[root]` down its max-heap until both children are no larger.
+fn sift_down(v: &mut [u64], mut root: usize) {
+    loop {
+        let left = root.saturating_mul(2).saturating_add(1);
+        let Some(&l) = v.get(left) else { return };
+        let (child, c) = match v.get(left + 1) {
+            Some(&r) if r > l => (left + 1, r),
+            _ => (left, l),
+        };
+        let Some(&r) = v.get(root) else { return };
+        if r >= c {
+            return;
+        }
+        if let Some(x) = v.get_mut(root) {
+            *x = c;
+        }
+        if let Some(x) = v.get_mut(child) {
+            *x = r;
+        }
+        root = child;
+    }
 }

@@ -95,7 +95,7 @@ impl Iterator for CellCandidates<'_> {
                 return None;
             }
             let i = self.next_word;
-            self.word = self.masks.iter().fold(!0u64, |acc, m| acc & m[i]);
+            self.word = crate::kernel::and_word(&self.masks, i);
             self.base = 64 * i;
             self.next_word += 1;
         }

@@ -95,11 +95,13 @@ pub(crate) struct CopyInto<'a>(pub &'a mut [u64]);
 impl<K: Kernel> Sink<K> for CopyInto<'_> {
     fn words(&mut self, _: K, words: &[u64], base: usize) -> ControlFlow<()> {
         let at = base / 64;
-        self.0[at..at + words.len()].copy_from_slice(words);
+        for (dst, &src) in self.0.iter_mut().skip(at).zip(words) {
+            *dst = src;
+        }
         ControlFlow::Continue(())
     }
     fn fused(&mut self, kernel: K, srcs: &[&[u64]], base: usize) -> ControlFlow<()> {
-        kernel.and_many_into(&mut self.0[base / 64..], srcs);
+        kernel.and_many_into(self.0.get_mut(base / 64..).unwrap_or_default(), srcs);
         ControlFlow::Continue(())
     }
 }
@@ -179,7 +181,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         head_mask: u64,
         sink: &mut impl Sink<K>,
     ) -> ControlFlow<()> {
-        if len - first <= INLINE_WORDS {
+        if len.saturating_sub(first) <= INLINE_WORDS {
             // A few words (W = 1, or one summary word): inline, no kernel call.
             for i in first..len {
                 let mut word = plan_word(plan, words, len, i);
@@ -204,7 +206,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             }
             let mut srcs = heapless::Vec::<&[u64], { 2 * MAX_DIMS }>::new();
             for t in plan {
-                let _ = srcs.push(&words[t.first * len + start..(t.first + 1) * len]);
+                let row = words.get(t.first * len..).unwrap_or_default();
+                let _ = srcs.push(row.get(start..len).unwrap_or_default());
             }
             return sink.fused(self.kernel, &srcs, 64 * start);
         }
@@ -226,11 +229,18 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let mut start = first;
         while start < len {
             let n = CHUNK.min(len - start);
-            let mask = |m: usize| &words[m * len + start..m * len + start + n];
+            let mask = |m: usize| {
+                let from = m * len + start;
+                words.get(from..from + n).unwrap_or_default()
+            };
             let acc = &mut acc[..n];
             for (k, term) in plan.iter().enumerate() {
                 let out: &mut [u64] = if k == 0 { acc } else { &mut tmp[..n] };
-                out.copy_from_slice(mask(term.first));
+                // A short source (only a corrupt plan makes one) leaves zeros behind.
+                out.fill(0);
+                out.iter_mut()
+                    .zip(mask(term.first))
+                    .for_each(|(o, &x)| *o = x);
                 for m in term.first + 1..term.first + term.count {
                     self.kernel.or_into(out, mask(m));
                 }
@@ -299,6 +309,7 @@ impl<K: Kernel, S: Sink<K>> Sink<K> for Expand<'_, S> {
 #[inline(always)]
 fn plan_word(plan: &Plan, masks: &[u64], w: usize, i: usize) -> u64 {
     plan.iter().fold(!0u64, |acc, t| {
-        acc & (t.first..t.first + t.count).fold(0u64, |o, m| o | masks[m * w + i])
+        acc & (t.first..t.first + t.count)
+            .fold(0u64, |o, m| o | masks.get(m * w + i).copied().unwrap_or(0))
     })
 }
