@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 
 use slicemask::{
     Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, MemoryReport, ObjectId, Options,
-    SpatialIndex, Storage,
+    SpatialIndex, StorageMut,
 };
 use slicemask_simd::Dispatched;
 use slicemask_std::baseline::{ResidencyMasks, UniformGrid};
@@ -255,7 +255,7 @@ pub fn for_each_cell<const D: usize>(grid: &Grid<D>, mut f: impl FnMut([u32; D])
 /// kernel, or anything that derefs to one and builds and moves like it.
 pub trait MaskIndex<const D: usize>: 'static {
     /// Storage of the inner index.
-    type S: Storage;
+    type S: StorageMut;
     /// Kernel of the inner index.
     type K: Kernel;
     /// The core index.
@@ -266,7 +266,7 @@ pub trait MaskIndex<const D: usize>: 'static {
     fn move_one(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error>;
 }
 
-impl<const D: usize, S: Storage + 'static, K: Kernel> MaskIndex<D> for BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut + 'static, K: Kernel> MaskIndex<D> for BinaryMasks<D, S, K> {
     type S = S;
     type K = K;
     fn masks(&self) -> &BinaryMasks<D, S, K> {

@@ -6,7 +6,7 @@ use core::ops::ControlFlow;
 
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
-use crate::{Aabb, BinaryMasks, CellRange, Error, Grid, Storage};
+use crate::{Aabb, BinaryMasks, CellRange, Error, Grid, StorageMut};
 
 /// A visitor of object ids.
 pub type IdVisitor<'a> = dyn FnMut(ObjectId) -> ControlFlow<()> + 'a;
@@ -58,7 +58,7 @@ pub trait SpatialIndex<const D: usize> {
     fn memory_bytes(&self) -> usize;
 }
 
-impl<const D: usize, S: Storage, K: Kernel> SpatialIndex<D> for BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut, K: Kernel> SpatialIndex<D> for BinaryMasks<D, S, K> {
     fn method(&self) -> &'static str {
         "BM"
     }

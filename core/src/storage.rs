@@ -58,15 +58,50 @@ pub struct PartsMut<'a> {
     pub id_map: &'a mut [u64],
 }
 
-/// Words for an index. The index checks, when it is created, that the parts are large
-/// enough for its grid and layout; extra words are unused.
+/// Words for an index, read-only: enough for every query. The index checks, when it is
+/// created, that the parts are large enough for its grid and layout; extra words are
+/// unused. [`RomStorage`] is one over `&'static [u64]`, for an index kept in flash.
 pub trait Storage {
     /// `W`: words per mask; the object capacity is `64 · W`.
     fn words_per_mask(&self) -> usize;
     /// The parts.
     fn parts(&self) -> Parts<'_>;
+}
+
+/// Words an index can also change: what the updates (insert, remove, build, clear, ...)
+/// need.
+pub trait StorageMut: Storage {
     /// The parts, mutably.
     fn parts_mut(&mut self) -> PartsMut<'_>;
+}
+
+/// A borrowed storage: the index reads the caller's words where they are, so a large
+/// storage (a `static`, say) is never moved or copied.
+impl<S: Storage + ?Sized> Storage for &S {
+    fn words_per_mask(&self) -> usize {
+        (**self).words_per_mask()
+    }
+    fn parts(&self) -> Parts<'_> {
+        (**self).parts()
+    }
+}
+
+/// A borrowed storage, read-only through a mutable borrow.
+impl<S: Storage + ?Sized> Storage for &mut S {
+    fn words_per_mask(&self) -> usize {
+        (**self).words_per_mask()
+    }
+    fn parts(&self) -> Parts<'_> {
+        (**self).parts()
+    }
+}
+
+/// A mutably borrowed storage: `BinaryMasks::new(grid, &mut storage)` builds the index
+/// in the caller's words, in place.
+impl<S: StorageMut + ?Sized> StorageMut for &mut S {
+    fn parts_mut(&mut self) -> PartsMut<'_> {
+        (**self).parts_mut()
+    }
 }
 
 /// The sizes of a storage: `masks` masks of `words_per_mask` words, with or without
@@ -186,6 +221,11 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
             id_map: self.id_map.as_flattened(),
         }
     }
+}
+
+impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize> StorageMut
+    for ArrayStorage<D, S, W, SW, IW>
+{
     fn parts_mut(&mut self) -> PartsMut<'_> {
         PartsMut {
             live: &mut self.live,
@@ -275,8 +315,67 @@ impl Storage for BufferStorage<'_> {
             id_map: self.id_map,
         }
     }
+}
+
+impl StorageMut for BufferStorage<'_> {
     fn parts_mut(&mut self) -> PartsMut<'_> {
         PartsMut {
+            live: self.live,
+            masks: self.masks,
+            summaries: self.summaries,
+            id_map: self.id_map,
+        }
+    }
+}
+
+/// Read-only words, such as a `static` array in flash written at compile time (see
+/// `slicemask_std::rom`): an index over it answers every query and cannot change.
+#[derive(Clone, Copy, Debug)]
+pub struct RomStorage<'a> {
+    live: &'a [u64],
+    masks: &'a [u64],
+    summaries: &'a [u64],
+    id_map: &'a [u64],
+}
+
+impl<'a> RomStorage<'a> {
+    /// Reads `words`, which must hold exactly `shape.words()` words laid out as in a
+    /// [`BufferStorage`] of that shape (live mask, masks, summaries, id map).
+    pub const fn new(words: &'a [u64], shape: Shape) -> Result<Self, Error> {
+        let w = shape.words_per_mask;
+        let wrong = Error::BufferSize {
+            expected: shape.words(),
+            got: words.len(),
+        };
+        if w == 0 || w > MAX_WORDS || words.len() != shape.words() {
+            return Err(wrong);
+        }
+        let mask_words = w.saturating_mul(shape.masks);
+        let summary_words = shape.summary_words_per_mask().saturating_mul(shape.masks);
+        let Some((live, rest)) = words.split_at_checked(w) else {
+            return Err(wrong);
+        };
+        let Some((masks, rest)) = rest.split_at_checked(mask_words) else {
+            return Err(wrong);
+        };
+        let Some((summaries, id_map)) = rest.split_at_checked(summary_words) else {
+            return Err(wrong);
+        };
+        Ok(Self {
+            live,
+            masks,
+            summaries,
+            id_map,
+        })
+    }
+}
+
+impl Storage for RomStorage<'_> {
+    fn words_per_mask(&self) -> usize {
+        self.live.len()
+    }
+    fn parts(&self) -> Parts<'_> {
+        Parts {
             live: self.live,
             masks: self.masks,
             summaries: self.summaries,

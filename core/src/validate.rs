@@ -116,7 +116,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.options.curve_ids {
             return Ok(());
         }
-        let map = &self.id_map()[..self.capacity()];
+        let all = self.id_map();
+        let map = all.get(..self.capacity()).unwrap_or(all);
         for (slot, &w) in map.iter().enumerate() {
             let id = low(w);
             let live = crate::index::bit(self.live_mask(), slot);

@@ -1055,7 +1055,7 @@ fn run<const D: usize>(input: &Input) {
 }
 
 /// `BinaryMasks::open` over the storage's words as they are (garbage), or `with_options`.
-fn open_or_new<S: slicemask::Storage + std::fmt::Debug, const D: usize>(
+fn open_or_new<S: slicemask::StorageMut + std::fmt::Debug, const D: usize>(
     grid: Grid<D>,
     storage: S,
     options: Options,

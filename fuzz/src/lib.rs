@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 
 use slicemask::{
     Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Kernel, MemoryReport, ObjectId,
-    Options, SpatialIndex, Storage,
+    Options, SpatialIndex, Storage, StorageMut,
 };
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::GrowableMasks;
@@ -165,7 +165,7 @@ pub trait Subject<const D: usize>: SpatialIndex<D> {
     }
 }
 
-impl<const D: usize, S: Storage, K: Kernel> Subject<D> for BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut, K: Kernel> Subject<D> for BinaryMasks<D, S, K> {
     fn bm(&self) -> Option<&dyn BmView<D>> {
         Some(self)
     }

@@ -3,7 +3,7 @@
 use std::ops::Deref;
 
 use slicemask::storage::{Parts, PartsMut, Shape, MAX_WORDS};
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage, StorageMut};
 
 use crate::DefaultKernel;
 
@@ -41,6 +41,9 @@ impl Storage for VecStorage {
             id_map: &self.id_map,
         }
     }
+}
+
+impl StorageMut for VecStorage {
     fn parts_mut(&mut self) -> PartsMut<'_> {
         PartsMut {
             live: &mut self.live,

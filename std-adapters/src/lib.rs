@@ -15,6 +15,7 @@ pub mod baseline;
 pub mod bits;
 mod growable;
 pub mod ray_grid;
+pub mod rom;
 pub mod scene;
 pub mod synthetic;
 

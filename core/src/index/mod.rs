@@ -9,7 +9,7 @@ pub(crate) use id_map::{high, low, IdMap, NONE};
 
 use crate::kernel::{Kernel, Scalar};
 use crate::layout::{Layout, Options};
-use crate::storage::{block, Storage, MAX_WORDS};
+use crate::storage::{block, Storage, StorageMut, MAX_WORDS};
 use crate::{CellRange, Error, Grid};
 
 /// An object id: the bit position of the object in every mask.
@@ -38,9 +38,10 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     pub(crate) kernel: K,
 }
 
-impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
+impl<const D: usize, S: StorageMut> BinaryMasks<D, S, Scalar> {
     /// An empty index over `grid` in `storage` (whose words are zeroed), in the plain
     /// layout, with the scalar kernel; see [`BinaryMasks::with_kernel`] for another.
+    /// Pass `&mut storage` to build the index in place: the words are never moved.
     pub fn new(grid: Grid<D>, storage: S) -> Result<Self, Error> {
         Self::with_options(grid, storage, Options::PLAIN)
     }
@@ -51,7 +52,9 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
         index.clear();
         Ok(index)
     }
+}
 
+impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
     /// Re-opens `storage` that already holds an index over `grid` with `options` (say a
     /// buffer kept across a reset), trusting its words; call [`BinaryMasks::validate`].
     pub fn open(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {

@@ -5,9 +5,10 @@ use super::{set_bit, BinaryMasks, ObjectId};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
 use crate::storage::block_mut;
-use crate::{Aabb, CellRange, Error, Grid, Storage};
+use crate::storage::StorageMut;
+use crate::{Aabb, CellRange, Error, Grid};
 
-impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// Adds an object with box `b` and returns its id: the lowest free one.
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
@@ -254,7 +255,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let key = boxes.get(id).map_or(u32::MAX, |b| curve_key(&grid, b));
             *w = (u64::from(key) << 32) | id as u64;
         }
-        heapsort(placed);
+        crate::sort::heapsort(placed);
         placed.iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
         free.fill(!0); // free slots, free ids
         for slot in 0..n {
@@ -338,45 +339,5 @@ fn or_block<K: Kernel>(kernel: K, words: &mut [u64], dst: usize, src: usize, w: 
         kernel.or_into(low_block, high_block);
     } else {
         kernel.or_into(high_block, low_block);
-    }
-}
-
-/// Sorts in place: a heapsort, small, without the standard sort's panic on an
-/// inconsistent order and without its code size (it is linked wherever `build` is).
-fn heapsort(v: &mut [u64]) {
-    for root in (0..v.len() / 2).rev() {
-        sift_down(v, root);
-    }
-    for end in (1..v.len()).rev() {
-        let Some((last, heap)) = v.get_mut(..=end).and_then(|h| h.split_last_mut()) else {
-            break;
-        };
-        if let Some(first) = heap.first_mut() {
-            core::mem::swap(first, last);
-        }
-        sift_down(heap, 0);
-    }
-}
-
-/// Moves `v[root]` down its max-heap until both children are no larger.
-fn sift_down(v: &mut [u64], mut root: usize) {
-    loop {
-        let left = root.saturating_mul(2).saturating_add(1);
-        let Some(&l) = v.get(left) else { return };
-        let (child, c) = match v.get(left + 1) {
-            Some(&r) if r > l => (left + 1, r),
-            _ => (left, l),
-        };
-        let Some(&r) = v.get(root) else { return };
-        if r >= c {
-            return;
-        }
-        if let Some(x) = v.get_mut(root) {
-            *x = c;
-        }
-        if let Some(x) = v.get_mut(child) {
-            *x = r;
-        }
-        root = child;
     }
 }

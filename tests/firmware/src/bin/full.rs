@@ -12,7 +12,7 @@ use cortex_m_rt::entry;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray};
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Grid, Layout, Options, Storage};
+use slicemask::{Aabb, BinaryMasks, Grid, Layout, Options, Storage, StorageMut};
 use slicemask_firmware::{
     Console, LatticeBox, Rng, SLICES, brute_box, brute_cells, brute_pairs, cell_number, cells,
     coord, mix,
@@ -69,7 +69,7 @@ fn main() -> ! {
 }
 
 /// Builds, checks, updates, checks, reorders, checks, reopens, clears.
-fn exercise<S: Storage>(out: &mut Console, mut index: BinaryMasks<3, S>, seed: u32) {
+fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed: u32) {
     let mut rng = Rng::new(seed);
     let mut model: Model = [None; CAPACITY];
     let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); CAPACITY];
