@@ -82,19 +82,28 @@ def short(name, width=70):
 
 def main():
     elfs = sys.argv[1:]
-    print("| binary | .text (B) | .rodata (B) | .data (B) | .bss (B) |")
-    print("|---|---:|---:|---:|---:|")
-    for elf in elfs:
-        s = sections(elf)
-        print(f"| {elf.rsplit('/', 1)[-1]} | {s.get('.text', 0)} | {s.get('.rodata', 0)} | "
+    names = [elf.rsplit("/", 1)[-1] for elf in elfs]
+    sizes = {n: sections(e) for n, e in zip(names, elfs)}
+    base = sizes.get("harness", {}).get(".text", 0)
+    print("| binary | .text (B) | .text beyond the harness (B) | .rodata (B) | .data (B) | .bss (B) |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for n in names:
+        s = sizes[n]
+        beyond = s.get(".text", 0) - base if n != "harness" else 0
+        print(f"| {n} | {s.get('.text', 0)} | {beyond} | {s.get('.rodata', 0)} | "
               f"{s.get('.data', 0)} | {s.get('.bss', 0)} |")
-    for elf in elfs:
+    for n, elf in zip(names, elfs):
+        if n == "harness":
+            continue
         f = frames(elf)
-        top = sorted(f.items(), key=lambda kv: -kv[1])[:8]
-        print(f"\nTop stack frames of {elf.rsplit('/', 1)[-1]} (bytes, from prologues):")
+        core = sorted(((k, v) for k, v in f.items() if k.startswith(("slicemask::", "<slicemask::"))),
+                      key=lambda kv: -kv[1])[:6]
+        rest = sorted(((k, v) for k, v in f.items() if not k.startswith(("slicemask::", "<slicemask::"))),
+                      key=lambda kv: -kv[1])[:3]
+        print(f"\nTop stack frames of {n} (bytes, from prologues): the core's functions, then the test program's")
         print("| frame (B) | function |")
         print("|---:|---|")
-        for fn, size in top:
+        for fn, size in core + rest:
             print(f"| {size} | `{short(fn)}` |")
 
 

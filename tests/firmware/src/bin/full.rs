@@ -2,20 +2,24 @@
 //! brute force over a model of the scene: build, insert, remove, move, reorder, clear,
 //! reopen; cell, box and exact queries in all their forms; pairs; cells of an object;
 //! validate; the memory report; rays; in both layouts, with and without summaries and
-//! curve ids, in owned and in borrowed storage.
+//! curve ids, in `static` storage (in `.bss`, borrowed in place), in a caller's buffer,
+//! and in read-only words placed in flash at compile time (the ROM index).
 #![no_std]
 #![no_main]
 
+use core::cell::RefCell;
 use core::ops::ControlFlow;
+
+use critical_section::Mutex;
 
 use cortex_m_rt::entry;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray};
-use slicemask::storage::{ArrayStorage, BufferStorage};
+use slicemask::storage::{ArrayStorage, BufferStorage, RomStorage};
 use slicemask::{Aabb, BinaryMasks, Grid, Layout, Options, Storage, StorageMut};
 use slicemask_firmware::{
-    Console, LatticeBox, Rng, SLICES, brute_box, brute_cells, brute_pairs, cell_number, cells,
-    coord, mix,
+    Console, LatticeBox, ROM_OBJECTS, Rng, SLICES, brute_box, brute_cells, brute_pairs,
+    cell_number, cells, coord, mix, rom_scene,
 };
 
 /// Object slots (4 words per mask).
@@ -30,8 +34,30 @@ const RAYS: u32 = 24;
 type Owned = ArrayStorage<3, { 2 * SLICES }, WORDS, 1, WORDS>;
 type Model = [Option<LatticeBox>; CAPACITY];
 
+/// Words of a caller's buffer with summaries and an id map, plain layout.
+const BUFFER_WORDS: usize = WORDS * (3 * SLICES + 1) + 3 * SLICES + 64 * WORDS;
+
+/// Both storages are all zero, so they land in `.bss`; the index borrows them in place.
+static OWNED: Mutex<RefCell<Owned>> = Mutex::new(RefCell::new(Owned::new()));
+static BUFFER: Mutex<RefCell<[u64; BUFFER_WORDS]>> = Mutex::new(RefCell::new([0; BUFFER_WORDS]));
+
+// The ROM index: SCENE_WORDS, SCENE_SHAPE and SCENE_OPTIONS, written by build.rs.
+include!(concat!(env!("OUT_DIR"), "/rom_scene.rs"));
+
 #[entry]
 fn main() -> ! {
+    critical_section::with(|cs| {
+        let (Ok(mut owned), Ok(mut buffer)) = (
+            OWNED.borrow(cs).try_borrow_mut(),
+            BUFFER.borrow(cs).try_borrow_mut(),
+        ) else {
+            Console::open().fail("storage")
+        };
+        run(&mut owned, &mut buffer)
+    })
+}
+
+fn run(owned: &mut Owned, words: &mut [u64; BUFFER_WORDS]) -> ! {
     let mut out = Console::open();
     let Ok(grid) = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), SLICES) else {
         out.fail("grid")
@@ -45,7 +71,7 @@ fn main() -> ! {
                     .with_summaries(summaries)
                     .with_curve_ids(curve_ids);
                 out.info("round", u64::from(round));
-                let Ok(index) = BinaryMasks::with_options(grid, Owned::new(), options) else {
+                let Ok(index) = BinaryMasks::with_options(grid, &mut *owned, options) else {
                     out.fail("with_options")
                 };
                 exercise(&mut out, index, 7 + round);
@@ -56,15 +82,39 @@ fn main() -> ! {
     // A caller's buffer, sized by the shape the options ask for.
     let options = Options::PLAIN.with_summaries(true).with_curve_ids(true);
     let shape = options.shape(&grid, CAPACITY);
-    let mut words = [0u64; 4 * (3 * SLICES + 1) + 3 * SLICES + 64 * 4];
     out.check("buffer_words", words.len() as u64, shape.words() as u64);
-    let Ok(buffer) = BufferStorage::with_shape(&mut words, shape) else {
+    let Ok(buffer) = BufferStorage::with_shape(words, shape) else {
         out.fail("buffer")
     };
     let Ok(index) = BinaryMasks::with_options(grid, buffer, options) else {
         out.fail("buffer index")
     };
     exercise(&mut out, index, 99);
+
+    // The ROM index: queries over words in flash.
+    out.info("rom", ROM_OBJECTS as u64);
+    let Ok(rom) = RomStorage::new(&SCENE_WORDS, SCENE_SHAPE) else {
+        out.fail("rom storage")
+    };
+    let Ok(index) = BinaryMasks::open(grid, rom, SCENE_OPTIONS) else {
+        out.fail("rom open")
+    };
+    let mut model: Model = [None; CAPACITY];
+    let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); CAPACITY];
+    for ((m, b), l) in model.iter_mut().zip(boxes.iter_mut()).zip(rom_scene()) {
+        *m = Some(l);
+        *b = l.aabb();
+    }
+    let rom_words = ROM_OBJECTS.div_ceil(64);
+    check_all(
+        &mut out,
+        &index,
+        &model,
+        &boxes,
+        rom_words,
+        &mut Rng::new(5),
+    );
+    check_rays(&mut out, &index, &model, &boxes, &mut Rng::new(6));
     out.done()
 }
 
@@ -81,7 +131,7 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
     if index.build(&boxes[..BUILT]).is_err() {
         out.fail("build");
     }
-    check_all(out, &index, &model, &boxes, &mut rng);
+    check_all(out, &index, &model, &boxes, WORDS, &mut rng);
 
     // Updates, mirrored in the model.
     let mut refused = 0;
@@ -136,25 +186,25 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
     let refused_expected = BUILT.div_ceil(7) as u64 + 7;
     out.check("refused", refused, refused_expected);
     out.check("len_unchanged", index.len() as u64, len as u64);
-    check_all(out, &index, &model, &boxes, &mut rng);
+    check_all(out, &index, &model, &boxes, WORDS, &mut rng);
 
     if index.reorder(&boxes).is_err() {
         out.fail("reorder");
     }
-    check_all(out, &index, &model, &boxes, &mut rng);
+    check_all(out, &index, &model, &boxes, WORDS, &mut rng);
 
     // Give the words back and reopen them.
     let (grid, options) = (*index.grid(), index.options());
     let Ok(index) = BinaryMasks::open(grid, index.into_storage(), options) else {
         out.fail("open")
     };
-    check_all(out, &index, &model, &boxes, &mut rng);
+    check_all(out, &index, &model, &boxes, WORDS, &mut rng);
     check_rays(out, &index, &model, &boxes, &mut rng);
 
     let mut index = index;
     index.clear();
     let none: Model = [None; CAPACITY];
-    check_all(out, &index, &none, &boxes, &mut rng);
+    check_all(out, &index, &none, &boxes, WORDS, &mut rng);
 }
 
 fn live(model: &Model) -> u64 {
@@ -167,9 +217,15 @@ fn check_all<S: Storage>(
     index: &BinaryMasks<3, S>,
     model: &Model,
     boxes: &[Aabb<3>; CAPACITY],
+    words: usize,
     rng: &mut Rng,
 ) {
     out.check("len", index.len() as u64, live(model));
+    out.check(
+        "words_per_mask",
+        index.words_per_mask() as u64,
+        words as u64,
+    );
     out.check("validate", u64::from(index.validate().is_ok()), 1);
     let ids_listed = index
         .ids()
@@ -180,6 +236,9 @@ fn check_all<S: Storage>(
     let (mut visited, mut iterated, mut counted, mut masked, mut nonempty) =
         ((0u64, 0u64), (0u64, 0u64), 0u64, 0u64, 0u64);
     let mut mask = [0u64; WORDS];
+    let Some(mask) = mask.get_mut(..words) else {
+        out.fail("mask room")
+    };
     for cell in cells() {
         let n = cell_number(cell);
         let ok = index.for_each_in_cell(cell, |id| {
@@ -201,7 +260,7 @@ fn check_all<S: Storage>(
             }
             _ => out.fail("cell count"),
         }
-        if ok.is_err() || index.cell_mask_into(cell, &mut mask).is_err() {
+        if ok.is_err() || index.cell_mask_into(cell, mask).is_err() {
             out.fail("cell");
         }
         masked += mask.iter().map(|w| u64::from(w.count_ones())).sum::<u64>();
@@ -238,10 +297,11 @@ fn check_all<S: Storage>(
             ControlFlow::Continue(())
         });
         let mut box_mask = [0u64; WORDS];
+        let box_mask = box_mask.get_mut(..words).unwrap_or_default();
         match (
             index.count_in_box(&qb),
             index.any_in_box(&qb),
-            index.box_mask_into(&qb, &mut box_mask),
+            index.box_mask_into(&qb, box_mask),
         ) {
             (Ok(c), Ok(any), Ok(())) if visit.is_ok() && exact_visit.is_ok() => {
                 let bits: u64 = box_mask.iter().map(|w| u64::from(w.count_ones())).sum();
@@ -295,7 +355,7 @@ fn check_all<S: Storage>(
     out.check(
         "report_masks",
         report.bm_mask_bytes as u64,
-        (masks * WORDS * 8) as u64,
+        (masks * words * 8) as u64,
     );
     out.check("report_objects", report.objects as u64, live(model));
 }

@@ -4,7 +4,7 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use slicemask_firmware::{brute_box, brute_cells, Console, LatticeBox, Rng};
+use slicemask_firmware::{Console, LatticeBox, Rng, brute_box, brute_cells};
 
 const OBJECTS: usize = 256;
 const QUERIES: u32 = 64;

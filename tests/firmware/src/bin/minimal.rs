@@ -1,19 +1,27 @@
 //! The minimal firmware use: build an index of 256 boxes (3 axes × 16 slices) in an
-//! `ArrayStorage`, then cell and box queries, each checked against brute force.
+//! `ArrayStorage` that is a `static` (in `.bss`, borrowed by the index, never moved),
+//! then cell and box queries, each checked against brute force.
 #![no_std]
 #![no_main]
 
+use core::cell::RefCell;
 use core::ops::ControlFlow;
+
+use critical_section::Mutex;
 
 use cortex_m_rt::entry;
 use slicemask::storage::ArrayStorage;
-use slicemask::{Aabb, BinaryMasks, Grid};
+use slicemask::{Aabb, BinaryMasks, Grid, StorageMut};
 use slicemask_firmware::{
     Console, LatticeBox, Rng, SLICES, brute_box, brute_cells, cell_number, cells, mix,
 };
 
 const OBJECTS: usize = 256;
 const QUERIES: u32 = 64;
+
+/// The index's words: all zero, so the linker puts them in `.bss`.
+static STORAGE: Mutex<RefCell<ArrayStorage<3, SLICES, { OBJECTS / 64 }>>> =
+    Mutex::new(RefCell::new(ArrayStorage::new()));
 
 #[entry]
 fn main() -> ! {
@@ -29,10 +37,25 @@ fn main() -> ! {
     let Ok(grid) = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), SLICES) else {
         out.fail("grid")
     };
-    let Ok(mut index) = BinaryMasks::new(grid, ArrayStorage::<3, SLICES, 4>::new()) else {
-        out.fail("new")
-    };
-    if index.build(&boxes).is_err() {
+    critical_section::with(|cs| {
+        let Ok(mut storage) = STORAGE.borrow(cs).try_borrow_mut() else {
+            out.fail("storage")
+        };
+        let Ok(index) = BinaryMasks::new(grid, &mut *storage) else {
+            out.fail("new")
+        };
+        run(&mut out, index, &model, &boxes, &mut rng)
+    })
+}
+
+fn run<S: StorageMut>(
+    out: &mut Console,
+    mut index: BinaryMasks<3, S>,
+    model: &[Option<LatticeBox>; OBJECTS],
+    boxes: &[Aabb<3>; OBJECTS],
+    rng: &mut Rng,
+) -> ! {
+    if index.build(boxes).is_err() {
         out.fail("build");
     }
     out.check("len", index.len() as u64, OBJECTS as u64);
@@ -48,14 +71,14 @@ fn main() -> ! {
             Err(_) => out.fail("cell"),
         }
     }
-    let (brute_count, brute_print) = brute_cells(&model);
+    let (brute_count, brute_print) = brute_cells(model);
     out.check("cell_count", count, brute_count);
     out.check("cell_ids", print, brute_print);
 
     let (mut counted, mut brute_counted, mut print, mut brute_print) = (0, 0, 0u64, 0u64);
     for n in 0..QUERIES {
         let q = rng.lattice_box(40);
-        let [(c, p), _] = brute_box(&model, &q, n);
+        let [(c, p), _] = brute_box(model, &q, n);
         brute_counted += c;
         brute_print = brute_print.wrapping_add(p);
         match index.count_in_box(&q.aabb()) {
