@@ -15,14 +15,25 @@ if [ ${#need[@]} -gt 0 ]; then
   apt-get install -y "${need[@]}" || { apt-get update && apt-get install -y "${need[@]}"; }
 fi
 
+# The README's firmware example is src/bin/example.rs, verbatim (so CI compiles it).
+awk '/<!-- firmware-example -->/ {on = 1; next} on && /^```rust$/ {copy = 1; next}
+     copy && /^```$/ {exit} copy {print}' README.md | diff - tests/firmware/src/bin/example.rs
+
 cd tests/firmware
-bins=(harness minimal full)
-# The link is the proof: a surviving panic path is an undefined symbol.
-cargo build --release --locked --bins
+bins=(harness minimal full example)
 elf() { echo "target/thumbv7em-none-eabihf/release/$1"; }
 
-passed=0 failed=0
+passed=0 failed=0 linked=()
 for b in "${bins[@]}"; do
+  # The link is the proof: a surviving panic path is an undefined symbol.
+  if ! cargo build --release --locked --bin "$b" 2>"target/$b.link.txt"; then
+    grep -m1 "undefined symbol" "target/$b.link.txt" || tail -5 "target/$b.link.txt"
+    echo "FAIL $b: does not link; the panic sites left:"
+    ./locate-panics.sh "$b" || true
+    failed=$((failed + 1))
+    continue
+  fi
+  echo "PASS $b links (no panic path)"; passed=$((passed + 1)); linked+=("$b")
   out="target/$b.qemu.txt"
   rc=0
   timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
@@ -40,6 +51,6 @@ for b in "${bins[@]}"; do
   fi
 done
 
-python3 measure.py $(for b in "${bins[@]}"; do elf "$b"; done)
+python3 measure.py $(for b in "${linked[@]}"; do elf "$b"; done)
 echo "firmware: $passed passed, $failed failed"
 [ "$failed" = 0 ]

@@ -17,7 +17,8 @@ use crate::layout::Layout;
 use crate::{BinaryMasks, CellRange, Storage};
 
 /// Words evaluated per step of a chunked query: two stack buffers of this many words.
-const CHUNK: usize = 64;
+/// 32 keeps the frame of a chunked query under 1 KiB (firmware stacks are small).
+const CHUNK: usize = 32;
 
 /// Levels of at most this many words are evaluated inline, word by word.
 const INLINE_WORDS: usize = 4;

@@ -178,7 +178,11 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
     let len = index.len();
     refused += u64::from(index.insert(&Aabb::new([f32::NAN; 3], [1.0; 3])).is_err());
     refused += u64::from(index.insert(&Aabb::new([0.6; 3], [0.4; 3])).is_err());
-    refused += u64::from(index.insert(&Aabb::new([2.0; 3], [3.0; 3])).is_err());
+    refused += u64::from(
+        index
+            .insert(&Aabb::new([0.2; 3], [0.4, f32::INFINITY, 0.4]))
+            .is_err(),
+    );
     refused += u64::from(index.move_to(CAPACITY as u32 + 5, &boxes[0]).is_err());
     refused += u64::from(index.cells_of(CAPACITY as u32 + 5).is_err());
     refused += u64::from(index.count_in_cell([SLICES as u32, 0, 0]).is_err());
