@@ -13,12 +13,13 @@ use std::path::{Path, PathBuf};
 use proptest::prelude::*;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray, RayError, RayTest, Sphere, Triangle, WatertightRay};
-use slicemask::{Aabb, Error, Grid, Layout, ObjectId, Options, SpatialIndex};
+use slicemask::{Aabb, Error, Grid, Layout, ObjectId, Options};
+use slicemask_cli::render::RayScene;
 use slicemask_std::baseline::UniformGrid;
 use slicemask_std::ray_grid::{GridRays, GridScratch};
-use slicemask_cli::render::RayScene;
 use slicemask_std::scene::read_path;
 use slicemask_std::GrowableMasks;
+use slicemask_std::SpatialIndex;
 
 /// A test object: a sphere (circle), a triangle (3D only) or a box.
 #[derive(Clone, Copy, Debug)]
@@ -328,6 +329,18 @@ proptest! {
         check_scene(domain_grid(slices), &shapes, &rays, 0);
     }
 
+    /// The domain covers only the middle of the scene: objects stick out of it or lie
+    /// wholly outside, rays start and run outside it. Answers must still be exact.
+    #[test]
+    fn objects_outside_a_small_domain(
+        slices in proptest::array::uniform3(1usize..10),
+        shapes in proptest::collection::vec(shape3(), 0..120),
+        rays in proptest::collection::vec(ray::<3>(), 1..24),
+    ) {
+        let grid = Grid::new(Aabb::new([2.0; 3], [6.0; 3]), slices).unwrap();
+        check_scene(grid, &shapes, &rays, 0);
+    }
+
     #[test]
     fn ranges_and_lattice_grids(
         shapes in proptest::collection::vec(shape3(), 1..80),
@@ -489,27 +502,24 @@ fn ties_go_to_the_lowest_id() {
 
 // ---- the real meshes --------------------------------------------------------------------
 
-fn mesh(rel: &str) -> Option<PathBuf> {
+/// A mesh of the shared data folder, which CI always has: a missing file fails the test
+/// (naming the path) rather than letting it pass without checking anything.
+fn mesh(rel: &str) -> PathBuf {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/data/meshes")
         .join(rel);
-    if path.is_file() {
-        Some(path)
-    } else {
-        println!(
-            "skipping {rel}: not found at {} (the shared data folder is absent)",
-            path.display()
-        );
-        None
-    }
+    assert!(
+        path.is_file(),
+        "required test data missing: {} (put the shared data folder at ../shared/data)",
+        path.display()
+    );
+    path
 }
 
 #[test]
 fn real_meshes_match_brute_force() {
     for (rel, size) in [("dragon_vrip_res4.ply.gz", 24), ("bunny-3674.obj", 32)] {
-        let Some(path) = mesh(rel) else {
-            continue;
-        };
+        let path = mesh(rel);
         let scene = read_path(&path).unwrap();
         let rs = RayScene::new(&scene.primitives, None).unwrap();
         let bm = rs.build_bm().unwrap();

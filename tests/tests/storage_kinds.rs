@@ -17,15 +17,15 @@ fn answers<S: Storage>(index: &BinaryMasks<3, S>) -> (Vec<usize>, Vec<Vec<u32>>,
     let mut counts = Vec::new();
     let mut ids = Vec::new();
     for cell in (CellsAll { next: 0 }) {
-        counts.push(index.count_in_cell(cell).unwrap());
-        let mut got: Vec<u32> = index.cell_candidates(cell).unwrap().collect();
+        counts.push(index.cell(cell).unwrap().count());
+        let mut got: Vec<u32> = index.cell(cell).unwrap().iter().collect();
         got.sort_unstable();
         ids.push(got);
     }
     let queries = uniform_boxes::<3>(20, 0.3, 77);
     let boxes = queries
         .iter()
-        .map(|q| index.count_in_box(q).unwrap())
+        .map(|q| index.overlapping(q).unwrap().count())
         .collect();
     (counts, ids, boxes)
 }

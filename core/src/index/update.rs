@@ -2,23 +2,28 @@
 
 use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
+use crate::curve::morton_key;
 use crate::kernel::Kernel;
 use crate::layout::Layout;
-use crate::storage::block_mut;
-use crate::storage::StorageMut;
-use crate::{Aabb, CellRange, Error, Grid};
+use crate::storage::{block_mut, StorageMut};
+use crate::{Aabb, CellRange, Error};
 
 impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// Adds an object with box `b` and returns its id: the lowest free one.
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
-        self.occupy(slot, &range);
         if !self.options.curve_ids {
+            self.occupy(slot, &range);
             return Ok(slot);
         }
-        // As many ids as slots are free, so a free id exists below the capacity.
-        let id = self.ids_map().free_id().unwrap_or(0);
+        // A sound map has as many free ids as free slots, and the free slot's word names
+        // one (see `id_map.rs`); a corrupt reopened map may not.
+        let id = self
+            .ids_map()
+            .free_id_for(slot as usize)
+            .ok_or(Error::CorruptIdMap)?;
+        self.occupy(slot, &range);
         self.map(slot as usize, id);
         Ok(id as ObjectId)
     }
@@ -228,9 +233,9 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             return Ok(());
         }
         for id in self.ids() {
-            let b = boxes.get(id as usize).ok_or(Error::BufferSize {
-                expected: id as usize + 1,
-                got: boxes.len(),
+            let b = boxes.get(id as usize).ok_or(Error::MissingBox {
+                id,
+                boxes: boxes.len(),
             })?;
             self.grid.cover(b)?;
         }
@@ -252,7 +257,9 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         // sorts last and is placed nowhere.
         for w in placed.iter_mut() {
             let id = low(*w) as usize;
-            let key = boxes.get(id).map_or(u32::MAX, |b| curve_key(&grid, b));
+            let key = boxes
+                .get(id)
+                .map_or(u32::MAX, |b| morton_key(grid.domain(), b));
             *w = (u64::from(key) << 32) | id as u64;
         }
         crate::sort::heapsort(placed);
@@ -265,6 +272,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             }
             self.map(slot, id);
         }
+        self.ids_map_mut().match_free(n);
         self.finish_placing();
     }
 
@@ -301,29 +309,6 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             .for_each(|w| *w = 0);
         self.len = 0;
     }
-}
-
-/// The top 32 bits of the Morton code of the box centre, quantised to the domain. In
-/// `f32`, as a single-precision FPU computes it: the key only orders, so a rounding
-/// difference just moves an object along the curve. (`as` saturates; NaN becomes 0.)
-fn curve_key<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> u32 {
-    let bits = (32 / D as u32).max(1);
-    let domain = grid.domain();
-    let mut q = [0u32; D];
-    let top = ((1u64 << bits) - 1) as f32;
-    for (axis, q) in q.iter_mut().enumerate() {
-        let (lo, hi) = (domain.lo[axis], domain.hi[axis]);
-        let c = 0.5 * b.lo[axis] + 0.5 * b.hi[axis];
-        let t = ((c - lo) / (hi - lo)).clamp(0.0, 1.0);
-        *q = (t * top) as u32;
-    }
-    let mut key = 0u32;
-    for bit in (0..bits).rev() {
-        for &qa in &q {
-            key = (key << 1) | ((qa >> bit) & 1);
-        }
-    }
-    key
 }
 
 /// `words` block `dst` `|=` block `src` (blocks of `w` words, `dst != src`); nothing

@@ -187,17 +187,24 @@ pub fn brute_box(model: &[Option<LatticeBox>], q: &LatticeBox, n: u32) -> [(u64,
     out
 }
 
-/// Brute force: count and fingerprint of the pairs `a < b` whose slices overlap.
-pub fn brute_pairs(model: &[Option<LatticeBox>]) -> (u64, u64) {
-    let (mut count, mut print) = (0u64, 0u64);
+/// Brute force: count and fingerprint of the pairs `a < b` whose slices overlap, then of
+/// those whose boxes overlap exactly.
+pub fn brute_pairs(model: &[Option<LatticeBox>]) -> (u64, u64, u64, u64) {
+    let mut out = (0u64, 0u64, 0u64, 0u64);
     for (a, ba) in model.iter().enumerate() {
         let Some(ba) = ba else { continue };
         for (b, bb) in model.iter().enumerate().skip(a + 1) {
-            if bb.is_some_and(|bb| ba.slices_overlap(&bb)) {
-                count += 1;
-                print = print.wrapping_add(mix(a as u32, b as u32));
+            let Some(bb) = bb else { continue };
+            let f = mix(a as u32, b as u32);
+            if ba.slices_overlap(bb) {
+                out.0 += 1;
+                out.1 = out.1.wrapping_add(f);
+            }
+            if ba.intersects(bb) {
+                out.2 += 1;
+                out.3 = out.3.wrapping_add(f);
             }
         }
     }
-    (count, print)
+    out
 }

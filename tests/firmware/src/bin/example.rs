@@ -44,12 +44,13 @@ fn main() -> ! {
         }
         // Slices are 1/16 wide: objects 0 and 1 share cell (2, 2, 1); the query box (slices
         // 0..=1) reaches object 0 only.
-        let (Ok(cell), Ok(near)) = (index.count_in_cell([2, 2, 1]), index.count_in_box(&query))
-        else {
+        let (Ok(cell), Ok(near)) = (index.cell([2, 2, 1]), index.overlapping(&query)) else {
             out.fail("query")
         };
-        out.check("static_cell", cell as u64, 2);
-        out.check("static_box", near as u64, 1);
+        out.check("static_cell", cell.count() as u64, 2);
+        out.check("static_box", near.count() as u64, 1);
+        // The exact box test on top: still object 0 alone.
+        out.check("static_exact", near.exact(&boxes[..]).count() as u64, 1);
     });
     // The ROM index: queries straight from flash, no RAM for its words.
     let Ok(rom) = RomStorage::new(&SCENE_WORDS, SCENE_SHAPE) else {

@@ -160,9 +160,13 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
     for _ in 0..40 {
         let l = rng.lattice_box(10);
         let lowest_free = model.iter().position(|m| m.is_none());
+        let curve_ids = index.options().curve_ids;
         match index.insert(&l.aabb()) {
             Ok(id) => {
-                if lowest_free != Some(id as usize) {
+                // Plain ids: the lowest free one. Curve ids: some free one (the id its
+                // slot last held, when free).
+                let was_free = model.get(id as usize).is_some_and(|m| m.is_none());
+                if !was_free || (!curve_ids && lowest_free != Some(id as usize)) {
                     out.fail("insert id");
                 }
                 if let (Some(m), Some(b)) = (model.get_mut(id as usize), boxes.get_mut(id as usize))
@@ -185,8 +189,8 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
     );
     refused += u64::from(index.move_to(CAPACITY as u32 + 5, &boxes[0]).is_err());
     refused += u64::from(index.cells_of(CAPACITY as u32 + 5).is_err());
-    refused += u64::from(index.count_in_cell([SLICES as u32, 0, 0]).is_err());
-    refused += u64::from(index.cell_mask_into([0, 0, 0], &mut [0u64; 1]).is_err());
+    refused += u64::from(index.cell([SLICES as u32, 0, 0]).is_err());
+    refused += u64::from(index.cell([0, 0, 0]).is_ok_and(|c| c.write_mask(&mut [0u64; 1]).is_err()));
     let refused_expected = BUILT.div_ceil(7) as u64 + 7;
     out.check("refused", refused, refused_expected);
     out.check("len_unchanged", index.len() as u64, len as u64);
@@ -245,27 +249,22 @@ fn check_all<S: Storage>(
     };
     for cell in cells() {
         let n = cell_number(cell);
-        let ok = index.for_each_in_cell(cell, |id| {
+        let Ok(found) = index.cell(cell) else {
+            out.fail("cell")
+        };
+        let _ = found.for_each(|id| {
             visited.0 += 1;
             visited.1 = visited.1.wrapping_add(mix(n, id));
-            ControlFlow::Continue(())
+            ControlFlow::<()>::Continue(())
         });
-        match index.cell_candidates(cell) {
-            Ok(ids) => ids.for_each(|id| {
-                iterated.0 += 1;
-                iterated.1 = iterated.1.wrapping_add(mix(n, id));
-            }),
-            Err(_) => out.fail("cell iter"),
-        }
-        match (index.count_in_cell(cell), index.any_in_cell(cell)) {
-            (Ok(c), Ok(any)) => {
-                counted += c as u64;
-                nonempty += u64::from(any);
-            }
-            _ => out.fail("cell count"),
-        }
-        if ok.is_err() || index.cell_mask_into(cell, mask).is_err() {
-            out.fail("cell");
+        found.iter().for_each(|id| {
+            iterated.0 += 1;
+            iterated.1 = iterated.1.wrapping_add(mix(n, id));
+        });
+        counted += found.count() as u64;
+        nonempty += u64::from(found.any());
+        if found.write_mask(mask).is_err() {
+            out.fail("cell mask");
         }
         masked += mask.iter().map(|w| u64::from(w.count_ones())).sum::<u64>();
     }
@@ -290,30 +289,37 @@ fn check_all<S: Storage>(
         want[1] = want[1].wrapping_add(slices.1);
         want[2] += exact.0;
         want[3] = want[3].wrapping_add(exact.1);
-        let visit = index.for_each_in_box(&qb, |id| {
+        let Ok(found) = index.overlapping(&qb) else {
+            out.fail("box")
+        };
+        let _ = found.for_each(|id| {
             got[0] += 1;
             got[1] = got[1].wrapping_add(mix(n, id));
-            ControlFlow::Continue(())
+            ControlFlow::<()>::Continue(())
         });
-        let exact_visit = index.for_each_overlapping(&qb, boxes, |id| {
+        let Ok(exactly) = index.overlapping(&qb).map(|c| c.exact(&boxes[..])) else {
+            out.fail("exact")
+        };
+        let _ = exactly.for_each(|id| {
             got[2] += 1;
             got[3] = got[3].wrapping_add(mix(n, id));
-            ControlFlow::Continue(())
+            ControlFlow::<()>::Continue(())
         });
         let mut box_mask = [0u64; WORDS];
         let box_mask = box_mask.get_mut(..words).unwrap_or_default();
-        match (
-            index.count_in_box(&qb),
-            index.any_in_box(&qb),
-            index.box_mask_into(&qb, box_mask),
-        ) {
-            (Ok(c), Ok(any), Ok(())) if visit.is_ok() && exact_visit.is_ok() => {
-                let bits: u64 = box_mask.iter().map(|w| u64::from(w.count_ones())).sum();
-                if c as u64 != slices.0 || any != (slices.0 > 0) || bits != slices.0 {
-                    got[4] += 1;
-                }
-            }
-            _ => out.fail("box"),
+        let mut exact_mask = [0u64; WORDS];
+        let exact_mask = exact_mask.get_mut(..words).unwrap_or_default();
+        if found.write_mask(box_mask).is_err() || exactly.write_mask(exact_mask).is_err() {
+            out.fail("box mask");
+        }
+        let bits = |m: &[u64]| m.iter().map(|w| u64::from(w.count_ones())).sum::<u64>();
+        let c = found.count() as u64;
+        if c != slices.0 || found.any() != (slices.0 > 0) || bits(box_mask) != slices.0 {
+            got[4] += 1;
+        }
+        let e = exactly.count() as u64;
+        if e != exact.0 || exactly.any() != (exact.0 > 0) || bits(exact_mask) != exact.0 {
+            got[4] += 1;
         }
     }
     out.check("box_visit", got[0], want[0]);
@@ -325,14 +331,22 @@ fn check_all<S: Storage>(
     // Pairs.
     let brute = brute_pairs(model);
     let mut pairs = (0u64, 0u64);
-    let _ = index.for_each_pair(|a, b| {
+    let _ = index.pairs().for_each(|a, b| {
         pairs.0 += 1;
         pairs.1 = pairs.1.wrapping_add(mix(a, b));
-        ControlFlow::Continue(())
+        ControlFlow::<()>::Continue(())
     });
     out.check("pairs", pairs.0, brute.0);
     out.check("pairs_ids", pairs.1, brute.1);
-    out.check("pair_count", index.count_pairs() as u64, brute.0);
+    out.check("pair_count", index.pairs().count() as u64, brute.0);
+    let mut exact_pairs = (0u64, 0u64);
+    let _ = index.pairs().exact(&boxes[..]).for_each(|a, b| {
+        exact_pairs.0 += 1;
+        exact_pairs.1 = exact_pairs.1.wrapping_add(mix(a, b));
+        ControlFlow::<()>::Continue(())
+    });
+    out.check("pairs_exact", exact_pairs.0, brute.2);
+    out.check("pairs_exact_ids", exact_pairs.1, brute.3);
 
     // Cells of every object.
     let mut right = 0u64;

@@ -63,8 +63,8 @@ fn run<S: StorageMut>(
     let (mut count, mut print) = (0u64, 0u64);
     for cell in cells() {
         let n = cell_number(cell);
-        match index.cell_candidates(cell) {
-            Ok(ids) => ids.for_each(|id| {
+        match index.cell(cell) {
+            Ok(ids) => ids.iter().for_each(|id| {
                 count += 1;
                 print = print.wrapping_add(mix(n, id));
             }),
@@ -81,17 +81,14 @@ fn run<S: StorageMut>(
         let [(c, p), _] = brute_box(model, &q, n);
         brute_counted += c;
         brute_print = brute_print.wrapping_add(p);
-        match index.count_in_box(&q.aabb()) {
-            Ok(c) => counted += c as u64,
-            Err(_) => out.fail("box"),
-        }
-        let visited = index.for_each_in_box(&q.aabb(), |id| {
+        let Ok(found) = index.overlapping(&q.aabb()) else {
+            out.fail("box")
+        };
+        counted += found.count() as u64;
+        let _ = found.for_each(|id| {
             print = print.wrapping_add(mix(n, id));
-            ControlFlow::Continue(())
+            ControlFlow::<()>::Continue(())
         });
-        if visited.is_err() {
-            out.fail("box visit");
-        }
     }
     out.check("box_count", counted, brute_counted);
     out.check("box_ids", print, brute_print);
