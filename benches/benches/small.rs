@@ -24,7 +24,7 @@ use parry3d::partitioning::{Bvh, BvhBuildStrategy};
 use rstar::primitives::{GeomWithData, Rectangle};
 use rstar::{RTree, AABB};
 use slicemask::storage::ArrayStorage;
-use slicemask::{Aabb, BinaryMasks, CellRange, Grid, Kernel, Layout, Options, Storage};
+use slicemask::{Aabb, BinaryMasks, CellRange, Grid, Kernel, Layout, Options, StorageMut};
 use slicemask_benches::{record, scene};
 use slicemask_std::synthetic::{uniform_boxes, SplitMix64};
 use slicemask_std::GrowableMasks;
@@ -247,7 +247,7 @@ fn truth(c: &Case, soa: &Soa) -> Truth {
 }
 
 /// Times every workload on one slicemask index (built from `c.boxes`, ids = indices).
-fn time_bm<S: Storage, K: Kernel>(
+fn time_bm<S: StorageMut, K: Kernel>(
     name: &str,
     bm: &mut BinaryMasks<3, S, K>,
     c: &Case,

@@ -6,9 +6,10 @@ use crate::curve::morton_key;
 use crate::kernel::Kernel;
 use crate::layout::{IdOrder, Layout};
 use crate::query::broad_phase::{coordinate_key, SweepTracker};
-use crate::{Aabb, CellRange, Error, Storage};
+use crate::storage::{block_mut, StorageMut};
+use crate::{Aabb, CellRange, Error};
 
-impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// Adds an object with box `b` and returns its id: the lowest free one.
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
@@ -128,7 +129,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             Layout::Slices => {
                 let span = |r: Option<(u32, u32)>| r.unwrap_or((m, 0));
                 let (lo, hi) = (span(old).0.min(span(new).0), span(old).1.max(span(new).1));
-                for s in lo..=hi.min(m - 1) {
+                for s in lo..=hi.min(m.saturating_sub(1)) {
                     let covers = |r: (u32, u32)| r.0 <= s && s <= r.1;
                     let is = member(new, &covers);
                     if member(old, &covers) != is {
@@ -157,12 +158,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn set_mask_bit(&mut self, m: usize, id: ObjectId, on: bool) {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
         let parts = self.storage.parts_mut();
-        let mask = &mut parts.masks[m * w..(m + 1) * w];
+        let mask = block_mut(parts.masks, m, w);
         set_bit(mask, id as usize, on);
         if sw > 0 {
             let word = id as usize / 64;
-            let nonzero = mask[word] != 0;
-            set_bit(&mut parts.summaries[m * sw..(m + 1) * sw], word, nonzero);
+            let nonzero = mask.get(word).is_some_and(|&x| x != 0);
+            set_bit(block_mut(parts.summaries, m, sw), word, nonzero);
         }
     }
 
@@ -229,27 +230,26 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     self.low_mask_index(axis, s - 1),
                     self.low_mask_index(axis, s),
                 );
-                let masks = self.storage.parts_mut().masks;
-                let (lower, upper) = masks.split_at_mut(at * w);
-                self.kernel.or_into(&mut upper[..w], &lower[below * w..]);
+                or_block(self.kernel, self.storage.parts_mut().masks, at, below, w);
             }
             for s in (0..m.saturating_sub(1)).rev() {
                 let (at, above) = (
                     self.high_mask_index(axis, s),
                     self.high_mask_index(axis, s + 1),
                 );
-                let masks = self.storage.parts_mut().masks;
-                let (lower, upper) = masks.split_at_mut(above * w);
-                self.kernel
-                    .or_into(&mut lower[at * w..at * w + w], &upper[..w]);
+                or_block(self.kernel, self.storage.parts_mut().masks, at, above, w);
             }
         }
         let sw = self.summary_words_per_mask();
         if sw > 0 {
             let used = self.mask_count();
             let parts = self.storage.parts_mut();
-            for (mask, summary) in parts.masks[..used * w]
-                .chunks(w)
+            let used_words = parts.masks.len().min(used.saturating_mul(w));
+            for (mask, summary) in parts
+                .masks
+                .get(..used_words)
+                .unwrap_or_default()
+                .chunks(w.max(1))
                 .zip(parts.summaries.chunks_mut(sw))
             {
                 summary.fill(0);
@@ -298,23 +298,26 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             }
         };
         let map = self.storage.parts_mut().id_map;
+        let n = n.min(map.len());
+        let (placed, free) = map.split_at_mut(n);
         // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis)
-        // above the id, so one u64 sort orders by curve position, ties by id.
-        for w in map[..n].iter_mut() {
+        // above the id, so one u64 sort orders by curve position, ties by id. An id
+        // without a box (not so for any caller) sorts last and is placed nowhere.
+        for w in placed.iter_mut() {
             let id = low(*w) as usize;
-            let key = match sweep_axis {
-                Some(axis) => coordinate_key(boxes[id].lo[axis]),
-                None => morton_key(grid.domain(), &boxes[id]),
-            };
+            let key = boxes.get(id).map_or(u32::MAX, |b| match sweep_axis {
+                Some(axis) => b.lo.get(axis).map_or(u32::MAX, |&x| coordinate_key(x)),
+                None => morton_key(grid.domain(), b),
+            });
             *w = (u64::from(key) << 32) | id as u64;
         }
-        map[..n].sort_unstable();
-        map[..n].iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
-        map[n..].fill(!0); // free slots, free ids
+        crate::sort::heapsort(placed);
+        placed.iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
+        free.fill(!0); // free slots, free ids
         let mut order = SweepTracker::new();
         for slot in 0..n {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
-            if let Ok(range) = grid.cover(&boxes[id]) {
+            if let Some(Ok(range)) = boxes.get(id).map(|b| grid.cover(b)) {
                 self.place(slot as ObjectId, &range);
                 order.push(&range, &boxes[id]);
             }
@@ -346,12 +349,18 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Empties the live mask, masks and summaries (not the id map).
     fn clear_masks(&mut self) {
-        let used = self.mask_count() * self.words_per_mask();
-        let summaries = self.mask_count() * self.summary_words_per_mask();
+        let used = self.mask_count().saturating_mul(self.words_per_mask());
+        let summaries = self
+            .mask_count()
+            .saturating_mul(self.summary_words_per_mask());
         let parts = self.storage.parts_mut();
         parts.live.fill(0);
-        parts.masks[..used].fill(0);
-        parts.summaries[..summaries].fill(0);
+        parts.masks.iter_mut().take(used).for_each(|w| *w = 0);
+        parts
+            .summaries
+            .iter_mut()
+            .take(summaries)
+            .for_each(|w| *w = 0);
         self.len = 0;
         // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
         self.sweep_axis = Some(0);
@@ -382,5 +391,21 @@ fn neighbour_slot(words: &[u64], slot: usize, up: bool) -> Option<usize> {
         let below = words.get(..word).unwrap_or(&[]);
         let (k, &w) = below.iter().enumerate().rev().find(|(_, &w)| w != 0)?;
         Some(64 * k + 63 - w.leading_zeros() as usize)
+    }
+}
+
+/// `words` block `dst` `|=` block `src` (blocks of `w` words, `dst != src`); nothing
+/// happens to a block that lies past the end.
+fn or_block<K: Kernel>(kernel: K, words: &mut [u64], dst: usize, src: usize, w: usize) {
+    let (first, second) = (dst.min(src), dst.max(src));
+    let Some((lower, upper)) = words.split_at_mut_checked(second.saturating_mul(w)) else {
+        return;
+    };
+    let low_block = block_mut(lower, first, w);
+    let high_block = upper.get_mut(..w).unwrap_or_default();
+    if dst < src {
+        kernel.or_into(low_block, high_block);
+    } else {
+        kernel.or_into(high_block, low_block);
     }
 }
