@@ -5,7 +5,7 @@
 
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, ObjectId, Storage};
+use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, ObjectId, StorageMut};
 
 /// A visitor of object ids.
 pub type IdVisitor<'a> = dyn FnMut(ObjectId) -> ControlFlow<()> + 'a;
@@ -57,7 +57,7 @@ pub trait SpatialIndex<const D: usize> {
     fn memory_bytes(&self) -> usize;
 }
 
-impl<const D: usize, S: Storage, K: Kernel> SpatialIndex<D> for BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut, K: Kernel> SpatialIndex<D> for BinaryMasks<D, S, K> {
     fn method(&self) -> &'static str {
         "BM"
     }
