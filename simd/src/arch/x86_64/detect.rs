@@ -94,11 +94,18 @@ pub(crate) mod cpuid {
         const XCR0_YMM: u64 = 0b110;
         const XCR0_ZMM: u64 = 0b1110_0000;
 
-        // CPUID is an x86_64 baseline instruction and has no other precondition.
-        let max_leaf = __cpuid(0).eax;
-        let leaf1 = __cpuid(1);
+        // Older compilers (the MSRV among them) declare `__cpuid` unsafe; newer ones make it safe,
+        // hence the allow: the MSRV build needs the blocks.
+        #[allow(unused_unsafe)]
+        // SAFETY: CPUID is an x86_64 baseline instruction and has no other precondition;
+        // leaf 7 is read only when leaf 0 reports it exists.
+        let (max_leaf, leaf1) = unsafe { (__cpuid(0).eax, __cpuid(1)) };
         let leaf7 = if max_leaf >= 7 {
-            __cpuid_count(7, 0)
+            #[allow(unused_unsafe)]
+            // SAFETY: as above; `max_leaf >= 7` was checked.
+            unsafe {
+                __cpuid_count(7, 0)
+            }
         } else {
             CpuidResult {
                 eax: 0,
