@@ -49,6 +49,7 @@
 //! and under Miri), or set `SLICEMASK_BACKEND` for programs that use `slicemask-std`.
 
 #![no_std]
+#![deny(missing_docs)]
 
 #[cfg(any(test, feature = "std"))]
 extern crate std;

@@ -12,6 +12,7 @@
 //! - [`ray_grid`]: rays through SS (3D-DDA with mailboxing), to compare with BM's rays;
 //!
 //! The `slicemask` command line (main job, report, `render`) is the `slicemask-cli` crate.
+#![deny(missing_docs)]
 
 pub mod auto;
 pub mod baseline;

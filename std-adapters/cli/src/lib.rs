@@ -5,6 +5,7 @@
 //!   formulas (`cargo run --release -p slicemask-cli`);
 //! - [`render`]: the `slicemask render` ray tracer on BM, and the scene preparation
 //!   ([`render::RayScene`], [`render::View`]) the ray tests and benches share.
+#![deny(missing_docs)]
 
 pub mod render;
 pub mod report;
