@@ -151,7 +151,9 @@ impl Shape {
 /// fixed-size arrays: no allocation, the size known and checked at compile time. `SW` is
 /// the summary words per mask: 0 (no summaries) or `ceil(W/64)`. The prefix/suffix layout
 /// needs `S >= 2·M` on each axis. `IW` is `W` to keep an id map (curve-ordered slots), or 0.
-#[derive(Clone, Debug)]
+///
+/// Two storages are equal when every word (live mask, masks, summaries, id map) is equal.
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ArrayStorage<
     const D: usize,
     const S: usize,
@@ -237,7 +239,11 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
 }
 
 /// A caller's buffer of words, split into the parts.
-#[derive(Debug)]
+///
+/// Two buffer storages are equal when their words are equal part by part (not when they
+/// borrow the same buffer). There is no `Clone`: the storage holds the caller's `&mut`
+/// borrow, which cannot be shared; copy the words into a second buffer and wrap that instead.
+#[derive(Debug, PartialEq, Eq)]
 pub struct BufferStorage<'a> {
     live: &'a mut [u64],
     masks: &'a mut [u64],

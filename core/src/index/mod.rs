@@ -47,6 +47,19 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     pub(crate) kernel: K,
 }
 
+/// Two indexes are equal when they hold the same objects in the same slots: equal grid,
+/// options, object count and storage words. The kernel and the internal search hints
+/// (lowest-free-id floor, known sweep order) are not compared: they change how fast an
+/// answer comes, never what it is.
+impl<const D: usize, S: Storage + PartialEq, K: Kernel> PartialEq for BinaryMasks<D, S, K> {
+    fn eq(&self, other: &Self) -> bool {
+        self.grid == other.grid
+            && self.options == other.options
+            && self.len == other.len
+            && self.storage == other.storage
+    }
+}
+
 impl<const D: usize, S: StorageMut> BinaryMasks<D, S, Scalar> {
     /// An empty index over `grid` in `storage` (whose words are zeroed), in the plain
     /// layout, with the scalar kernel; see [`BinaryMasks::with_kernel`] for another.
