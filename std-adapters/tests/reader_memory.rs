@@ -140,7 +140,11 @@ fn hostile_files_are_refused_early_and_real_ones_stay_within_4x() {
     for name in ["dragon_vrip_res2.ply.gz", "bunny-3674.obj"] {
         let path = data.join(name);
         let Ok(bytes) = std::fs::read(&path) else {
-            println!("skipping: {} not found", path.display());
+            assert!(
+                std::env::var_os("SLICEMASK_SKIP_MISSING_DATA").is_some_and(|v| v == "1"),
+                "{} not found (set SLICEMASK_SKIP_MISSING_DATA=1 to skip)",
+                path.display()
+            );
             continue;
         };
         // decompress first, so the gzip state is not charged to the reader

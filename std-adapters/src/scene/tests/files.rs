@@ -78,25 +78,32 @@ fn read_path_picks_reader_and_gunzips() {
 
 // ---- the third-party scenes of ../shared/data -------------------------------------------
 
+/// The data folder. CI always has it, so a missing one fails the test, naming the path;
+/// `SLICEMASK_SKIP_MISSING_DATA=1` turns that into a printed skip for machines without it.
 fn data_dir() -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data");
     if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!(
-            "skipping: ../shared/data not found (looked in {})",
-            dir.display()
-        );
-        None
+        return Some(dir);
     }
+    missing(&dir)
+}
+
+fn missing(path: &Path) -> Option<PathBuf> {
+    if std::env::var_os("SLICEMASK_SKIP_MISSING_DATA").is_some_and(|v| v == "1") {
+        println!("skipping: {} not found", path.display());
+        return None;
+    }
+    panic!(
+        "{} not found: these tests read the shared scenes (set SLICEMASK_SKIP_MISSING_DATA=1 to skip them)",
+        path.display()
+    );
 }
 
 /// Reads `rel` under the data folder, timing it and checking every box.
 fn load(rel: &str) -> Option<(Scene, PathBuf)> {
     let path = data_dir()?.join(rel);
     if !path.is_file() {
-        println!("skipping: {} not found", path.display());
-        return None;
+        missing(&path)?;
     }
     let start = Instant::now();
     let scene = read_path(&path).unwrap_or_else(|e| panic!("{rel}: {e}"));

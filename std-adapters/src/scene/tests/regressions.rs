@@ -599,7 +599,11 @@ fn real_dragon_binary_ply_equals_its_ascii_form() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/data/meshes/dragon_vrip_res4.ply.gz");
     let Ok(file) = std::fs::File::open(&path) else {
-        println!("skipping: {} not found", path.display());
+        assert!(
+            std::env::var_os("SLICEMASK_SKIP_MISSING_DATA").is_some_and(|v| v == "1"),
+            "{} not found (set SLICEMASK_SKIP_MISSING_DATA=1 to skip)",
+            path.display()
+        );
         return;
     };
     let mut text = String::new();
