@@ -28,7 +28,9 @@
 //!
 //! To pick at run time, use [`Dispatched`] (a zero-sized kernel that detects once and
 //! then jumps through a function table; [`Dispatched::force`] overrides the choice) or
-//! [`AnyKernel`] (one backend chosen by [`Backend`], a `match` per call).
+//! [`AnyKernel`] (one backend chosen by [`Backend`], a `match` per call). On a target
+//! without a SIMD backend (a microcontroller, `x86_64-unknown-none`, wasm32 without
+//! simd128) `Dispatched` is [`Scalar`] in effect: no table, and no other backend linked.
 //!
 //! ```
 //! use slicemask_simd::{Backend, Dispatched, Kernel};
