@@ -18,7 +18,6 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::ops::ControlFlow;
 use std::time::Instant;
 
 use criterion::{criterion_group, Criterion};
@@ -117,10 +116,9 @@ fn time(per: usize, mut f: impl FnMut() -> usize) -> f64 {
 fn box_hits<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> Vec<u32> {
     let mut hits = Vec::new();
     for q in &case.queries {
-        let _ = index.for_each_overlapping(q, &case.boxes, |id| {
-            hits.push(id);
-            ControlFlow::Continue(())
-        });
+        if let Ok(found) = index.overlapping(q) {
+            hits.extend(found.exact(&case.boxes[..]).iter());
+        }
         hits.push(u32::MAX);
     }
     hits
@@ -130,10 +128,9 @@ fn time_boxes<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
     time(case.queries.len(), || {
         let mut n = 0usize;
         for q in &case.queries {
-            let _ = index.for_each_overlapping(q, &case.boxes, |_| {
-                n += 1;
-                ControlFlow::Continue(())
-            });
+            if let Ok(found) = index.overlapping(q) {
+                n += found.exact(&case.boxes[..]).count();
+            }
         }
         n
     })
@@ -141,12 +138,7 @@ fn time_boxes<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
 
 fn pair_count<const D: usize>(index: &GrowableMasks<D>, boxes: &[Aabb<D>]) -> usize {
     let mut n = 0usize;
-    let _ = index.for_each_pair(|a, b| {
-        if boxes[a as usize].intersects(&boxes[b as usize]) {
-            n += 1;
-        }
-        ControlFlow::Continue(())
-    });
+    n += index.pairs().exact(boxes).count();
     n
 }
 
@@ -219,6 +211,7 @@ fn options_name(o: &Options) -> String {
     let mut parts = vec![match o.layout {
         Layout::Slices => "slices",
         Layout::PrefixSuffix => "prefix/suffix",
+        _ => "other layout",
     }];
     if o.summaries {
         parts.push("summaries");

@@ -10,11 +10,11 @@ use std::any::Any;
 use std::ops::ControlFlow;
 
 use slicemask::{
-    Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, MemoryReport, ObjectId, Options,
-    SpatialIndex, Storage,
+    Aabb, BinaryMasks, CellRange, Error, Grid, Kernel, MemoryReport, ObjectId, Options, StorageMut,
 };
 use slicemask_simd::Dispatched;
 use slicemask_std::baseline::{ResidencyMasks, UniformGrid};
+use slicemask_std::SpatialIndex;
 use slicemask_std::{GrowableMasks, VecStorage};
 
 use crate::scene::{Scene, MOVE_SHARES, QUERY_CELLS};
@@ -255,7 +255,7 @@ pub fn for_each_cell<const D: usize>(grid: &Grid<D>, mut f: impl FnMut([u32; D])
 /// kernel, or anything that derefs to one and builds and moves like it.
 pub trait MaskIndex<const D: usize>: 'static {
     /// Storage of the inner index.
-    type S: Storage;
+    type S: StorageMut;
     /// Kernel of the inner index.
     type K: Kernel;
     /// The core index.
@@ -266,7 +266,7 @@ pub trait MaskIndex<const D: usize>: 'static {
     fn move_one(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error>;
 }
 
-impl<const D: usize, S: Storage + 'static, K: Kernel> MaskIndex<D> for BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut + 'static, K: Kernel> MaskIndex<D> for BinaryMasks<D, S, K> {
     type S = S;
     type K = K;
     fn masks(&self) -> &BinaryMasks<D, S, K> {
@@ -379,21 +379,25 @@ impl<const D: usize, I: MaskIndex<D>> Contender<D> for Bm<D, I> {
         let index = self.index();
         for q in queries {
             let _ = index
-                .for_each_overlapping(q, boxes, |id| {
+                .overlapping(q)
+                .expect("query inside the domain")
+                .exact(boxes)
+                .for_each(|id| {
                     sink.hit(id);
-                    ControlFlow::Continue(())
-                })
-                .expect("query inside the domain");
+                    ControlFlow::<()>::Continue(())
+                });
             sink.end_group();
         }
     }
     fn all_cells(&mut self, sink: &mut Sink) {
         let index = self.index();
         for_each_cell(index.grid(), |cell| {
-            let _ = index.for_each_in_cell(cell, |id| {
-                sink.hit(id);
-                ControlFlow::Continue(())
-            });
+            if let Ok(candidates) = index.cell(cell) {
+                let _ = candidates.for_each(|id| {
+                    sink.hit(id);
+                    ControlFlow::<()>::Continue(())
+                });
+            }
             sink.end_group();
         });
     }
@@ -402,11 +406,9 @@ impl<const D: usize, I: MaskIndex<D>> Contender<D> for Bm<D, I> {
         out.extend(ids.iter().map(|&id| index.cells_of(id).expect("live id")));
     }
     fn pairs(&mut self, boxes: &[Aabb<D>], sink: &mut PairSink) {
-        let _ = self.index().for_each_pair(|a, b| {
-            if boxes[a as usize].intersects(&boxes[b as usize]) {
-                sink.hit(a, b);
-            }
-            ControlFlow::Continue(())
+        let _ = self.index().pairs().exact(boxes).for_each(|a, b| {
+            sink.hit(a, b);
+            ControlFlow::<()>::Continue(())
         });
     }
     fn move_objects(&mut self, ids: &[u32], _from: &[Aabb<D>], to: &[Aabb<D>]) {

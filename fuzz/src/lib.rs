@@ -5,10 +5,11 @@ use std::ops::ControlFlow;
 
 use slicemask::{
     Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Kernel, MemoryReport, ObjectId,
-    Options, SpatialIndex, Storage,
+    Options, Storage, StorageMut,
 };
+use slicemask_std::SpatialIndex;
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
-use slicemask_std::GrowableMasks;
+use slicemask_std::{GrowableMasks, IdVisitor, SpatialIndex};
 
 // ---------------------------------------------------------------------------------------
 // The BM-only surface, object-safe.
@@ -92,25 +93,25 @@ impl<const D: usize, S: Storage, K: Kernel> BmView<D> for BinaryMasks<D, S, K> {
         BinaryMasks::contains(self, id)
     }
     fn count_in_cell(&self, cell: [u32; D]) -> Result<usize, Error> {
-        BinaryMasks::count_in_cell(self, cell)
+        Ok(BinaryMasks::cell(self, cell)?.count())
     }
     fn any_in_cell(&self, cell: [u32; D]) -> Result<bool, Error> {
-        BinaryMasks::any_in_cell(self, cell)
+        Ok(BinaryMasks::cell(self, cell)?.any())
     }
     fn cell_candidates(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error> {
-        Ok(BinaryMasks::cell_candidates(self, cell)?.collect())
+        Ok(BinaryMasks::cell(self, cell)?.iter().collect())
     }
     fn cell_mask_into(&self, cell: [u32; D], dst: &mut [u64]) -> Result<(), Error> {
-        BinaryMasks::cell_mask_into(self, cell, dst)
+        BinaryMasks::cell(self, cell)?.write_mask(dst)
     }
     fn count_in_box(&self, q: &Aabb<D>) -> Result<usize, Error> {
-        BinaryMasks::count_in_box(self, q)
+        Ok(BinaryMasks::overlapping(self, q)?.count())
     }
     fn any_in_box(&self, q: &Aabb<D>) -> Result<bool, Error> {
-        BinaryMasks::any_in_box(self, q)
+        Ok(BinaryMasks::overlapping(self, q)?.any())
     }
     fn box_mask_into(&self, q: &Aabb<D>, dst: &mut [u64]) -> Result<(), Error> {
-        BinaryMasks::box_mask_into(self, q, dst)
+        BinaryMasks::overlapping(self, q)?.write_mask(dst)
     }
     fn overlapping(
         &self,
@@ -119,14 +120,16 @@ impl<const D: usize, S: Storage, K: Kernel> BmView<D> for BinaryMasks<D, S, K> {
         stop: Option<usize>,
     ) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
         let mut seen = Vec::new();
-        let flow = self.for_each_overlapping(q, boxes, |id| {
-            seen.push(id);
-            stop_check(seen.len(), stop)
-        })?;
+        let flow = BinaryMasks::overlapping(self, q)?
+            .exact(boxes)
+            .for_each(|id| {
+                seen.push(id);
+                stop_check(seen.len(), stop)
+            });
         Ok((seen, flow))
     }
     fn count_pairs(&self) -> usize {
-        BinaryMasks::count_pairs(self)
+        BinaryMasks::pairs(self).count()
     }
     fn memory_report(&self) -> MemoryReport {
         BinaryMasks::memory_report(self)
@@ -165,7 +168,7 @@ pub trait Subject<const D: usize>: SpatialIndex<D> {
     }
 }
 
-impl<const D: usize, S: Storage, K: Kernel> Subject<D> for BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut, K: Kernel> Subject<D> for BinaryMasks<D, S, K> {
     fn bm(&self) -> Option<&dyn BmView<D>> {
         Some(self)
     }
@@ -204,18 +207,27 @@ pub fn stop_check(seen: usize, stop: Option<usize>) -> ControlFlow<()> {
     }
 }
 
+/// The ids a query visits, in visiting order, stopping after `stop` of them: `query` runs
+/// the query with the visitor it is given.
+fn collect_visits(
+    stop: Option<usize>,
+    query: impl FnOnce(&mut IdVisitor<'_>) -> Result<ControlFlow<()>, Error>,
+) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
+    let mut seen = Vec::new();
+    let flow = query(&mut |id| {
+        seen.push(id);
+        stop_check(seen.len(), stop)
+    })?;
+    Ok((seen, flow))
+}
+
 /// Ids visited by `visit_cell`, in visiting order.
 pub fn visit_cell<const D: usize>(
     ix: &dyn SpatialIndex<D>,
     cell: [u32; D],
     stop: Option<usize>,
 ) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
-    let mut seen = Vec::new();
-    let flow = ix.visit_cell(cell, &mut |id| {
-        seen.push(id);
-        stop_check(seen.len(), stop)
-    })?;
-    Ok((seen, flow))
+    collect_visits(stop, |visit| ix.visit_cell(cell, visit))
 }
 
 /// Ids visited by `visit_box`, in visiting order.
@@ -224,12 +236,7 @@ pub fn visit_box<const D: usize>(
     q: &Aabb<D>,
     stop: Option<usize>,
 ) -> Result<(Vec<ObjectId>, ControlFlow<()>), Error> {
-    let mut seen = Vec::new();
-    let flow = ix.visit_box(q, &mut |id| {
-        seen.push(id);
-        stop_check(seen.len(), stop)
-    })?;
-    Ok((seen, flow))
+    collect_visits(stop, |visit| ix.visit_box(q, visit))
 }
 
 /// Pairs visited by `visit_pairs`, in visiting order.
@@ -308,27 +315,22 @@ pub fn lowest_free(live: &[u64]) -> Option<ObjectId> {
 // Which errors an input justifies (the documented meaning of each variant).
 
 /// `Ok(())` if `b` is a valid box for `grid`, else every error the documentation would
-/// allow for it (`NonFinite`, `InvertedBox`, `OutsideDomain`, each on an axis where it holds).
+/// allow for it (`NonFinite`, `InvertedBox`, each on an axis where it holds; a box outside
+/// the domain is valid: it clamps to the edge slices).
 pub fn box_problems<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> Vec<Error> {
     let mut out = Vec::new();
-    let d = grid.domain();
     for axis in 0..D {
         if !b.lo[axis].is_finite() || !b.hi[axis].is_finite() {
             out.push(Error::NonFinite { axis });
         }
     }
     if !out.is_empty() {
-        // An inverted or outside test on a NaN is meaningless: only NonFinite fits.
+        // An inverted test on a NaN is meaningless: only NonFinite fits.
         return out;
     }
     for axis in 0..D {
         if b.lo[axis] > b.hi[axis] {
             out.push(Error::InvertedBox { axis });
-        }
-    }
-    for axis in 0..D {
-        if b.hi[axis] < d.lo[axis] || b.lo[axis] > d.hi[axis] {
-            out.push(Error::OutsideDomain { axis });
         }
     }
     out

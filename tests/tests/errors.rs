@@ -1,7 +1,8 @@
 //! Every error case returns its typed error and leaves the index exactly as it was.
 
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, MemoryReport};
+use slicemask::{Aabb, BinaryMasks, Error, Grid, Inconsistency, Storage};
+use slicemask_std::baseline::PaperFormulas;
 
 type Fixed = BinaryMasks<3, ArrayStorage<3, 4, 1>>;
 
@@ -21,7 +22,8 @@ fn words(bm: &Fixed) -> Vec<u64> {
     [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat()
 }
 
-/// Runs `f` on a copy of the scene, checks it fails with `want` and changes no word.
+/// Runs the update `f` on a copy of the scene, checks it fails with `want`, changes no
+/// word, and that the message names what was wrong.
 fn rejects(want: Error, f: impl FnOnce(&mut Fixed) -> Result<(), Error>) {
     let mut bm = scene();
     let before = words(&bm);
@@ -29,7 +31,72 @@ fn rejects(want: Error, f: impl FnOnce(&mut Fixed) -> Result<(), Error>) {
     assert_eq!(words(&bm), before, "{want} changed the index");
     assert_eq!(bm.len(), 2);
     bm.validate().unwrap();
-    assert!(!want.to_string().is_empty());
+    names_what_was_wrong(&want);
+}
+
+/// Runs the query `f` (it borrows the index shared, so it cannot change it) and checks it
+/// fails with `want`, with a message naming what was wrong.
+fn refuses(want: Error, f: impl FnOnce(&Fixed) -> Result<(), Error>) {
+    assert_eq!(f(&scene()), Err(want));
+    names_what_was_wrong(&want);
+}
+
+/// Every number the error carries (axis, id, index, lengths) appears in its message, an
+/// axis as "axis N", so the message points at the bad input.
+fn names_what_was_wrong(e: &Error) {
+    let message = e.to_string();
+    let debug = format!("{e:?}");
+    let fields = debug
+        .split(['{', '}', ','])
+        .filter_map(|field| field.split_once(':'))
+        .map(|(name, value)| (name.trim(), value.trim()));
+    let mut numbers = 0;
+    for (name, value) in fields {
+        assert!(
+            value.parse::<u64>().is_ok(),
+            "{debug}: field {name} is not a number"
+        );
+        numbers += 1;
+        let wanted = if name == "axis" {
+            format!("axis {value}")
+        } else {
+            value.to_string()
+        };
+        assert!(
+            message.contains(&wanted),
+            "the message of {debug} does not name {name}: {message:?}"
+        );
+    }
+    assert!(numbers > 0, "{debug} carries nothing to name");
+}
+
+#[test]
+fn messages_name_the_bad_input() {
+    for e in [
+        Error::NonFinite { axis: 2 },
+        Error::InvertedBox { axis: 1 },
+        Error::EmptyDomain { axis: 2 },
+        Error::ZeroSubdivisions { axis: 1 },
+        Error::TooManySubdivisions {
+            axis: 2,
+            requested: 70,
+            max: 64,
+        },
+        Error::CapacityExhausted { capacity: 128 },
+        Error::UnknownId { id: 77 },
+        Error::CellOutOfRange {
+            axis: 1,
+            index: 9,
+            slices: 8,
+        },
+    ] {
+        names_what_was_wrong(&e);
+    }
+    // Different axes give different messages.
+    assert_ne!(
+        Error::NonFinite { axis: 0 }.to_string(),
+        Error::NonFinite { axis: 1 }.to_string()
+    );
 }
 
 #[test]
@@ -37,22 +104,15 @@ fn bad_boxes() {
     let nan = Aabb::new([0.1, f32::NAN, 0.1], [0.2; 3]);
     let inf = Aabb::new([0.1; 3], [0.2, 0.2, f32::INFINITY]);
     let inverted = Aabb::new([0.1, 0.5, 0.1], [0.2, 0.4, 0.2]);
-    let outside = Aabb::new([0.1, 0.1, 1.5], [0.2, 0.2, 2.0]);
     for (b, e) in [
         (nan, Error::NonFinite { axis: 1 }),
         (inf, Error::NonFinite { axis: 2 }),
         (inverted, Error::InvertedBox { axis: 1 }),
-        (outside, Error::OutsideDomain { axis: 2 }),
     ] {
         rejects(e, |bm| bm.insert(&b).map(drop));
         rejects(e, |bm| bm.move_to(0, &b));
         rejects(e, |bm| bm.build(&[unit(), b]));
-        rejects(e, |bm| bm.count_in_box(&b).map(drop));
-        rejects(e, |bm| bm.any_in_box(&b).map(drop));
-        rejects(e, |bm| {
-            bm.for_each_in_box(&b, |_| std::ops::ControlFlow::Continue(()))
-                .map(drop)
-        });
+        refuses(e, |bm| bm.overlapping(&b).map(drop));
     }
 }
 
@@ -71,7 +131,7 @@ fn unknown_ids() {
     for id in [2, 3, 63, 64, 1 << 31, u32::MAX] {
         rejects(Error::UnknownId { id }, |bm| bm.remove(id));
         rejects(Error::UnknownId { id }, |bm| bm.move_to(id, &unit()));
-        rejects(Error::UnknownId { id }, |bm| bm.cells_of(id).map(drop));
+        refuses(Error::UnknownId { id }, |bm| bm.cells_of(id).map(drop));
     }
     // Already removed.
     let mut bm = scene();
@@ -88,19 +148,13 @@ fn cells_out_of_range() {
         index: 4,
         slices: 4,
     };
-    rejects(e, |bm| bm.count_in_cell([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.any_in_cell([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.cell_candidates([0, 4, 0]).map(drop));
-    rejects(e, |bm| bm.cell_mask_into([0, 4, 0], &mut [0]));
+    refuses(e, |bm| bm.cell([0, 4, 0]).map(drop));
     let e = Error::CellOutOfRange {
         axis: 2,
         index: u32::MAX,
         slices: 4,
     };
-    rejects(e, |bm| {
-        bm.for_each_in_cell([0, 0, u32::MAX], |_| std::ops::ControlFlow::Continue(()))
-            .map(drop)
-    });
+    refuses(e, |bm| bm.cell([0, 0, u32::MAX]).map(drop));
 }
 
 #[test]
@@ -171,10 +225,7 @@ fn buffers_of_the_wrong_size() {
         let mut buf = vec![0u64; len];
         assert_eq!(
             BufferStorage::new(&mut buf, total).err(),
-            Some(Error::BufferSize {
-                expected: 13,
-                got: len
-            })
+            Some(Error::BufferNotMultiple { unit: 13, got: len })
         );
     }
     let mut buf = vec![0u64; 26];
@@ -182,14 +233,14 @@ fn buffers_of_the_wrong_size() {
     let bm = scene();
     let mut out = [0u64; 2];
     assert_eq!(
-        bm.cell_mask_into([0; 3], &mut out),
+        bm.cell([0; 3]).unwrap().write_mask(&mut out),
         Err(Error::BufferSize {
             expected: 1,
             got: 2
         })
     );
     assert_eq!(
-        bm.box_mask_into(&unit(), &mut []),
+        bm.overlapping(&unit()).unwrap().write_mask(&mut []),
         Err(Error::BufferSize {
             expected: 1,
             got: 0
@@ -284,13 +335,13 @@ fn memory_is_k_m_w_8_exactly() {
         assert_eq!(r.bm_mask_bytes, slices.iter().sum::<usize>() * w * 8);
         assert_eq!(r.bm_live_bytes, w * 8);
         let m = slices.iter().sum::<usize>() as f64;
-        assert_eq!(r.bm_formula, m * cap as f64 / 8.0);
+        assert_eq!(PaperFormulas::of(&r).bm, m * cap as f64 / 8.0);
     }
     // The paper's formulas and ratios, by hand: k = 3, M = 10, p = 800, pq = 2.
-    let r = MemoryReport::formulas(3, 30, 1000, 800, 2.0);
-    assert_eq!(r.ss_formula, 4.0 * 1000.0 * 4.0);
-    assert_eq!(r.rm_formula, 800.0 * 1000.0 / 8.0);
-    assert_eq!(r.bm_formula, 30.0 * 800.0 / 8.0);
+    let r = PaperFormulas::new(30, 1000, 800, 2.0);
+    assert_eq!(r.ss, 4.0 * 1000.0 * 4.0);
+    assert_eq!(r.rm, 800.0 * 1000.0 / 8.0);
+    assert_eq!(r.bm, 30.0 * 800.0 / 8.0);
     assert!((r.nu3() - 100.0 / 3.0).abs() < 1e-9); // M^(k-1) / k
 }
 
@@ -359,4 +410,107 @@ fn validate_catches_corruption_in_prefix_suffix_and_summaries() {
         reopen(&mut buf),
         Err(Inconsistency::Summary { mask: 0, word: 1 })
     );
+}
+
+/// A reopened id map in which every id names a slot although slots are free: `insert`
+/// must not hand out an id twice; it says the map is corrupt and changes nothing.
+#[test]
+fn insert_on_a_corrupt_id_map_is_an_error() {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    let options = slicemask::Options::PLAIN.with_curve_ids(true);
+    let shape = options.shape(&grid, 64);
+    let mut buf = vec![0u64; shape.words()];
+    {
+        let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+        let mut bm = BinaryMasks::with_options(grid, storage, options).unwrap();
+        assert_eq!(bm.insert(&Aabb::new([0.1; 3], [0.2; 3])), Ok(0));
+    }
+    let map = shape.words() - 64;
+    for w in &mut buf[map + 1..] {
+        *w &= 0xffff_ffff; // id i now names slot 0: no id is free
+    }
+    let before = buf.clone();
+    let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+    let mut bm = BinaryMasks::open(grid, storage, options).unwrap();
+    assert_eq!(
+        bm.insert(&Aabb::new([0.5; 3], [0.6; 3])),
+        Err(Error::CorruptIdMap)
+    );
+    assert_eq!(bm.len(), 1);
+    let after = bm.into_storage();
+    assert_eq!(after.parts().live, &before[..1]);
+    assert_eq!(buf, before, "a failed insert changed the storage");
+}
+
+#[test]
+fn storage_errors_name_the_part() {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    // Summaries asked of a storage without summary words.
+    let plain = slicemask::Options::PLAIN.shape(&grid, 64);
+    let mut buf = vec![0u64; plain.words()];
+    let storage = BufferStorage::with_shape(&mut buf, plain).unwrap();
+    let with_summaries = slicemask::Options::PLAIN.with_summaries(true);
+    assert_eq!(
+        BinaryMasks::with_options(grid, storage, with_summaries).err(),
+        Some(Error::SummaryWords { needed: 12, got: 0 })
+    );
+    let storage = BufferStorage::with_shape(&mut buf, plain).unwrap();
+    let with_ids = slicemask::Options::PLAIN.with_curve_ids(true);
+    assert_eq!(
+        BinaryMasks::with_options(grid, storage, with_ids).err(),
+        Some(Error::IdMapWords { needed: 64, got: 0 })
+    );
+    let zero = slicemask::storage::Shape {
+        words_per_mask: 0,
+        ..plain
+    };
+    assert_eq!(
+        BufferStorage::with_shape(&mut buf, zero).err(),
+        Some(Error::WordsPerMask { words: 0 })
+    );
+}
+
+#[test]
+fn reorder_names_the_object_without_a_box() {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    let options = slicemask::Options::PLAIN.with_curve_ids(true);
+    let shape = options.shape(&grid, 64);
+    let mut buf = vec![0u64; shape.words()];
+    let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
+    let mut bm = BinaryMasks::with_options(grid, storage, options).unwrap();
+    let boxes = [unit(), Aabb::new([0.1; 3], [0.2; 3]), unit()];
+    bm.build(&boxes).unwrap();
+    let before = bm.mask_words().to_vec();
+    assert_eq!(
+        bm.reorder(&boxes[..2]),
+        Err(Error::MissingBox { id: 2, boxes: 2 })
+    );
+    assert_eq!(bm.mask_words(), before);
+}
+
+#[test]
+fn inverted_and_huge_ranges_do_not_overflow() {
+    let inverted = slicemask::CellRange {
+        lo: [3, 0, 0],
+        hi: [1, 4, 4],
+    };
+    assert_eq!(inverted.cell_count(), 0);
+    let huge = slicemask::CellRange {
+        lo: [0; 5],
+        hi: [u32::MAX; 5],
+    };
+    assert_eq!(huge.cell_count(), u64::MAX);
+    let grid = Grid::uniform(Aabb::new([0.0; 5], [1.0; 5]), 1 << 16).unwrap();
+    assert_eq!(grid.cell_count(), u64::MAX);
+}
+
+#[test]
+fn ray_errors_convert() {
+    let e = slicemask::ray::Ray::new([0.0; 3], [0.0; 3]).unwrap_err();
+    let converted: Error = e.into();
+    assert_eq!(
+        converted,
+        Error::Ray(slicemask::ray::RayError::ZeroDirection)
+    );
+    assert_eq!(converted.to_string(), e.to_string());
 }

@@ -4,13 +4,12 @@
 //! A [`Ray`] is an origin, a direction (any non-zero length; `t` is measured in units of
 //! it) and a range `[t_min, t_max]` of accepted distances. Bad input is a [`RayError`].
 //!
-//! [`CellWalk`] is the Amanatides–Woo walk: the ray is first clipped to the grid's domain,
-//! then visits the cells in order of distance, one axis changing per step, each with the
-//! distances where the ray enters and leaves it. Cells follow the grid's boundary rule: for
-//! every `t` of the clipped range, the cell [`Grid::slice_of`] gives for the point at `t` is
-//! visited. Where the ray crosses several boundaries at once (an edge or a corner), the
-//! axes moving up step before those moving down, so the cell holding the crossing point
-//! itself is visited too (the boundary belongs to the slice above it).
+//! [`CellWalk`] is the Amanatides–Woo walk: it visits the cells in order of distance, one
+//! axis changing per step, each with the distances where the ray enters and leaves it.
+//! Cells follow the grid's boundary rule, clamping included: for every `t` of the ray's
+//! range, the cell [`Grid::slice_of`](crate::Grid::slice_of) gives for the point at `t` is
+//! visited, so outside the domain the walk runs along the edge cells, where objects that
+//! stick out are (see [`CellWalk`]).
 //!
 //! The exact tests return the nearest `t` in the ray's range at which the ray meets the
 //! object, or `None`. [`RayTest`] is the trait the search helpers use; callers with other
@@ -86,7 +85,6 @@ impl core::error::Error for RayError {}
 pub struct Ray<const D: usize> {
     origin: [f32; D],
     dir: [f32; D],
-    inv_dir: [f32; D],
     t_min: f32,
     t_max: f32,
 }
@@ -95,15 +93,11 @@ impl<const D: usize> Ray<D> {
     /// A ray for `t` in `[0, ∞)`. The origin must be finite; the direction finite and not
     /// zero (it need not be unit length: `t` counts multiples of it).
     pub fn new(origin: [f32; D], direction: [f32; D]) -> Result<Self, RayError> {
-        for axis in 0..D {
-            if !origin[axis].is_finite() {
-                return Err(RayError::NonFiniteOrigin { axis });
-            }
+        if let Some(axis) = origin.iter().position(|x| !x.is_finite()) {
+            return Err(RayError::NonFiniteOrigin { axis });
         }
-        for axis in 0..D {
-            if !direction[axis].is_finite() {
-                return Err(RayError::NonFiniteDirection { axis });
-            }
+        if let Some(axis) = direction.iter().position(|x| !x.is_finite()) {
+            return Err(RayError::NonFiniteDirection { axis });
         }
         if direction.iter().all(|&d| d == 0.0) {
             return Err(RayError::ZeroDirection);
@@ -111,7 +105,6 @@ impl<const D: usize> Ray<D> {
         Ok(Self {
             origin,
             dir: direction,
-            inv_dir: direction.map(|d| 1.0 / d),
             t_min: 0.0,
             t_max: f32::INFINITY,
         })
@@ -161,31 +154,48 @@ impl<const D: usize> Ray<D> {
     /// The point at distance `t`.
     #[inline]
     pub fn at(&self, t: f32) -> [f32; D] {
-        core::array::from_fn(|a| self.origin[a] + t * self.dir[a])
+        let mut p = self.origin;
+        for (p, &d) in p.iter_mut().zip(&self.dir) {
+            *p += t * d;
+        }
+        p
     }
 
     /// The part `[t0, t1]` of the accepted range inside the closed box `b`, or `None`.
     /// The slab test: an axis with zero direction constrains nothing when the origin lies
-    /// within the box's extent on it, and misses otherwise.
+    /// within the box's extent on it, and misses otherwise. Computed in `f64` by division
+    /// (no rounded reciprocal), so a ray that touches the box along an edge or at a corner
+    /// keeps its zero-width interval, and subnormal directions stay finite.
     #[inline]
     pub fn clip(&self, b: &Aabb<D>) -> Option<(f32, f32)> {
-        let (mut t0, mut t1) = (self.t_min, self.t_max);
-        for a in 0..D {
-            let o = self.origin[a];
-            if self.dir[a] == 0.0 {
-                if o < b.lo[a] || o > b.hi[a] {
+        self.clip_f64(b).map(|(t0, t1)| (t0 as f32, t1 as f32))
+    }
+
+    /// [`Ray::clip`] in `f64`.
+    pub(crate) fn clip_f64(&self, b: &Aabb<D>) -> Option<(f64, f64)> {
+        let (mut t0, mut t1) = (f64::from(self.t_min), f64::from(self.t_max));
+        let boxes = b.lo.iter().zip(&b.hi);
+        for ((&o, &d), (&lo, &hi)) in self.origin.iter().zip(&self.dir).zip(boxes) {
+            let (o, d, lo, hi) = (f64::from(o), f64::from(d), f64::from(lo), f64::from(hi));
+            if d == 0.0 {
+                // NaN bounds miss too.
+                if !(lo..=hi).contains(&o) {
                     return None;
                 }
                 continue;
             }
-            let inv = self.inv_dir[a];
-            let (mut near, mut far) = ((b.lo[a] - o) * inv, (b.hi[a] - o) * inv);
+            let (mut near, mut far) = ((lo - o) / d, (hi - o) / d);
             if near > far {
                 core::mem::swap(&mut near, &mut far);
             }
-            t0 = t0.max(near);
-            t1 = t1.min(far);
-            if t0 > t1 {
+            if near > t0 {
+                t0 = near;
+            }
+            if far < t1 {
+                t1 = far;
+            }
+            // Also false for NaN (a NaN box): a miss.
+            if t0.partial_cmp(&t1).is_none_or(|o| o.is_gt()) {
                 return None;
             }
         }

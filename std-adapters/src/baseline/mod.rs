@@ -1,67 +1,36 @@
 //! The two methods the paper compares BM with, as real, updatable indexes behind the same
-//! [`SpatialIndex`](slicemask::SpatialIndex) trait, the same grid and the same boundary rule:
+//! [`SpatialIndex`] trait, the same grid and the same boundary rule:
 //! - [`UniformGrid`] (SS): a list of object ids per cell, as in POV-Ray;
 //! - [`ResidencyMasks`] (RM): a bit per cell for every object (Cychosz, Graphics Gems III);
 //!
-//! and [`BruteForce`], the oracle all of them are checked against.
+//! and [`BruteForce`], the oracle all of them are checked against; [`PaperFormulas`], the
+//! paper's memory formulas and ratios ν1, ν2, ν3 the report sets beside measured bytes.
 
 mod brute_force;
+mod formulas;
+mod harness;
+mod objects;
 mod residency;
 mod uniform_grid;
 
 pub use brute_force::BruteForce;
+pub use formulas::PaperFormulas;
+pub use harness::{IdVisitor, PairVisitor, SpatialIndex};
 pub use residency::ResidencyMasks;
 pub use uniform_grid::UniformGrid;
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-/// Lowest-free-id allocation, the rule BM follows, so all methods hand out the same ids.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct IdAllocator {
-    /// One past the highest id ever issued.
-    end: u32,
-    free: BinaryHeap<Reverse<u32>>,
-}
-
-impl IdAllocator {
-    pub(crate) fn next(&mut self) -> u32 {
-        match self.free.pop() {
-            Some(Reverse(id)) => id,
-            None => {
-                self.end += 1;
-                self.end - 1
-            }
-        }
-    }
-
-    pub(crate) fn release(&mut self, id: u32) {
-        self.free.push(Reverse(id));
-    }
-
-    /// Every id below `n` in use, none free.
-    pub(crate) fn reset(&mut self, n: u32) {
-        self.end = n;
-        self.free.clear();
-    }
-
-    pub(crate) fn heap_bytes(&self) -> usize {
-        self.free.capacity() * 4
-    }
-}
+pub(crate) use objects::Objects;
 
 use std::ops::ControlFlow;
 
-use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, SpatialIndex};
+use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
 
-/// The number of cells of `grid` as a `usize`, or the error if memory could not hold one
-/// entry per cell.
+/// The number of cells of `grid` as a `usize`, or [`Error::TooManyCells`] if it does not
+/// fit (then no structure can hold one entry per cell).
 pub(crate) fn addressable_cells<const D: usize>(grid: &Grid<D>) -> Result<usize, Error> {
-    usize::try_from(grid.cell_count()).map_err(|_| Error::TooManySubdivisions {
-        axis: 0,
-        requested: grid.slices()[0] as usize,
-        max: 0,
-    })
+    grid.checked_cell_count()
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or(Error::TooManyCells)
 }
 
 /// The cell range of every box, or the first box's error: `build` checks all before it
@@ -85,22 +54,10 @@ pub trait SortedAnswers<const D: usize> {
 
 impl<const D: usize, T: SpatialIndex<D> + ?Sized> SortedAnswers<D> for T {
     fn cell_sorted(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error> {
-        let mut out = Vec::new();
-        let _ = self.visit_cell(cell, &mut |id| {
-            out.push(id);
-            ControlFlow::Continue(())
-        })?;
-        out.sort_unstable();
-        Ok(out)
+        sorted_visits(|visit| self.visit_cell(cell, visit))
     }
     fn box_sorted(&self, query: &Aabb<D>) -> Result<Vec<ObjectId>, Error> {
-        let mut out = Vec::new();
-        let _ = self.visit_box(query, &mut |id| {
-            out.push(id);
-            ControlFlow::Continue(())
-        })?;
-        out.sort_unstable();
-        Ok(out)
+        sorted_visits(|visit| self.visit_box(query, visit))
     }
     fn pairs_sorted(&self) -> Vec<(ObjectId, ObjectId)> {
         let mut out = Vec::new();
@@ -111,4 +68,17 @@ impl<const D: usize, T: SpatialIndex<D> + ?Sized> SortedAnswers<D> for T {
         out.sort_unstable();
         out
     }
+}
+
+/// Every id `query` visits (it runs the query with the visitor it is given), sorted.
+fn sorted_visits(
+    query: impl FnOnce(&mut IdVisitor<'_>) -> Result<ControlFlow<()>, Error>,
+) -> Result<Vec<ObjectId>, Error> {
+    let mut out = Vec::new();
+    let _ = query(&mut |id| {
+        out.push(id);
+        ControlFlow::Continue(())
+    })?;
+    out.sort_unstable();
+    Ok(out)
 }

@@ -1,13 +1,15 @@
 //! Getting a scene ready for rays: ids along a Morton curve, a grid sized to the scene,
 //! the indexes (BM with its ray summaries, SS), and cameras.
 
-use slicemask::ray::{Ray, WatertightRay};
-use slicemask::{Aabb, Error, Grid, ObjectId, SpatialIndex};
-
-use super::shapes::{cross, hit_primitive, normalize, scale, sub};
+use slicemask::curve::morton_key;
+use slicemask::ray::{cross, sub, Ray, WatertightRay};
+use slicemask::{Aabb, Error, Grid, ObjectId};
 use slicemask_std::baseline::UniformGrid;
 use slicemask_std::scene::{Camera, Primitive};
-use slicemask_std::GrowableMasks;
+use slicemask_std::{GrowableMasks, SpatialIndex};
+
+use super::error::PrepError;
+use super::shapes::{hit_primitive, normalize, scale};
 
 /// The most cells the chosen grid may have (SS keeps a list header per cell).
 const MAX_CELLS: u64 = 1 << 24;
@@ -31,13 +33,13 @@ impl RayScene {
     /// Numbers `primitives` along a Morton curve and sizes a grid for them: the long axis
     /// of the bounds gets `long_slices` slices (default `2·cbrt(N)`), the others as many as
     /// keeps cells near-cubic.
-    pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, String> {
+    pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, PrepError> {
         let boxes: Vec<Aabb<3>> = primitives.iter().map(Primitive::aabb).collect();
         let bounds = boxes
             .iter()
             .copied()
             .reduce(|a, b| a.union(&b))
-            .ok_or("the scene has no geometry")?;
+            .ok_or(PrepError::NoGeometry)?;
         let grid = grid_for(&bounds, boxes.len(), long_slices)?;
         let order = morton_order(&boxes, &bounds);
         Ok(Self {
@@ -97,7 +99,7 @@ impl RayScene {
 
     /// [`RayScene::framing_camera`], or an error naming the bounds when the scene is too
     /// large for the eye to be placed in `f32`.
-    pub fn try_framing_camera(&self, resolution: [u32; 2]) -> Result<Camera, String> {
+    pub fn try_framing_camera(&self, resolution: [u32; 2]) -> Result<Camera, PrepError> {
         let d = self.grid.domain();
         // in f64: half a domain near f32::MAX still has a finite length there
         let lo = d.lo.map(f64::from);
@@ -110,10 +112,7 @@ impl RayScene {
         let dir = normalize([0.35, 0.3, 1.0]).map(f64::from);
         let from = [0, 1, 2].map(|a| (center[a] + dir[a] * dist) as f32);
         if from.iter().any(|x| !x.is_finite()) {
-            return Err(format!(
-                "the scene (bounds {:?} to {:?}) is too large to place a camera in f32",
-                d.lo, d.hi
-            ));
+            return Err(PrepError::CameraTooLarge { lo: d.lo, hi: d.hi });
         }
         Ok(Camera {
             from,
@@ -128,14 +127,14 @@ impl RayScene {
 
 /// A grid over `bounds` (flat axes padded) with `long` slices on its longest axis
 /// (default `ceil(2·cbrt(n))`) and the others scaled to the aspect, at most 2^24 cells.
-pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>, String> {
+pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>, PrepError> {
     let ext = sub(bounds.hi, bounds.lo);
     if let Some(axis) = (0..3).find(|&a| !ext[a].is_finite()) {
-        return Err(format!(
-            "the scene's extent on axis {axis} ({} to {}) overflows f32; the grid needs a \
-             finite size",
-            bounds.lo[axis], bounds.hi[axis]
-        ));
+        return Err(PrepError::ExtentOverflow {
+            axis,
+            lo: bounds.lo[axis],
+            hi: bounds.hi[axis],
+        });
     }
     let longest = ext.iter().copied().fold(0.0f32, f32::max);
     let pad = if longest > 0.0 { 1e-3 * longest } else { 1.0 };
@@ -153,10 +152,11 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
     }
     let ext = sub(domain.hi, domain.lo);
     if let Some(axis) = (0..3).find(|&a| !ext[a].is_finite()) {
-        return Err(format!(
-            "the scene's extent on axis {axis}, padded ({} to {}), overflows f32",
-            domain.lo[axis], domain.hi[axis]
-        ));
+        return Err(PrepError::ExtentOverflow {
+            axis,
+            lo: domain.lo[axis],
+            hi: domain.hi[axis],
+        });
     }
     let longest = ext.iter().copied().fold(0.0f32, f32::max);
     let mut m_long = long.unwrap_or_else(|| (2.0 * (n.max(1) as f64).cbrt()).ceil() as u32);
@@ -167,47 +167,22 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
             .iter()
             .fold(1u64, |acc, &m| acc.saturating_mul(m as u64));
         if cells <= MAX_CELLS || m_long <= 1 {
-            return Grid::new(domain, slices).map_err(|e| format!("grid: {e}"));
+            return Grid::new(domain, slices).map_err(PrepError::Grid);
         }
         m_long = m_long * 9 / 10;
     }
 }
 
-/// The permutation sorting `boxes` by the Morton code of their centres (10 bits per axis
-/// over `bounds`), ties by input order.
+/// The permutation sorting `boxes` by the Morton code of their centres over `bounds`
+/// (the core's curve, [`morton_key`]), ties by input order.
 pub fn morton_order(boxes: &[Aabb<3>], bounds: &Aabb<3>) -> Vec<u32> {
-    let ext = sub(bounds.hi, bounds.lo);
     let mut keyed: Vec<(u32, u32)> = boxes
         .iter()
         .enumerate()
-        .map(|(i, b)| {
-            let c = b.center();
-            let q = |a: usize| {
-                let x = if ext[a] > 0.0 {
-                    (c[a] - bounds.lo[a]) / ext[a]
-                } else {
-                    0.0
-                };
-                ((x * 1024.0) as u32).min(1023)
-            };
-            (
-                spread(q(0)) | spread(q(1)) << 1 | spread(q(2)) << 2,
-                i as u32,
-            )
-        })
+        .map(|(i, b)| (morton_key(bounds, b), i as u32))
         .collect();
     keyed.sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
-}
-
-/// The low 10 bits of `x`, two zero bits after each.
-fn spread(x: u32) -> u32 {
-    let mut x = x & 0x3ff;
-    x = (x | x << 16) & 0x030000ff;
-    x = (x | x << 8) & 0x0300f00f;
-    x = (x | x << 4) & 0x030c30c3;
-    x = (x | x << 2) & 0x09249249;
-    x
 }
 
 /// A pinhole camera: primary rays through pixel centres, unit-length directions.
@@ -224,13 +199,13 @@ pub struct View {
 impl View {
     /// The view of `camera` for an image of `width × height`; the camera's angle spans the
     /// shorter image side (the NFF convention for square images).
-    pub fn new(camera: &Camera, width: u32, height: u32) -> Result<Self, String> {
+    pub fn new(camera: &Camera, width: u32, height: u32) -> Result<Self, PrepError> {
         let forward = normalize(sub(camera.at, camera.from));
         let right = normalize(cross(forward, camera.up));
         let up = cross(right, forward);
         let finite = |v: [f32; 3]| v.iter().all(|x| x.is_finite());
         if !finite(forward) || !finite(right) || forward == [0.0; 3] || right == [0.0; 3] {
-            return Err("the camera's from, at and up do not make a view".into());
+            return Err(PrepError::DegenerateCamera);
         }
         let half = (0.5 * camera.angle_deg.clamp(1.0, 170.0))
             .to_radians()
@@ -280,7 +255,6 @@ mod tests {
         let boxes = [b(1.0, 1.0, 1.0), b(0.0, 0.0, 0.0), b(1.0, 0.0, 0.0)];
         let bounds = Aabb::new([0.0; 3], [1.0; 3]);
         assert_eq!(morton_order(&boxes, &bounds), [1, 2, 0]);
-        assert_eq!(spread(0b11), 0b1001);
     }
 
     #[test]
@@ -292,13 +266,49 @@ mod tests {
     }
 
     #[test]
+    fn unusable_scenes_and_cameras_are_named_errors() {
+        assert_eq!(RayScene::new(&[], None).unwrap_err(), PrepError::NoGeometry);
+        // Bounds the grid refuses (not finite).
+        let infinite = Aabb::new([0.0; 3], [f32::INFINITY, 1.0, 1.0]);
+        assert!(matches!(
+            grid_for(&infinite, 10, None),
+            Err(PrepError::ExtentOverflow { axis: 0, .. })
+        ));
+        let camera = |from: [f32; 3], at: [f32; 3], up: [f32; 3]| Camera {
+            from,
+            at,
+            up,
+            angle_deg: 45.0,
+            hither: 0.0,
+            resolution: [4, 4],
+        };
+        let good = camera([0.0, 0.0, 5.0], [0.0; 3], [0.0, 1.0, 0.0]);
+        assert!(View::new(&good, 4, 4).is_ok());
+        for bad in [
+            camera([1.0; 3], [1.0; 3], [0.0, 1.0, 0.0]),
+            camera([0.0, 0.0, 5.0], [0.0; 3], [0.0, 0.0, 1.0]),
+            camera([f32::NAN, 0.0, 5.0], [0.0; 3], [0.0, 1.0, 0.0]),
+        ] {
+            assert_eq!(
+                View::new(&bad, 4, 4).unwrap_err(),
+                PrepError::DegenerateCamera
+            );
+        }
+    }
+
+    #[test]
     fn extents_that_overflow_f32_are_named() {
         // issue 15 item 14: spheres at ±3e38 on axis 1
         let e = grid_for(&Aabb::new([0.0, -3e38, 0.0], [1.0, 3e38, 1.0]), 2, None).unwrap_err();
+        assert!(
+            matches!(e, PrepError::ExtentOverflow { axis: 1, .. }),
+            "{e:?}"
+        );
+        let e = e.to_string();
         assert!(e.contains("axis 1") && e.contains("overflows f32"), "{e}");
         // a flat scene whose padding would overflow
         let e = grid_for(&Aabb::new([f32::MAX; 3], [f32::MAX; 3]), 1, None).unwrap_err();
-        assert!(e.contains("overflows f32"), "{e}");
+        assert!(e.to_string().contains("overflows f32"), "{e}");
     }
 
     #[test]
@@ -315,11 +325,11 @@ mod tests {
         let cam = rs.try_framing_camera([64, 64]);
         match cam {
             Ok(c) => assert!(View::new(&c, 64, 64).is_ok()),
-            Err(e) => assert!(e.contains("too large"), "{e}"),
+            Err(e) => assert!(matches!(e, PrepError::CameraTooLarge { .. }), "{e}"),
         }
         // radius 3.4e38 (the issue's reproducer): the grid refuses the extent, naming it
         let e = RayScene::new(&[big(3.4e38)], None).unwrap_err();
-        assert!(e.contains("overflows f32"), "{e}");
+        assert!(e.to_string().contains("overflows f32"), "{e}");
         let rs = RayScene::new(&[big(1.0)], None).unwrap();
         let c = rs.try_framing_camera([64, 64]).unwrap();
         assert_eq!(rs.framing_camera([64, 64]), c);
