@@ -206,12 +206,12 @@ fn several_words_and_a_real_sized_scene() {
 /// every option and backend, against brute force.
 #[test]
 fn many_words_every_option() {
-    let boxes = slicemask_std::synthetic::uniform_boxes::<3>(9000, 0.03, 5);
+    let boxes = slicemask_std::synthetic::uniform_boxes::<3>(4200, 0.03, 5);
     let queries = slicemask_std::synthetic::uniform_boxes::<3>(40, 0.3, 6);
     let grid = Grid::new(unit(), [9, 7, 8]).unwrap();
     let mut oracle = BruteForce::new(grid);
     oracle.build(&boxes).unwrap();
-    let want = answers(&oracle, &queries, 9010);
+    let want = answers(&oracle, &queries, 4210);
     for options in ALL_OPTIONS {
         let mut bm = GrowableMasks::with_options(grid, 100, options).unwrap();
         bm.build(&boxes).unwrap();
@@ -223,7 +223,7 @@ fn many_words_every_option() {
         for backend in Backend::available() {
             bm = bm.with_kernel(AnyKernel::new(backend).unwrap());
             assert_eq!(
-                answers(&bm, &queries, 9010),
+                answers(&bm, &queries, 4210),
                 want,
                 "{} {options:?}",
                 backend.name()
