@@ -249,7 +249,7 @@ fn run<const D: usize>(input: Input<D>) {
                 test(id, ray)
             })
             .expect("matching scratch");
-        assert_eq!(got, want, "BM closest hit of {r:?}");
+        assert_eq!(got, want, "BM closest hit of {r:?} on {grid:?}, {shapes:?}");
         assert!(
             counts.values().all(|&n| n == 1),
             "BM tested an object twice"

@@ -309,8 +309,8 @@ pub fn lowest_free(live: &[u64]) -> Option<ObjectId> {
 
 /// `Ok(())` if `b` is a valid box for `grid`, else every error the documentation would
 /// allow for it (`NonFinite`, `InvertedBox`, each on an axis where it holds; a box outside
-/// the domain is valid: it clamps to the edge slices).
-pub fn box_problems<const D: usize>(grid: &Grid<D>, b: &Aabb<D>) -> Vec<Error> {
+/// the domain is valid: it clamps to the edge slices, so `_grid` decides nothing).
+pub fn box_problems<const D: usize>(_grid: &Grid<D>, b: &Aabb<D>) -> Vec<Error> {
     let mut out = Vec::new();
     for axis in 0..D {
         if !b.lo[axis].is_finite() || !b.hi[axis].is_finite() {

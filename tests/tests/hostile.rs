@@ -230,6 +230,17 @@ fn rays_find_objects_sticking_out_of_the_domain() {
         .unwrap();
     assert_eq!(boxes[0].ray_hit(&ray), Some(1.5));
     check_box_ray(grid, &boxes, &ray);
+    // From very far away (found by the rays fuzz target): the walk's first cell at the
+    // clipped start must come from the boundary distances, not from `o + t·d`.
+    let far = Ray::new([0.75, 2.5e30], [0.0, -0.75]).unwrap();
+    let grid2 = Grid::uniform(Aabb::new([0.0; 2], [16.0; 2]), 8).unwrap();
+    let boxes2 = [
+        Aabb::new([0.5, 9.0], [1.0, 10.0]),
+        Aabb::new([0.5, 1.0], [1.0, 2.0]),
+    ];
+    check_box_ray(grid2, &boxes2, &far);
+    let walk = CellWalk::within(&grid2, &far, &grid2.domain().union(&boxes2[0]));
+    assert_eq!(walk.map(|c| c.cell).next(), Some([0, 7]));
     // Wholly outside, and from inside the domain outwards.
     let ray = Ray::new([0.5; 3], [1.0; 3]).unwrap();
     check_box_ray(grid, &boxes[1..], &ray);

@@ -121,7 +121,7 @@ impl<const D: usize> CellWalk<D> {
                 continue;
             };
             let d = f64::from(d);
-            let cell = grid.slice_of_f64(axis, o + t0 * d);
+            let cell = start_slice(grid, axis, o, d, t0);
             let step: i8 = if d > 0.0 {
                 1
             } else if d < 0.0 {
@@ -181,6 +181,46 @@ impl<const D: usize> CellWalk<D> {
     pub fn slack(&self) -> f32 {
         self.slack
     }
+}
+
+/// The slice of the point at `t0` on `axis`, by the same boundary distances the walk
+/// steps on: the number of interior boundaries crossed by `t0` (binary search). Computing
+/// the point `o + t0·d` instead loses everything for a far origin (at `|o| = 1e30` an
+/// `f64` cannot tell the domain's slices apart), and the walk would start in the wrong
+/// slice.
+fn start_slice<const D: usize>(grid: &Grid<D>, axis: usize, o: f64, d: f64, t0: f64) -> u32 {
+    let (Some(&lo), Some(&hi), Some(&m)) = (
+        grid.domain().lo.get(axis),
+        grid.domain().hi.get(axis),
+        grid.slices().get(axis),
+    ) else {
+        return 0;
+    };
+    if d == 0.0 || t0 == 0.0 {
+        return grid.slice_of_f64(axis, o + t0 * d);
+    }
+    let (lo, w) = (
+        f64::from(lo),
+        (f64::from(hi) - f64::from(lo)) / f64::from(m),
+    );
+    let t_of = |s: u32| (lo + w * f64::from(s) - o) / d;
+    // Boundaries 1..m-1; moving up, the point is at or above boundary s iff t0 >= t(s);
+    // moving down iff t0 <= t(s). Either holds for a prefix of 1..m.
+    let (mut below, mut above) = (1u32, m);
+    while below < above {
+        let mid = below + (above - below) / 2;
+        let reached = if d > 0.0 {
+            t0 >= t_of(mid)
+        } else {
+            t0 <= t_of(mid)
+        };
+        if reached {
+            below = mid + 1;
+        } else {
+            above = mid;
+        }
+    }
+    below - 1
 }
 
 impl<const D: usize> Iterator for CellWalk<D> {
