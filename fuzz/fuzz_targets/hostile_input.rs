@@ -17,7 +17,7 @@ use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use slicemask::grid::MAX_SLICES_PER_AXIS;
 use slicemask::storage::{ArrayStorage, BufferStorage, Shape, MAX_WORDS};
-use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Layout, ObjectId, Options};
+use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Layout, ObjectId, Options, MAX_DIMS};
 use slicemask_fuzz::{
     box_problems, cell_problems, check_justified, ids_of_mask, lowest_free, mask_of, visit_box,
     visit_cell, visit_pairs, Subject,
@@ -74,8 +74,8 @@ impl F {
 
 #[derive(Arbitrary, Debug, Clone, Copy)]
 struct HBox {
-    lo: [F; 3],
-    hi: [F; 3],
+    lo: [F; MAX_DIMS],
+    hi: [F; MAX_DIMS],
 }
 
 impl HBox {
@@ -154,8 +154,8 @@ enum HOp {
     Build(Vec<HBox>),
     BuildRepeat(u16, HBox),
     Clear,
-    Cell([Num; 3], u8),
-    CellMask([Num; 3], u16),
+    Cell([Num; MAX_DIMS], u8),
+    CellMask([Num; MAX_DIMS], u16),
     Box(HBox, u8),
     BoxMask(HBox, u16),
     Overlapping(HBox, Vec<HBox>),
@@ -164,23 +164,91 @@ enum HOp {
     SliceMask(u8, Num),
     Reserve(u64, bool),
     Report,
-    GridHelpers([Num; 3], F),
+    GridHelpers([Num; MAX_DIMS], F),
     Sizes(u64, u64, bool),
 }
 
 #[derive(Arbitrary, Debug)]
 struct Input {
     dims: u8,
-    domain_lo: [F; 3],
-    domain_hi: [F; 3],
-    slices: [SliceSpec; 3],
+    domain_lo: [F; MAX_DIMS],
+    domain_hi: [F; MAX_DIMS],
+    slices: [SliceSpec; MAX_DIMS],
     uniform: bool,
     layout_prefix: bool,
     storage: StorageSpec,
     /// Re-open garbage words with `open` instead of a fresh index.
     garbage: Option<u64>,
+    /// Edits of the garbage words that know the storage layout (live mask, then the
+    /// masks, `w` words each): the near-valid damage a blind fill rarely makes.
+    edits: Vec<WordEdit>,
     kernel: u8,
     ops: Vec<HOp>,
+}
+
+impl Input {
+    /// The edits, only for a re-opened (garbage) buffer: a fresh index starts clean.
+    fn edits(&self) -> &[WordEdit] {
+        if self.garbage.is_some() {
+            &self.edits
+        } else {
+            &[]
+        }
+    }
+}
+
+/// One structure-aware change to a re-opened buffer (see [`damage`]).
+#[derive(Arbitrary, Debug, Clone, Copy)]
+enum WordEdit {
+    /// Sets word `word` of the live mask.
+    Live { word: u8, value: u64 },
+    /// Sets word `word` of mask `mask`.
+    Mask { mask: u16, word: u8, value: u64 },
+    /// Mask `mask` holds every live object (an object in a slice it does not touch, or,
+    /// in the prefix/suffix layout, a broken monotone run).
+    MaskIsLive { mask: u16 },
+    /// Mask `mask` holds nothing (a live object missing from a slice: a gap in its run).
+    ClearMask { mask: u16 },
+    /// Flips one bit anywhere.
+    Flip { bit: u32 },
+}
+
+/// Fills `buf` with `fill`, then applies `edits` with the layout of `w` words per mask
+/// (the live mask first, then the masks, then whatever follows).
+fn damage(buf: &mut [u64], fill: u64, w: usize, edits: &[WordEdit]) {
+    buf.fill(fill);
+    if w == 0 || buf.len() < w {
+        return;
+    }
+    let masks = buf.len() / w - 1;
+    let live: Vec<u64> = buf[..w].to_vec();
+    let mask = |m: u16| w * (1 + usize::from(m) % masks.max(1));
+    for edit in edits {
+        match *edit {
+            WordEdit::Live { word, value } => buf[usize::from(word) % w] = value,
+            WordEdit::Mask { .. } | WordEdit::MaskIsLive { .. } | WordEdit::ClearMask { .. }
+                if masks == 0 => {}
+            WordEdit::Mask {
+                mask: m,
+                word,
+                value,
+            } => {
+                buf[mask(m) + usize::from(word) % w] = value;
+            }
+            WordEdit::MaskIsLive { mask: m } => {
+                let start = mask(m);
+                buf[start..start + w].copy_from_slice(&live);
+            }
+            WordEdit::ClearMask { mask: m } => {
+                let start = mask(m);
+                buf[start..start + w].fill(0);
+            }
+            WordEdit::Flip { bit } => {
+                let bit = bit as usize % (64 * buf.len());
+                buf[bit / 64] ^= 1 << (bit % 64);
+            }
+        }
+    }
 }
 
 /// Buffers larger than this (in words) are not made.
@@ -615,10 +683,9 @@ impl<const D: usize> State<'_, D> {
                     finite && (0..D).all(|a| b.lo[a] <= b.hi[a]),
                     "cell_box({cell:?}) = {b:?}"
                 );
-                assert!(
-                    grid.cell_index(cell) < grid.cell_count(),
-                    "cell_index({cell:?})"
-                );
+                if let Some(count) = grid.checked_cell_count() {
+                    assert!(grid.cell_index(cell) < count, "cell_index({cell:?})");
+                }
                 let x = x.value();
                 if x.is_finite() {
                     for axis in 0..D {
@@ -709,7 +776,7 @@ impl<const D: usize> State<'_, D> {
         })
     }
 
-    fn cell(&mut self, cell: [u32; 3], stop: u8) {
+    fn cell(&mut self, cell: [u32; MAX_DIMS], stop: u8) {
         let cell: [u32; D] = core::array::from_fn(|a| cell[a]);
         let grid = self.grid;
         let before = self.words();
@@ -855,11 +922,13 @@ fn run<const D: usize>(input: &Input) {
         slices.iter().sum::<usize>(),
         "total_slices"
     );
-    assert_eq!(
-        grid.cell_count(),
-        slices.iter().map(|&m| m as u64).product::<u64>(),
-        "cell_count"
-    );
+    let want = slices
+        .iter()
+        .map(|&m| m as u128)
+        .try_fold(1u128, |n, m| n.checked_mul(m));
+    let want = want.and_then(|n| u64::try_from(n).ok());
+    assert_eq!(grid.checked_cell_count(), want, "checked_cell_count");
+    assert_eq!(grid.cell_count(), want.unwrap_or(u64::MAX), "cell_count");
 
     let layout = if input.layout_prefix {
         Layout::PrefixSuffix
@@ -886,8 +955,14 @@ fn run<const D: usize>(input: &Input) {
             if len > MAX_BUFFER {
                 return;
             }
-            buf = vec![input.garbage.unwrap_or(0); len];
+            buf = vec![0; len];
             let per = masks.saturating_add(1);
+            damage(
+                &mut buf,
+                input.garbage.unwrap_or(0),
+                len / per,
+                input.edits(),
+            );
             let ok = len > 0 && len % per == 0 && len / per <= MAX_WORDS;
             let want = (!ok).then_some(Error::BufferSize {
                 expected: per,
@@ -935,7 +1010,8 @@ fn run<const D: usize>(input: &Input) {
             if len > MAX_BUFFER {
                 return;
             }
-            buf = vec![input.garbage.unwrap_or(0); len];
+            buf = vec![0; len];
+            damage(&mut buf, input.garbage.unwrap_or(0), w, input.edits());
             let want = (len != shape.words()).then_some(Error::BufferSize {
                 expected: shape.words(),
                 got: len,
@@ -1076,9 +1152,16 @@ fn open_or_new<S: slicemask::Storage + std::fmt::Debug, const D: usize>(
 }
 
 fuzz_target!(|input: Input| {
-    match input.dims % 3 {
+    // Every dimension the core takes, 1 to MAX_DIMS (8): at k = 8 the cell counts pass
+    // 2^64 from M = 256 on.
+    match input.dims % 8 {
         0 => run::<1>(&input),
         1 => run::<2>(&input),
-        _ => run::<3>(&input),
+        2 => run::<3>(&input),
+        3 => run::<4>(&input),
+        4 => run::<5>(&input),
+        5 => run::<6>(&input),
+        6 => run::<7>(&input),
+        _ => run::<8>(&input),
     }
 });
