@@ -79,7 +79,7 @@ impl Rng {
     }
 
     /// The next value.
-    pub fn next(&mut self) -> u32 {
+    pub fn next_u32(&mut self) -> u32 {
         let mut x = self.0;
         x ^= x << 13;
         x ^= x >> 17;
@@ -90,7 +90,7 @@ impl Rng {
 
     /// A value in `0..n` (`n > 0`).
     pub fn below(&mut self, n: u32) -> u32 {
-        self.next() % n.max(1)
+        self.next_u32() % n.max(1)
     }
 
     /// A box on the lattice, at most `size` steps wide on each axis.
