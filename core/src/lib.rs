@@ -47,7 +47,7 @@ pub use geom::Aabb;
 pub use grid::{CellRange, Grid};
 pub use index::{BinaryMasks, ObjectId, MAX_DIMS};
 pub use kernel::{Kernel, Scalar};
-pub use layout::{Layout, Options};
+pub use layout::{IdOrder, Layout, Options};
 pub use memory::MemoryReport;
 pub use storage::{Storage, StorageMut};
 pub use validate::Inconsistency;

@@ -4,7 +4,8 @@ use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
 use crate::curve::morton_key;
 use crate::kernel::Kernel;
-use crate::layout::Layout;
+use crate::layout::{IdOrder, Layout};
+use crate::query::broad_phase::{coordinate_key, SweepTracker};
 use crate::storage::{block_mut, StorageMut};
 use crate::{Aabb, CellRange, Error};
 
@@ -13,18 +14,23 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
+        self.sweep_exact = false;
         if !self.options.curve_ids {
             self.occupy(slot, &range);
+            self.keep_sweep_order(slot as usize);
             return Ok(slot);
         }
-        // A sound map has as many free ids as free slots, and the free slot's word names
-        // one (see `id_map.rs`); a corrupt reopened map may not.
+        // The lowest free id, searched from the floor below which every id is in use, so
+        // a run of inserts reads each map word once. A sound map has as many free ids as
+        // free slots; a corrupt reopened one may not.
         let id = self
             .ids_map()
-            .free_id_for(slot as usize)
+            .free_id_from(self.free_id_floor)
             .ok_or(Error::CorruptIdMap)?;
         self.occupy(slot, &range);
         self.map(slot as usize, id);
+        self.free_id_floor = id + 1;
+        self.keep_sweep_order(slot as usize);
         Ok(id as ObjectId)
     }
 
@@ -64,6 +70,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
         if self.options.curve_ids {
             self.ids_map_mut().release(slot, id as usize);
+            self.free_id_floor = self.free_id_floor.min(id as usize);
         }
         self.len -= 1;
         Ok(())
@@ -81,7 +88,30 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 self.update_axis(axis, slot, Some(was), Some(is));
             }
         }
+        self.sweep_exact = false;
+        if let Some(axis) = self.sweep_axis {
+            if old.lo.get(axis) != new.lo.get(axis) {
+                self.keep_sweep_order(slot as usize);
+            }
+        }
         Ok(())
+    }
+
+    /// After live slot `slot` changed its first slice on the sweep axis (or appeared),
+    /// keeps the sweep order only if it still holds next to `slot`.
+    fn keep_sweep_order(&mut self, slot: usize) {
+        let Some(axis) = self.sweep_axis else {
+            return;
+        };
+        let first = |s: usize| self.cells_of_live(s as ObjectId).lo.get(axis).copied();
+        let here = first(slot);
+        let live = self.live_mask();
+        let before = neighbour_slot(live, slot, false).map(first);
+        let after = neighbour_slot(live, slot, true).map(first);
+        let sorted = before.is_none_or(|b| b <= here) && after.is_none_or(|a| here <= a);
+        if !sorted {
+            self.sweep_axis = None;
+        }
     }
 
     /// Sets object `id`'s bits on `axis` from covering slices `old` to covering `new`
@@ -150,12 +180,16 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
         self.clear();
         if !self.options.curve_ids {
+            let mut order = SweepTracker::new();
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
                     self.place(id as ObjectId, &range);
+                    order.push(&range, b);
                 }
             }
             self.finish_placing();
+            self.sweep_axis = order.sorted_axis();
+            self.sweep_exact = order.exactly_sorted(self.sweep_axis);
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -163,6 +197,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             *w = k as u64;
         }
         self.place_mapped(boxes, boxes.len());
+        self.free_id_floor = boxes.len();
         Ok(())
     }
 
@@ -249,31 +284,49 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// valid): sorts them along the curve, then gives them slots `0..n`.
     fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
         let grid = self.grid;
+        let sweep_axis = match self.options.id_order {
+            IdOrder::Morton => None,
+            IdOrder::Sweep => {
+                let mut spread = SweepTracker::new();
+                for &w in &self.storage.parts().id_map[..n] {
+                    let b = &boxes[low(w) as usize];
+                    if let Ok(range) = grid.cover(b) {
+                        spread.push(&range, b);
+                    }
+                }
+                Some(spread.best_axis())
+            }
+        };
         let map = self.storage.parts_mut().id_map;
         let n = n.min(map.len());
         let (placed, free) = map.split_at_mut(n);
-        // Key: the top 32 bits of the Morton code above the id, so one u64 sort orders
-        // by curve position, ties by id. An id without a box (not so for any caller)
-        // sorts last and is placed nowhere.
+        // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis)
+        // above the id, so one u64 sort orders by curve position, ties by id. An id
+        // without a box (not so for any caller) sorts last and is placed nowhere.
         for w in placed.iter_mut() {
             let id = low(*w) as usize;
-            let key = boxes
-                .get(id)
-                .map_or(u32::MAX, |b| morton_key(grid.domain(), b));
+            let key = boxes.get(id).map_or(u32::MAX, |b| match sweep_axis {
+                Some(axis) => b.lo.get(axis).map_or(u32::MAX, |&x| coordinate_key(x)),
+                None => morton_key(grid.domain(), b),
+            });
             *w = (u64::from(key) << 32) | id as u64;
         }
         crate::sort::heapsort(placed);
         placed.iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
         free.fill(!0); // free slots, free ids
+        let mut order = SweepTracker::new();
         for slot in 0..n {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
             if let Some(Ok(range)) = boxes.get(id).map(|b| grid.cover(b)) {
                 self.place(slot as ObjectId, &range);
+                order.push(&range, &boxes[id]);
             }
             self.map(slot, id);
         }
         self.ids_map_mut().match_free(n);
         self.finish_placing();
+        self.sweep_axis = order.sorted_axis();
+        self.sweep_exact = order.exactly_sorted(self.sweep_axis);
     }
 
     /// The id map over the capacity's slots, mutably (empty without curve ids).
@@ -291,6 +344,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     pub fn clear(&mut self) {
         self.clear_masks();
         self.ids_map_mut().clear();
+        self.free_id_floor = 0;
     }
 
     /// Empties the live mask, masks and summaries (not the id map).
@@ -308,6 +362,35 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             .take(summaries)
             .for_each(|w| *w = 0);
         self.len = 0;
+        // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
+        self.sweep_axis = Some(0);
+        self.sweep_exact = true;
+    }
+}
+
+/// The nearest set bit of `words` above (`up`) or below `slot`.
+fn neighbour_slot(words: &[u64], slot: usize, up: bool) -> Option<usize> {
+    let (word, bit) = (slot / 64, slot % 64);
+    let own = *words.get(word)?;
+    if up {
+        let here = own & (!1u64 << bit);
+        if here != 0 {
+            return Some(64 * word + here.trailing_zeros() as usize);
+        }
+        let (k, &w) = words
+            .iter()
+            .enumerate()
+            .skip(word + 1)
+            .find(|(_, &w)| w != 0)?;
+        Some(64 * k + w.trailing_zeros() as usize)
+    } else {
+        let here = own & ((1u64 << bit) - 1);
+        if here != 0 {
+            return Some(64 * word + 63 - here.leading_zeros() as usize);
+        }
+        let below = words.get(..word).unwrap_or(&[]);
+        let (k, &w) = below.iter().enumerate().rev().find(|(_, &w)| w != 0)?;
+        Some(64 * k + 63 - w.leading_zeros() as usize)
     }
 }
 

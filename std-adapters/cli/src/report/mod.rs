@@ -8,7 +8,7 @@ mod table;
 
 use slicemask::{Error, Grid, MemoryReport, ObjectId};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
-use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
+use slicemask_std::synthetic::{try_uniform_boxes, uniform_boxes, unit_domain, SplitMix64};
 use slicemask_std::{GrowableMasks, SpatialIndex};
 
 /// What the main job builds: `objects` boxes of edge about `size` in the unit cube of
@@ -124,7 +124,7 @@ pub fn run(config: JobConfig) -> Result<JobReport, JobError> {
 
 fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
     let grid = Grid::<D>::uniform(unit_domain(), config.slices)?;
-    let boxes = uniform_boxes::<D>(config.objects, config.size, config.seed);
+    let boxes = try_uniform_boxes::<D>(config.objects, config.size, config.seed)?;
     let mut bm = GrowableMasks::with_capacity(grid, config.objects)?;
     let mut ss = UniformGrid::new(grid)?;
     let mut rm = ResidencyMasks::new(grid)?;
@@ -143,7 +143,7 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
     });
     let indexes: [&dyn SpatialIndex<D>; 3] = [&*bm, &ss, &rm];
     checks.push(checks::check_cells(&indexes, &oracle, &bm));
-    checks.push(checks::check_boxes(&indexes, &oracle, &bm, &boxes, config));
+    checks.push(checks::check_boxes(&indexes, &oracle, &bm, &boxes, config)?);
     checks.push(checks::check_cells_of(&indexes, &oracle));
     checks.push(checks::check_pairs(&indexes, &oracle));
 
