@@ -288,8 +288,11 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             IdOrder::Morton => None,
             IdOrder::Sweep => {
                 let mut spread = SweepTracker::new();
-                for &w in &self.storage.parts().id_map[..n] {
-                    let b = &boxes[low(w) as usize];
+                let map = self.storage.parts().id_map;
+                for &w in map.get(..n).unwrap_or(map) {
+                    let Some(b) = boxes.get(low(w) as usize) else {
+                        continue;
+                    };
                     if let Ok(range) = grid.cover(b) {
                         spread.push(&range, b);
                     }

@@ -356,8 +356,15 @@ impl<const D: usize> SweepTracker<D> {
         if self.count == 0 {
             return 0.0;
         }
-        let span = f64::from(self.highest[axis].saturating_sub(self.lowest[axis])) + 1.0;
-        let mean_width = self.width_sum[axis] as f64 / self.count as f64;
+        let (Some(&high), Some(&low), Some(&widths)) = (
+            self.highest.get(axis),
+            self.lowest.get(axis),
+            self.width_sum.get(axis),
+        ) else {
+            return 0.0;
+        };
+        let span = f64::from(high.saturating_sub(low)) + 1.0;
+        let mean_width = widths as f64 / self.count as f64;
         span / mean_width
     }
 

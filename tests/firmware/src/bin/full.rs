@@ -160,13 +160,10 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
     for _ in 0..40 {
         let l = rng.lattice_box(10);
         let lowest_free = model.iter().position(|m| m.is_none());
-        let curve_ids = index.options().curve_ids;
         match index.insert(&l.aabb()) {
             Ok(id) => {
-                // Plain ids: the lowest free one. Curve ids: some free one (the id its
-                // slot last held, when free).
-                let was_free = model.get(id as usize).is_some_and(|m| m.is_none());
-                if !was_free || (!curve_ids && lowest_free != Some(id as usize)) {
+                // The lowest free id, with or without curve ids.
+                if lowest_free != Some(id as usize) {
                     out.fail("insert id");
                 }
                 if let (Some(m), Some(b)) = (model.get_mut(id as usize), boxes.get_mut(id as usize))
