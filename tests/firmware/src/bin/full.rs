@@ -187,7 +187,11 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
     refused += u64::from(index.move_to(CAPACITY as u32 + 5, &boxes[0]).is_err());
     refused += u64::from(index.cells_of(CAPACITY as u32 + 5).is_err());
     refused += u64::from(index.cell([SLICES as u32, 0, 0]).is_err());
-    refused += u64::from(index.cell([0, 0, 0]).is_ok_and(|c| c.write_mask(&mut [0u64; 1]).is_err()));
+    refused += u64::from(
+        index
+            .cell([0, 0, 0])
+            .is_ok_and(|c| c.write_mask(&mut [0u64; 1]).is_err()),
+    );
     let refused_expected = BUILT.div_ceil(7) as u64 + 7;
     out.check("refused", refused, refused_expected);
     out.check("len_unchanged", index.len() as u64, len as u64);
