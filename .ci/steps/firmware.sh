@@ -16,7 +16,7 @@ if [ ${#need[@]} -gt 0 ]; then
 fi
 
 # The README's firmware example is src/bin/example.rs, verbatim (so CI compiles it).
-awk '/<!-- firmware-example -->/ {on = 1; next} on && /^```rust$/ {copy = 1; next}
+awk '/<!-- firmware-example -->/ {on = 1; next} on && /^```rust,ignore$/ {copy = 1; next}
      copy && /^```$/ {exit} copy {print}' README.md | diff - tests/firmware/src/bin/example.rs
 
 cd tests/firmware
