@@ -37,6 +37,8 @@ mod index;
 pub mod kernel;
 mod layout;
 pub mod memory;
+#[cfg(feature = "mint")]
+mod mint_conversions;
 pub mod query;
 pub mod ray;
 mod sort;
