@@ -631,7 +631,10 @@ fn calibrate() {
         let summary = Box::new(SceneSummary::from_boxes(&c.boxes));
         let base = config::choose(&summary, &Workload::BOXES);
         for options in CANDIDATE_OPTIONS {
-            for m in [4u32, 8, 16, 32, 64, 128, 256] {
+            for m in [4u32, 8, 16, 32, 64, 128, 256, 512, 1024] {
+                if config::bytes_of(p as f64, &[m; 3], &options) > 300 << 20 {
+                    continue;
+                }
                 let cfg = Config {
                     slices: [m; 3],
                     options,

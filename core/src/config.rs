@@ -303,7 +303,8 @@ impl<const D: usize> Config<D> {
         if !self.options.curve_ids || scattered == 0 {
             return false;
         }
-        let per_axis = self.slices.iter().map(|&m| f64::from(m)).sum::<f64>();
+        // A query ORs about three slices per axis for each surviving word.
+        let per_axis = 3.0 * D as f64;
         // A scattered object makes its word survive a query when the query's slab meets it
         // on every axis: about the fraction of the domain one query's slices cover.
         let mut hit = 1.0;
@@ -311,7 +312,7 @@ impl<const D: usize> Config<D> {
             hit *= (3.0 / f64::from(m.max(1))).min(1.0);
         }
         let extra_words = (scattered as f64).min(self.objects as f64 / 64.0 + 1.0);
-        let lost = queries as f64 * extra_words * hit * per_axis / D as f64 * COST.survivor;
+        let lost = queries as f64 * extra_words * hit * per_axis * COST.survivor;
         lost > self.objects as f64 * COST.reorder_object
     }
 }
@@ -381,8 +382,9 @@ pub fn domain_of<const D: usize>(summary: &SceneSummary<D>) -> Aabb<D> {
         }
         let at = f64::from(b.lo[axis]);
         let pad = (largest * 1e-3).max(at.abs() * 1e-3).max(1e-3);
-        out.lo[axis] = (at - pad) as f32;
-        out.hi[axis] = (at + pad) as f32;
+        let max = f64::from(f32::MAX);
+        out.lo[axis] = (at - pad).clamp(-max, max) as f32;
+        out.hi[axis] = (at + pad).clamp(-max, max) as f32;
         if out.lo[axis] >= out.hi[axis] {
             // So near f32::MAX that the pad rounds away: step one representable value.
             out.lo[axis] = next_down(b.lo[axis]);
@@ -557,9 +559,16 @@ fn model_terms<const D: usize>(
             let h = a.extent / f64::from(m);
             per_cell_candidates *= ((a.width + h) / a.filled).min(1.0);
         }
+        // Ray summaries find a cell's words in a few reads when ids follow the curve;
+        // with random ids a cell's objects are spread over its slices' words.
+        let cell_words = if options.curve_ids {
+            8.0
+        } else {
+            summary_words + per_cell_candidates.min(words)
+        };
         let ray = Terms {
             queries: 1.0,
-            words: cells * D as f64 * 8.0,
+            words: cells * D as f64 * cell_words,
             candidates: cells * per_cell_candidates * 0.5,
             ..Terms::default()
         };

@@ -44,7 +44,8 @@ pub struct RenderArgs {
     /// Image height (default: the NFF resolution, else 576).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: Option<u32>,
-    /// Slices on the grid's longest axis (default 2·cbrt(N)).
+    /// Slices on the grid's longest axis, the others by the aspect (default: the
+    /// configuration chooser's grid for rays, `slicemask::config`).
     #[arg(short = 'm', long, value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub slices: Option<u32>,
     /// Levels of the built-in sphereflake (9^depth spheres at the last).
@@ -171,12 +172,13 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     };
     let g = rs.grid.slices();
     Ok(format!(
-        "slicemask render: {width}x{height} {name} ({n} objects, grid {}x{}x{}, setup {:.0} ms), \
+        "slicemask render: {width}x{height} {name} ({n} objects, grid {}x{}x{}{}, setup {:.0} ms), \
          {} primary + {shadow} shadow rays in {took:.2} s = {:.2} Mrays/s on {} threads, \
          {:.2} candidates tested per ray, backend {} -> {}",
         g[0],
         g[1],
         g[2],
+        if args.slices.is_some() { " from -m" } else { " chosen" },
         setup.as_secs_f64() * 1e3,
         all - shadow,
         all as f64 / took / 1e6,

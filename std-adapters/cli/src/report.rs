@@ -67,6 +67,8 @@ pub struct JobReport {
     pub ss_measured: (usize, usize, usize),
     /// RM row bytes measured, and the total with the live flags.
     pub rm_measured: (usize, usize),
+    /// The configuration the chooser picks for the job's boxes (`GrowableMasks::auto`).
+    pub chosen: String,
     /// The checks, in order.
     pub checks: Vec<Check>,
 }
@@ -110,6 +112,15 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
     let indexes: [&dyn SpatialIndex<D>; 3] = [&*bm, &ss, &rm];
     checks.push(check_cells(&indexes, &oracle, &bm));
     checks.push(check_boxes(&indexes, &oracle, &bm, &boxes, config));
+    // The same box queries on the index the chooser configures for these boxes.
+    let workload = slicemask::config::Workload {
+        cells: 1.0,
+        pairs: 1.0 / config.objects.max(1) as f32,
+        moves: 0.1,
+        ..slicemask::config::Workload::BOXES
+    };
+    let (auto, chosen) = GrowableMasks::auto_with(&boxes, &workload)?;
+    checks.push(check_exact(&auto, &boxes, config));
     checks.push(check_cells_of(&indexes, &oracle));
     checks.push(check_pairs(&indexes, &oracle));
 
@@ -144,6 +155,7 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
         memory,
         ss_measured,
         rm_measured,
+        chosen: chosen.to_string(),
         checks,
     })
 }
@@ -214,6 +226,40 @@ fn check_boxes<const D: usize>(
     }
 }
 
+/// Box queries on `bm` (another grid than the job's): the exact answers must be the
+/// boxes that really overlap.
+fn check_exact<const D: usize>(
+    bm: &GrowableMasks<D>,
+    boxes: &[Aabb<D>],
+    config: JobConfig,
+) -> Check {
+    let queries = uniform_boxes::<D>(
+        config.box_queries,
+        2.0 * config.size,
+        config.seed ^ 0x626f78,
+    );
+    let (mut answers, mut passed) = (0, bm.validate().is_ok());
+    for q in &queries {
+        let mut exact = Vec::new();
+        let _ = bm.for_each_overlapping(q, boxes, |id| {
+            exact.push(id);
+            ControlFlow::Continue(())
+        });
+        exact.sort_unstable();
+        let truth: Vec<ObjectId> = (0..boxes.len() as ObjectId)
+            .filter(|&i| boxes[i as usize].intersects(q))
+            .collect();
+        passed &= exact == truth;
+        answers += truth.len() as u64;
+    }
+    Check {
+        question: "box, random, on the chosen configuration (exact)".into(),
+        count: queries.len(),
+        answers,
+        passed,
+    }
+}
+
 fn check_cells_of<const D: usize>(
     indexes: &[&dyn SpatialIndex<D>],
     oracle: &BruteForce<D>,
@@ -254,6 +300,11 @@ impl fmt::Display for JobReport {
             c.objects, c.dims, c.slices, m.cells, c.size, c.seed
         )?;
         writeln!(f, "kernel: {}", self.kernel)?;
+        writeln!(
+            f,
+            "chosen configuration for these boxes (`GrowableMasks::auto`): {}",
+            self.chosen
+        )?;
         writeln!(f)?;
         writeln!(
             f,

@@ -28,9 +28,10 @@ pub struct RayScene {
 }
 
 impl RayScene {
-    /// Numbers `primitives` along a Morton curve and sizes a grid for them: the long axis
-    /// of the bounds gets `long_slices` slices (default `2·cbrt(N)`), the others as many as
-    /// keeps cells near-cubic.
+    /// Numbers `primitives` along a Morton curve and sizes a grid for them: by default the
+    /// configuration chooser's grid for rays ([`chosen_grid`]); with `long_slices` the long
+    /// axis of the bounds gets that many slices, the others as many as keeps cells
+    /// near-cubic.
     pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, String> {
         let boxes: Vec<Aabb<3>> = primitives.iter().map(Primitive::aabb).collect();
         let bounds = boxes
@@ -38,7 +39,10 @@ impl RayScene {
             .copied()
             .reduce(|a, b| a.union(&b))
             .ok_or("the scene has no geometry")?;
-        let grid = grid_for(&bounds, boxes.len(), long_slices)?;
+        let grid = match long_slices {
+            Some(_) => grid_for(&bounds, boxes.len(), long_slices)?,
+            None => chosen_grid(&boxes)?,
+        };
         let order = morton_order(&boxes, &bounds);
         Ok(Self {
             primitives: order.iter().map(|&i| primitives[i as usize]).collect(),
@@ -129,6 +133,18 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
         }
         m_long = m_long * 9 / 10;
     }
+}
+
+/// The grid the configuration chooser picks for rays on `boxes` (slices per axis by the
+/// spread of sizes and positions along it), scaled down if SS would need more than 2^24
+/// cells.
+pub fn chosen_grid(boxes: &[Aabb<3>]) -> Result<Grid<3>, String> {
+    let config = slicemask_std::auto::choose_for(boxes, &slicemask::config::Workload::RAYS);
+    let mut slices = config.slices.map(|m| m as usize);
+    while slices.iter().map(|&m| m as u64).product::<u64>() > MAX_CELLS {
+        slices = slices.map(|m| (m * 9 / 10).max(1));
+    }
+    Grid::new(config.domain, slices).map_err(|e| format!("grid: {e}"))
 }
 
 /// The permutation sorting `boxes` by the Morton code of their centres (10 bits per axis
