@@ -167,7 +167,9 @@ pub struct Workload {
     pub moves: f32,
     /// Edge of a box query as a multiple of the median object width, per axis.
     pub query_scale: f32,
-    /// The most bytes the index may use (masks, summaries and id map), if limited.
+    /// The most bytes the index may use (masks, summaries, live mask and id map). `None`:
+    /// [`default_budget`], so a sparse scene does not get thousands of slices for a
+    /// nanosecond.
     pub memory_budget: Option<u64>,
 }
 
@@ -228,23 +230,29 @@ pub struct CostModel {
     pub bit: f64,
     /// Building one object in curve order (sort and place): the price of `reorder`.
     pub reorder_object: f64,
-    /// Last-level cache bytes assumed by `survivor_cold`.
+    /// Index bytes at which half the scattered reads are taken to miss the cache (about
+    /// one core's share of the last-level cache).
     pub cache_bytes: f64,
 }
 
-/// The model's constants: measured by `cargo bench -p slicemask-benches --bench auto --
-/// calibrate` (a least-squares fit of box-query times over M and options on uniform
-/// scenes of 4,096 to 262,144 boxes; see `benches/results/auto-calibration.md`) on an
-/// Intel Xeon (Sapphire Rapids, AVX-512) @ 2.0 GHz, 2 MB L2 per core, 35.8 MB L3.
+/// The model's constants. `query`, `word`, `survivor`, `survivor_cold` and `candidate`
+/// were fitted by `cargo bench -p slicemask-benches --bench auto -- calibrate` (box-query
+/// times over M = 4..1024 and the four candidate options on uniform scenes of 4,096 to
+/// 262,144 boxes, non-negative least squares on relative error; the table and fit are in
+/// `benches/results/auto-calibration.md`), on an Intel Xeon @ 2.0 GHz (Sapphire Rapids,
+/// 2 MB L2 per core, 35.8 MB L3) shared with other jobs (load average ~18), so they are
+/// ratios more than absolute times. `bit` and `reorder_object` do not occur in box queries:
+/// `reorder_object` is the large-scene bench's build time with curve ids (368 ms for 2^20
+/// boxes), `bit` one read-modify-write of a mask word.
 pub const COST: CostModel = CostModel {
-    query: 60.0,
-    word: 0.12,
-    survivor: 1.0,
-    survivor_cold: 4.0,
-    candidate: 4.0,
+    query: 139.0,
+    word: 0.74,
+    survivor: 2.14,
+    survivor_cold: 37.0,
+    candidate: 9.3,
     bit: 1.0,
     reorder_object: 370.0,
-    cache_bytes: 2.0 * 1024.0 * 1024.0,
+    cache_bytes: 16.0 * 1024.0 * 1024.0,
 };
 
 /// The option combinations the chooser considers. Summaries without curve ids are left
@@ -493,7 +501,8 @@ fn model_terms<const D: usize>(
     let summary_words = ceil(words / 64.0);
     let prefix = options.layout == Layout::PrefixSuffix;
     let bytes = bytes_of(n, slices, options) as f64;
-    let cold = (1.0 - COST.cache_bytes / bytes.max(1.0)).max(0.0);
+    // The share of scattered reads that miss the cache: grows smoothly with the index.
+    let cold = bytes / (bytes + COST.cache_bytes);
     // Objects in one word (curve order) fill about this fraction of each axis.
     let word_share = 1.0 / root(n.max(64.0) / 64.0, D);
 
@@ -666,7 +675,10 @@ pub fn choose<const D: usize>(summary: &SceneSummary<D>, workload: &Workload) ->
     // An axis whose boxes all share one coordinate gains nothing from slices.
     let flat: [bool; D] =
         core::array::from_fn(|axis| summary.bounds.is_none_or(|b| b.lo[axis] >= b.hi[axis]));
-    let workload = sanitized(workload);
+    let mut workload = sanitized(workload);
+    if workload.memory_budget.is_none() {
+        workload.memory_budget = Some(default_budget(summary.count, D));
+    }
 
     let mut best: Option<Config<D>> = None;
     let mut smallest: Option<Config<D>> = None;
@@ -674,28 +686,55 @@ pub fn choose<const D: usize>(summary: &SceneSummary<D>, workload: &Workload) ->
         if n <= 64.0 && options.summaries {
             continue; // one word: nothing to summarise, no order to keep
         }
-        let mut slices = [1u32; D];
-        for (axis, s) in slices.iter_mut().enumerate() {
+        let mut guess = [1.0f64; D];
+        for (axis, g) in guess.iter_mut().enumerate() {
             if !flat.get(axis).copied().unwrap_or(true) {
-                *s = start_guess(&axes[axis], n, D);
+                *g = f64::from(start_guess(&axes[axis], n, D));
             }
         }
-        // Coordinate descent: each axis in turn takes its best step, until nothing moves.
-        let mut current = cost(&axes, n, &slices, &options, &workload);
-        for _round in 0..6 {
+        // First every axis together: the guess's proportions scaled by 1/16 .. 16, so a
+        // symmetric scene keeps symmetric slices under the memory budget.
+        let mut slices = [1u32; D];
+        let mut current = f64::INFINITY;
+        let mut scale = 1.0 / 16.0;
+        while scale <= 16.0 {
+            let trial: [u32; D] = core::array::from_fn(|axis| {
+                if flat.get(axis).copied().unwrap_or(true) {
+                    1
+                } else {
+                    (guess[axis] * scale).clamp(1.0, 2048.0) as u32
+                }
+            });
+            if fits(n, &trial, &options, workload.memory_budget) {
+                let c = cost(&axes, n, &trial, &options, &workload);
+                if c < current {
+                    current = c;
+                    slices = trial;
+                }
+            }
+            scale *= 1.25;
+        }
+        if !current.is_finite() {
+            current = cost(&axes, n, &slices, &options, &workload);
+        }
+        // Then each axis in turn, one ladder step up or down, while that pays.
+        for _round in 0..8 {
             let mut moved = false;
             for axis in 0..D {
                 if flat.get(axis).copied().unwrap_or(true) {
                     continue;
                 }
-                for &m in SLICE_STEPS.iter() {
+                let at = slices[axis];
+                let up = SLICE_STEPS.iter().copied().find(|&m| m > at);
+                let down = SLICE_STEPS.iter().copied().rev().find(|&m| m < at);
+                for m in [up, down].into_iter().flatten() {
                     let mut trial = slices;
                     trial[axis] = m;
                     if !fits(n, &trial, &options, workload.memory_budget) {
                         continue;
                     }
                     let c = cost(&axes, n, &trial, &options, &workload);
-                    if c < current * (1.0 - 1e-9) {
+                    if c < current * (1.0 - 1e-3) {
                         current = c;
                         slices = trial;
                         moved = true;
@@ -758,6 +797,15 @@ fn sanitized(w: &Workload) -> Workload {
         out.boxes = 1.0;
     }
     out
+}
+
+/// The memory budget when the workload names none: `48·D` bytes per object (about 6× plain
+/// BM at `M = p^(1/3)` slices of 64 objects per word), at least 64 KiB.
+pub fn default_budget(objects: u64, dims: usize) -> u64 {
+    objects
+        .saturating_mul(48)
+        .saturating_mul(dims as u64)
+        .max(64 << 10)
 }
 
 fn fits<const D: usize>(n: f64, slices: &[u32; D], options: &Options, budget: Option<u64>) -> bool {
