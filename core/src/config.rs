@@ -241,7 +241,10 @@ pub struct CostModel {
 /// 262,144 boxes, non-negative least squares on relative error; the table and fit are in
 /// `benches/results/auto-calibration.md`), on an Intel Xeon @ 2.0 GHz (Sapphire Rapids,
 /// 2 MB L2 per core, 35.8 MB L3) shared with other jobs (load average ~18), so they are
-/// ratios more than absolute times. `bit` and `reorder_object` do not occur in box queries:
+/// ratios more than absolute times. `survivor_cold` was fitted with an earlier form of the
+/// miss share (a step at 2 MB); `cache_bytes` and the smooth share `bytes / (bytes +
+/// cache_bytes)` came after and were not refitted. `bit` and `reorder_object` do not occur
+/// in box queries:
 /// `reorder_object` is the large-scene bench's build time with curve ids (368 ms for 2^20
 /// boxes), `bit` one read-modify-write of a mask word.
 pub const COST: CostModel = CostModel {
@@ -828,7 +831,7 @@ fn start_guess(a: &Axis, n: f64, dims: usize) -> u32 {
 
 /// `ceil(x)` for `x >= 0` (no `std` here); huge values come back as they are.
 fn ceil(x: f64) -> f64 {
-    if !(x < 9.0e15) {
+    if x.is_nan() || x >= 9.0e15 {
         return x;
     }
     let t = x.max(0.0) as u64 as f64;
@@ -851,8 +854,11 @@ fn log2(x: f64) -> f64 {
 /// The `d`-th root of `x >= 1` by Newton's method from a power-of-two guess.
 fn root(x: f64, d: usize) -> f64 {
     let d = d.max(1) as i32;
-    if d == 1 || !(x > 1.0) || !x.is_finite() {
-        return x.max(1.0).min(f64::MAX);
+    if x.is_nan() || x <= 1.0 {
+        return 1.0;
+    }
+    if d == 1 || !x.is_finite() {
+        return x.min(f64::MAX);
     }
     let mut y =
         f64::from_bits((((log2(x) / f64::from(d)) as i64 + 1023).clamp(1, 2046) as u64) << 52);
