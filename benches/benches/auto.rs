@@ -114,13 +114,16 @@ fn time(per: usize, mut f: impl FnMut() -> usize) -> f64 {
     best
 }
 
+/// Every query's exact hits, sorted (curve ids visit in slot order), then `u32::MAX`.
 fn box_hits<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> Vec<u32> {
     let mut hits = Vec::new();
     for q in &case.queries {
+        let start = hits.len();
         let _ = index.for_each_overlapping(q, &case.boxes, |id| {
             hits.push(id);
             ControlFlow::Continue(())
         });
+        hits[start..].sort_unstable();
         hits.push(u32::MAX);
     }
     hits
@@ -240,8 +243,8 @@ fn describe<const D: usize>(c: &Config<D>) -> String {
 fn hand_configs<const D: usize>(base: &Config<D>, n: usize, q: Question) -> Vec<Config<D>> {
     let ladder: &[u32] = if quick() {
         &[8, 32]
-    } else if n >= 500_000 {
-        &[32, 48, 64, 96, 128, 192]
+    } else if n >= 100_000 {
+        &[48, 64, 96, 128, 192]
     } else {
         &[4, 8, 16, 24, 32, 48, 64, 96, 128, 192, 256]
     };
@@ -470,6 +473,13 @@ fn suite() {
     let started = Instant::now();
     let mut rows = Vec::new();
     let mut peer_rows = Vec::new();
+    let progress = |rows: &Vec<Row>, peer_rows: &Vec<PeerRow>| {
+        let out = tables(rows, peer_rows, started);
+        if !quick() {
+            write_result("auto.md", &out);
+        }
+        out
+    };
     let sizes: &[usize] = if quick() {
         &[64, 4096]
     } else {
@@ -485,6 +495,7 @@ fn suite() {
         if p >= 65_536 || quick() {
             peer_rows.push(peers_row(&c));
         }
+        progress(&rows, &peer_rows);
     }
     let p = if quick() { 4096 } else { 65_536 };
     let s = scene::clustered(p);
@@ -522,6 +533,7 @@ fn suite() {
                         }
                         auto_vs_hand(&c, q, &mut rows);
                     }
+                    progress(&rows, &peer_rows);
                 }
                 Err(e) => eprintln!("auto: skipping {name}: {e}"),
             }
@@ -529,6 +541,11 @@ fn suite() {
     } else {
         eprintln!("auto: no ../shared/data: real scenes skipped");
     }
+    let out = progress(&rows, &peer_rows);
+    print!("{out}");
+}
+
+fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -549,7 +566,7 @@ fn suite() {
         "| scene | p | question | chosen | chosen time | best hand-picked | best time | tried | chosen/best |\n|---|---:|---|---|---:|---|---:|---:|---:|"
     );
     let (mut worst, mut within) = (0.0f64, 0usize);
-    for r in &rows {
+    for r in rows {
         let ratio = r.chosen_ns / r.best_ns;
         worst = worst.max(ratio);
         within += usize::from(ratio <= 1.25);
@@ -589,7 +606,7 @@ fn suite() {
          allocator).\n\n| p | chosen | BM | parry3d | rstar | BM heap | plain k·M·W·8 | parry3d heap | rstar heap |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mb = |b: Option<usize>| b.map_or("?".into(), |b| format!("{:.2} MB", b as f64 / 1e6));
-    for r in &peer_rows {
+    for r in peer_rows {
         let _ = writeln!(
             out,
             "| {} | {} | {:.0} ns | {:.0} ns ({:.2}×) | {:.0} ns ({:.2}×) | {} | {} | {} | {} |",
@@ -608,13 +625,10 @@ fn suite() {
     }
     let _ = writeln!(
         out,
-        "\nWhole run: {:.0} s.",
+        "\nRun time so far: {:.0} s.",
         started.elapsed().as_secs_f64()
     );
-    print!("{out}");
-    if !quick() {
-        write_result("auto.md", &out);
-    }
+    out
 }
 
 /// Fits the cost model: times box queries on uniform scenes over M and options and solves
