@@ -576,7 +576,9 @@ fn model_terms<const D: usize>(
         let cell_words = if options.curve_ids {
             8.0
         } else {
-            summary_words + per_cell_candidates.min(words)
+            // Random ids: each candidate of a cell sits in its own word of each of the
+            // cell's slice sets (the auto bench measured 2.7-5.8× slower rays).
+            8.0 + 4.0 * per_cell_candidates.min(words)
         };
         let ray = Terms {
             queries: 1.0,
@@ -688,6 +690,11 @@ pub fn choose<const D: usize>(summary: &SceneSummary<D>, workload: &Workload) ->
     for options in CANDIDATE_OPTIONS {
         if n <= 64.0 && options.summaries {
             continue; // one word: nothing to summarise, no order to keep
+        }
+        if workload.pairs > 0.0 && options.layout == Layout::PrefixSuffix {
+            // A pair pass on prefix/suffix masks lost to the plain layout on every scene of
+            // the auto bench (1.6-2.2×), more than this model explains: not offered.
+            continue;
         }
         let mut guess = [1.0f64; D];
         for (axis, g) in guess.iter_mut().enumerate() {
