@@ -68,6 +68,8 @@ pub struct JobReport {
     pub ss_measured: (usize, usize, usize),
     /// RM row bytes measured, and the total with the live flags.
     pub rm_measured: (usize, usize),
+    /// The configuration the chooser picks for the job's boxes (`GrowableMasks::auto`).
+    pub chosen: String,
     /// The checks, in order.
     pub checks: Vec<Check>,
 }
@@ -144,6 +146,15 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
     let indexes: [&dyn SpatialIndex<D>; 3] = [&*bm, &ss, &rm];
     checks.push(checks::check_cells(&indexes, &oracle, &bm));
     checks.push(checks::check_boxes(&indexes, &oracle, &bm, &boxes, config)?);
+    // The same box queries on the index the chooser configures for these boxes.
+    let workload = slicemask::config::Workload {
+        cells: 1.0,
+        pairs: 1.0 / config.objects.max(1) as f32,
+        moves: 0.1,
+        ..slicemask::config::Workload::BOXES
+    };
+    let (auto, chosen) = GrowableMasks::auto_with(&boxes, &workload)?;
+    checks.push(checks::check_exact(&auto, &boxes, config)?);
     checks.push(checks::check_cells_of(&indexes, &oracle));
     checks.push(checks::check_pairs(&indexes, &oracle));
 
@@ -178,6 +189,7 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
         memory,
         ss_measured,
         rm_measured,
+        chosen: chosen.to_string(),
         checks,
     })
 }
