@@ -12,10 +12,14 @@
 //! box test to every surviving bit at once. Each pair is found once, from its lower slot;
 //! no scratch is needed at all.
 //!
-//! For boxes of bounded overlap the run holds about `p·(w + 1/M)` objects on the sweep axis
-//! (`w` the box width), which is `64` objects per word: the word count is
-//! `O(p + pairs)` times a small constant where the old per-object region query read every
-//! word above the object, `O(p²/64)`.
+//! The run holds the objects whose lower face lies within the object's extent on the
+//! sweep axis, `p·w` of them for boxes of width `w`, read 64 per word. That is far less
+//! than the old per-object region query over every word above the object (`O(p²/64)`
+//! words in all), but it is not `O(p + pairs)` in 2 or 3 dimensions: at constant overlap
+//! `w` shrinks only as `p^(-1/k)`, so the run grows as `p^(1 - 1/k)` (measured in the
+//! `pairs` bench: the time per pair and object rises about 10× from 10^3 to 10^6 boxes in
+//! 3D). With the caller's boxes in exact sweep order the run ends at the first box that
+//! starts after the object ends, and the sweep axis's masks are not read at all.
 //!
 //! # Why sweep order and not Morton order or cells
 //! Morton-ordered ids with summaries (the region query per object over the slots above it,
