@@ -38,6 +38,7 @@ mod layout;
 pub mod memory;
 pub mod query;
 pub mod ray;
+mod sort;
 pub mod storage;
 mod validate;
 
@@ -48,7 +49,7 @@ pub use index::{BinaryMasks, ObjectId, MAX_DIMS};
 pub use kernel::{Kernel, Scalar};
 pub use layout::{IdOrder, Layout, Options};
 pub use memory::MemoryReport;
-pub use storage::Storage;
+pub use storage::{Storage, StorageMut};
 pub use validate::Inconsistency;
 
 pub use query::{BoxSource, CandidateIds, Candidates, ExactCandidates, ExactPairs, Pairs};

@@ -13,6 +13,25 @@ use crate::Error;
 /// The most words per mask any storage may have: ids must fit in `u32`.
 pub const MAX_WORDS: usize = (u32::MAX as usize) / 64;
 
+/// Block `i` of `words`, in blocks of `len` words (mask `i`, say); empty if it lies past
+/// the end, so a caller's length rule turns a bad block number into an empty answer.
+#[inline(always)]
+pub(crate) fn block(words: &[u64], i: usize, len: usize) -> &[u64] {
+    let start = i.saturating_mul(len);
+    words
+        .get(start..start.saturating_add(len))
+        .unwrap_or_default()
+}
+
+/// Block `i` of `words`, mutably; empty if it lies past the end.
+#[inline(always)]
+pub(crate) fn block_mut(words: &mut [u64], i: usize, len: usize) -> &mut [u64] {
+    let start = i.saturating_mul(len);
+    words
+        .get_mut(start..start.saturating_add(len))
+        .unwrap_or_default()
+}
+
 /// The parts of a storage.
 #[derive(Debug)]
 pub struct Parts<'a> {
@@ -39,15 +58,50 @@ pub struct PartsMut<'a> {
     pub id_map: &'a mut [u64],
 }
 
-/// Words for an index. The index checks, when it is created, that the parts are large
-/// enough for its grid and layout; extra words are unused.
+/// Words for an index, read-only: enough for every query. The index checks, when it is
+/// created, that the parts are large enough for its grid and layout; extra words are
+/// unused. [`RomStorage`] is one over `&'static [u64]`, for an index kept in flash.
 pub trait Storage {
     /// `W`: words per mask; the object capacity is `64 · W`.
     fn words_per_mask(&self) -> usize;
     /// The parts.
     fn parts(&self) -> Parts<'_>;
+}
+
+/// Words an index can also change: what the updates (insert, remove, build, clear, ...)
+/// need.
+pub trait StorageMut: Storage {
     /// The parts, mutably.
     fn parts_mut(&mut self) -> PartsMut<'_>;
+}
+
+/// A borrowed storage: the index reads the caller's words where they are, so a large
+/// storage (a `static`, say) is never moved or copied.
+impl<S: Storage + ?Sized> Storage for &S {
+    fn words_per_mask(&self) -> usize {
+        (**self).words_per_mask()
+    }
+    fn parts(&self) -> Parts<'_> {
+        (**self).parts()
+    }
+}
+
+/// A borrowed storage, read-only through a mutable borrow.
+impl<S: Storage + ?Sized> Storage for &mut S {
+    fn words_per_mask(&self) -> usize {
+        (**self).words_per_mask()
+    }
+    fn parts(&self) -> Parts<'_> {
+        (**self).parts()
+    }
+}
+
+/// A mutably borrowed storage: `BinaryMasks::new(grid, &mut storage)` builds the index
+/// in the caller's words, in place.
+impl<S: StorageMut + ?Sized> StorageMut for &mut S {
+    fn parts_mut(&mut self) -> PartsMut<'_> {
+        (**self).parts_mut()
+    }
 }
 
 /// The sizes of a storage: `masks` masks of `words_per_mask` words, with or without
@@ -167,6 +221,11 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
             id_map: self.id_map.as_flattened(),
         }
     }
+}
+
+impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize> StorageMut
+    for ArrayStorage<D, S, W, SW, IW>
+{
     fn parts_mut(&mut self) -> PartsMut<'_> {
         PartsMut {
             live: &mut self.live,
@@ -217,15 +276,19 @@ impl<'a> BufferStorage<'a> {
         if w == 0 || w > MAX_WORDS {
             return Err(Error::WordsPerMask { words: w });
         }
+        let wrong = Error::BufferSize {
+            expected: shape.words(),
+            got: buf.len(),
+        };
         if buf.len() != shape.words() {
-            return Err(Error::BufferSize {
-                expected: shape.words(),
-                got: buf.len(),
-            });
+            return Err(wrong);
         }
-        let (live, rest) = buf.split_at_mut(w);
-        let (masks, rest) = rest.split_at_mut(w * shape.masks);
-        let (summaries, id_map) = rest.split_at_mut(shape.summary_words_per_mask() * shape.masks);
+        // The length matches the shape, so the splits succeed; checked anyway, as an error.
+        let mask_words = w.saturating_mul(shape.masks);
+        let summary_words = shape.summary_words_per_mask().saturating_mul(shape.masks);
+        let (live, rest) = buf.split_at_mut_checked(w).ok_or(wrong)?;
+        let (masks, rest) = rest.split_at_mut_checked(mask_words).ok_or(wrong)?;
+        let (summaries, id_map) = rest.split_at_mut_checked(summary_words).ok_or(wrong)?;
         Ok(Self {
             live,
             masks,
@@ -255,8 +318,67 @@ impl Storage for BufferStorage<'_> {
             id_map: self.id_map,
         }
     }
+}
+
+impl StorageMut for BufferStorage<'_> {
     fn parts_mut(&mut self) -> PartsMut<'_> {
         PartsMut {
+            live: self.live,
+            masks: self.masks,
+            summaries: self.summaries,
+            id_map: self.id_map,
+        }
+    }
+}
+
+/// Read-only words, such as a `static` array in flash written at compile time (see
+/// `slicemask_std::rom`): an index over it answers every query and cannot change.
+#[derive(Clone, Copy, Debug)]
+pub struct RomStorage<'a> {
+    live: &'a [u64],
+    masks: &'a [u64],
+    summaries: &'a [u64],
+    id_map: &'a [u64],
+}
+
+impl<'a> RomStorage<'a> {
+    /// Reads `words`, which must hold exactly `shape.words()` words laid out as in a
+    /// [`BufferStorage`] of that shape (live mask, masks, summaries, id map).
+    pub const fn new(words: &'a [u64], shape: Shape) -> Result<Self, Error> {
+        let w = shape.words_per_mask;
+        let wrong = Error::BufferSize {
+            expected: shape.words(),
+            got: words.len(),
+        };
+        if w == 0 || w > MAX_WORDS || words.len() != shape.words() {
+            return Err(wrong);
+        }
+        let mask_words = w.saturating_mul(shape.masks);
+        let summary_words = shape.summary_words_per_mask().saturating_mul(shape.masks);
+        let Some((live, rest)) = words.split_at_checked(w) else {
+            return Err(wrong);
+        };
+        let Some((masks, rest)) = rest.split_at_checked(mask_words) else {
+            return Err(wrong);
+        };
+        let Some((summaries, id_map)) = rest.split_at_checked(summary_words) else {
+            return Err(wrong);
+        };
+        Ok(Self {
+            live,
+            masks,
+            summaries,
+            id_map,
+        })
+    }
+}
+
+impl Storage for RomStorage<'_> {
+    fn words_per_mask(&self) -> usize {
+        self.live.len()
+    }
+    fn parts(&self) -> Parts<'_> {
+        Parts {
             live: self.live,
             masks: self.masks,
             summaries: self.summaries,

@@ -18,6 +18,7 @@ pub mod baseline;
 pub mod broad_phase;
 mod growable;
 pub mod ray_grid;
+pub mod rom;
 pub mod scene;
 pub mod synthetic;
 

@@ -9,7 +9,7 @@ pub(crate) use id_map::{high, low, IdMap, NONE};
 
 use crate::kernel::{Kernel, Scalar};
 use crate::layout::{Layout, Options};
-use crate::storage::{Storage, MAX_WORDS};
+use crate::storage::{block, Storage, StorageMut, MAX_WORDS};
 use crate::{CellRange, Error, Grid};
 
 /// An object id: the bit position of the object in every mask.
@@ -34,6 +34,9 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// Index of the first mask of each axis.
     pub(crate) axis_base: [usize; D],
     pub(crate) len: usize,
+    /// With curve ids: every id below this one is in use (a lower bound of the lowest free
+    /// id, so inserts in a row find theirs without rescanning the map; 0 is always sound).
+    pub(crate) free_id_floor: usize,
     /// The axis along which live slots are sorted by first slice, if known (the broad
     /// phase's fast path).
     pub(crate) sweep_axis: Option<usize>,
@@ -44,9 +47,10 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     pub(crate) kernel: K,
 }
 
-impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
+impl<const D: usize, S: StorageMut> BinaryMasks<D, S, Scalar> {
     /// An empty index over `grid` in `storage` (whose words are zeroed), in the plain
     /// layout, with the scalar kernel; see [`BinaryMasks::with_kernel`] for another.
+    /// Pass `&mut storage` to build the index in place: the words are never moved.
     pub fn new(grid: Grid<D>, storage: S) -> Result<Self, Error> {
         Self::with_options(grid, storage, Options::PLAIN)
     }
@@ -57,7 +61,9 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
         index.clear();
         Ok(index)
     }
+}
 
+impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
     /// Re-opens `storage` that already holds an index over `grid` with `options` (say a
     /// buffer kept across a reset), trusting its words; call [`BinaryMasks::validate`].
     pub fn open(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {
@@ -82,7 +88,9 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
                 return Err(Error::TooManySubdivisions {
                     axis,
                     requested: m as usize,
-                    max: (room - used) * m as usize / needed,
+                    max: ((room - used) * m as usize)
+                        .checked_div(needed)
+                        .unwrap_or(0),
                 });
             }
             axis_base[axis] = used;
@@ -112,6 +120,7 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             options,
             axis_base,
             len,
+            free_id_floor: 0,
             sweep_axis: None,
             sweep_exact: false,
             storage,
@@ -128,6 +137,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             options: self.options,
             axis_base: self.axis_base,
             len: self.len,
+            free_id_floor: self.free_id_floor,
             sweep_axis: self.sweep_axis,
             sweep_exact: self.sweep_exact,
             storage: self.storage,
@@ -269,12 +279,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// All mask words in use, mask after mask (for snapshots and checks).
     pub fn mask_words(&self) -> &[u64] {
-        &self.storage.parts().masks[..self.mask_count() * self.words_per_mask()]
+        let used = self.mask_count().saturating_mul(self.words_per_mask());
+        block(self.storage.parts().masks, 0, used)
     }
 
     /// All summary words in use (empty without summaries).
     pub fn summary_words(&self) -> &[u64] {
-        &self.storage.parts().summaries[..self.mask_count() * self.summary_words_per_mask()]
+        let used = self
+            .mask_count()
+            .saturating_mul(self.summary_words_per_mask());
+        block(self.storage.parts().summaries, 0, used)
     }
 
     /// The mask of slice `slice` on `axis` in the plain layout; `None` if either is out of
@@ -299,15 +313,17 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The words of mask `m`.
     #[inline(always)]
     pub(crate) fn mask(&self, m: usize) -> &[u64] {
-        let w = self.words_per_mask();
-        &self.storage.parts().masks[m * w..(m + 1) * w]
+        block(self.storage.parts().masks, m, self.words_per_mask())
     }
 
     /// The summary words of mask `m`.
     #[inline(always)]
     pub(crate) fn summary(&self, m: usize) -> &[u64] {
-        let sw = self.summary_words_per_mask();
-        &self.storage.parts().summaries[m * sw..(m + 1) * sw]
+        block(
+            self.storage.parts().summaries,
+            m,
+            self.summary_words_per_mask(),
+        )
     }
 
     /// Mask `L[s]` (prefix layout) or `S[s]` (plain) of `axis`.
@@ -360,7 +376,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     // L[s] holds the object iff s >= lo; H[s] iff s <= hi: binary searches.
                     let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
                     let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
-                    range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m - 1);
+                    range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m.saturating_sub(1));
                     range.hi[axis] = partition_point(m, in_high).saturating_sub(1);
                     // Garbage reopened storage can put the last slice before the first:
                     // never hand out an inverted range (validate() reports the damage).

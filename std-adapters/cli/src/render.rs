@@ -138,7 +138,10 @@ pub fn run(args: &RenderArgs) -> Result<String, RenderError> {
     let bm = rs.build_bm().map_err(|e| index_error("BM build", e))?;
     let index = bm.as_inner();
     let mut summary = vec![0u64; RayMasks::words_needed(index)];
-    let rays = RayMasks::new(index, &mut summary).map_err(|e| index_error("ray summaries", e))?;
+    // Every primitive lies in the grid's domain (the scene bounds): walk no further.
+    let rays = RayMasks::new(index, &mut summary)
+        .and_then(|r| r.with_object_bounds(*rs.grid.domain()))
+        .map_err(|e| index_error("ray summaries", e))?;
     let setup = setup.elapsed();
 
     let default_res = scene

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Firmware: builds tests/firmware for thumbv7em-none-eabihf (release, LTO, opt-level s)
+# with a panic handler that cannot link, so linking proves the binaries have no panic
+# path; runs them under qemu-system-arm (mps2-an386, Cortex-M4, semihosting), checks
+# every CHECK line (index answer == brute-force answer) and prints the size/stack table.
+# Cost: about 2 minutes on 2 cores (two small LTO links, two qemu runs of a few seconds).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+rustup target add thumbv7em-none-eabihf
+need=()
+command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
+command -v arm-none-eabi-objdump >/dev/null || need+=(binutils-arm-none-eabi)
+if [ ${#need[@]} -gt 0 ]; then
+  apt-get install -y "${need[@]}" || { apt-get update && apt-get install -y "${need[@]}"; }
+fi
+
+# The README's firmware example is src/bin/example.rs, verbatim (so CI compiles it).
+awk '/<!-- firmware-example -->/ {on = 1; next} on && /^```rust$/ {copy = 1; next}
+     copy && /^```$/ {exit} copy {print}' README.md | diff - tests/firmware/src/bin/example.rs
+
+cd tests/firmware
+bins=(harness minimal full example)
+elf() { echo "target/thumbv7em-none-eabihf/release/$1"; }
+
+passed=0 failed=0 linked=()
+for b in "${bins[@]}"; do
+  # The link is the proof: a surviving panic path is an undefined symbol.
+  if ! cargo build --release --locked --bin "$b" 2>"target/$b.link.txt"; then
+    grep -m1 "undefined symbol" "target/$b.link.txt" || tail -5 "target/$b.link.txt"
+    echo "FAIL $b: does not link; the panic sites left:"
+    ./locate-panics.sh "$b" || true
+    failed=$((failed + 1))
+    continue
+  fi
+  echo "PASS $b links (no panic path)"; passed=$((passed + 1)); linked+=("$b")
+  out="target/$b.qemu.txt"
+  rc=0
+  timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+    -semihosting-config enable=on,target=native -kernel "$(elf "$b")" >"$out" || rc=$?
+  while read -r tag name index brute; do
+    if [ "$tag" != CHECK ]; then continue; fi
+    if [ "$index" = "$brute" ]; then
+      echo "PASS $b $name $index"; passed=$((passed + 1))
+    else
+      echo "FAIL $b $name index=$index brute=$brute"; failed=$((failed + 1))
+    fi
+  done <"$out"
+  if [ "$rc" != 0 ] || ! grep -qx DONE "$out"; then
+    echo "FAIL $b: exit $rc, last lines:"; tail -5 "$out"; failed=$((failed + 1))
+  fi
+done
+
+python3 measure.py $(for b in "${linked[@]}"; do elf "$b"; done)
+echo "firmware: $passed passed, $failed failed"
+[ "$failed" = 0 ]
