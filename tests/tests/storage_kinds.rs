@@ -141,13 +141,15 @@ fn borrowed_storage_builds_in_place_like_owned() {
         .unwrap();
         owned.build(&boxes).unwrap();
         let mut storage = ArrayStorage::<3, { 2 * M }, 4, 1, 4>::new();
-        let mut borrowed = BinaryMasks::with_options(grid(), &mut storage, options).unwrap();
-        borrowed.build(&boxes).unwrap();
-        assert_eq!(answers(&borrowed), answers(&owned), "{options:?}");
-        borrowed.remove(3).unwrap();
-        borrowed.validate().unwrap();
-        assert_eq!(borrowed.len(), boxes.len() - 1);
-        drop(borrowed);
+        {
+            // The index borrows the caller's storage only in this block.
+            let mut borrowed = BinaryMasks::with_options(grid(), &mut storage, options).unwrap();
+            borrowed.build(&boxes).unwrap();
+            assert_eq!(answers(&borrowed), answers(&owned), "{options:?}");
+            borrowed.remove(3).unwrap();
+            borrowed.validate().unwrap();
+            assert_eq!(borrowed.len(), boxes.len() - 1);
+        }
         // The words stayed in the caller's storage: reopen them.
         let reopened = BinaryMasks::open(grid(), &storage, options).unwrap();
         reopened.validate().unwrap();
