@@ -94,6 +94,38 @@ pub(super) fn check_boxes<const D: usize>(
     })
 }
 
+/// Box queries on `bm` (another grid than the job's): the exact answers must be the
+/// boxes that really overlap.
+pub(super) fn check_exact<const D: usize>(
+    bm: &GrowableMasks<D>,
+    boxes: &[Aabb<D>],
+    config: JobConfig,
+) -> Result<Check, Error> {
+    let queries = try_uniform_boxes::<D>(
+        config.box_queries,
+        2.0 * config.size,
+        config.seed ^ 0x626f78,
+    )?;
+    let (mut answers, mut passed) = (0, bm.validate().is_ok());
+    for q in &queries {
+        let mut exact: Vec<ObjectId> = bm
+            .overlapping(q)
+            .map_or_else(|_| Vec::new(), |c| c.exact(boxes).iter().collect());
+        exact.sort_unstable();
+        let truth: Vec<ObjectId> = (0..boxes.len() as ObjectId)
+            .filter(|&i| boxes[i as usize].intersects(q))
+            .collect();
+        passed &= exact == truth;
+        answers += truth.len() as u64;
+    }
+    Ok(Check {
+        question: "box, random, on the chosen configuration (exact)".into(),
+        count: queries.len(),
+        answers,
+        passed,
+    })
+}
+
 pub(super) fn check_cells_of<const D: usize>(
     indexes: &[&dyn SpatialIndex<D>],
     oracle: &BruteForce<D>,

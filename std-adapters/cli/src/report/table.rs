@@ -18,6 +18,11 @@ impl fmt::Display for JobReport {
             c.objects, c.dims, c.slices, m.cells, c.size, c.seed
         )?;
         writeln!(f, "kernel: {}", self.kernel)?;
+        writeln!(
+            f,
+            "chosen configuration for these boxes (`GrowableMasks::auto`): {}",
+            self.chosen
+        )?;
         writeln!(f)?;
         writeln!(
             f,
