@@ -56,22 +56,24 @@ fn buffer_indexes_equal_by_words_not_by_buffer() {
     let words = BufferStorage::words_needed(grid().total_slices(), 64);
     let mut first = vec![0u64; words];
     let mut second = vec![0u64; words];
-    let mut a = BinaryMasks::new(
-        grid(),
-        BufferStorage::new(&mut first, grid().total_slices()).expect("buffer"),
-    )
-    .expect("index");
-    let mut b = BinaryMasks::new(
-        grid(),
-        BufferStorage::new(&mut second, grid().total_slices()).expect("buffer"),
-    )
-    .expect("index");
-    a.build(&boxes()).expect("build");
-    assert!(a != b, "three objects against none");
-    b.build(&boxes()).expect("build");
-    assert!(a == b, "two buffers holding the same words");
-    b.remove(1).expect("remove");
-    assert!(a != b, "one object removed from one of them");
-    drop((a, b));
+    // The indexes borrow the buffers; the block ends the borrows before the words are read.
+    {
+        let mut a = BinaryMasks::new(
+            grid(),
+            BufferStorage::new(&mut first, grid().total_slices()).expect("buffer"),
+        )
+        .expect("index");
+        let mut b = BinaryMasks::new(
+            grid(),
+            BufferStorage::new(&mut second, grid().total_slices()).expect("buffer"),
+        )
+        .expect("index");
+        a.build(&boxes()).expect("build");
+        assert!(a != b, "three objects against none");
+        b.build(&boxes()).expect("build");
+        assert!(a == b, "two buffers holding the same words");
+        b.remove(1).expect("remove");
+        assert!(a != b, "one object removed from one of them");
+    }
     assert_ne!(first, second, "the words differ, as the comparison said");
 }

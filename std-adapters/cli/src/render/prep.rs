@@ -31,7 +31,7 @@ pub struct RayScene {
 
 impl RayScene {
     /// Numbers `primitives` along a Morton curve and sizes a grid for them: by default the
-    /// configuration chooser's grid for rays ([`chosen_grid`]); with `long_slices` the long
+    /// configuration chooser's grid for rays (`chosen_grid`); with `long_slices` the long
     /// axis of the bounds gets that many slices, the others as many as keeps cells
     /// near-cubic.
     pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, PrepError> {
