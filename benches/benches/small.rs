@@ -593,7 +593,14 @@ fn table(rows: &[Row]) -> String {
 }
 
 fn suite() {
-    let sizes: &[usize] = if quick() {
+    // SMALL_ONLY_P=64 runs one size for profiling; the table is then not written.
+    let only: Option<usize> = std::env::var("SMALL_ONLY_P")
+        .ok()
+        .and_then(|v| v.parse().ok());
+    let one = [only.unwrap_or(64)];
+    let sizes: &[usize] = if only.is_some() {
+        &one
+    } else if quick() {
         &[64, 256]
     } else {
         &[64, 256, 1024, 4096]
@@ -619,8 +626,8 @@ fn suite() {
         all.extend(rows);
     }
     let text = table(&all);
-    if quick() {
-        eprintln!("--test: small.md not written");
+    if quick() || only.is_some() {
+        eprintln!("--test or SMALL_ONLY_P: small.md not written");
     } else {
         let path = scene::workspace_root().join("benches/results/small.md");
         let _ = std::fs::create_dir_all(path.parent().expect("a parent"));

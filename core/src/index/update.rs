@@ -87,7 +87,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// Sets object `id`'s bits on `axis` from covering slices `old` to covering `new`
-    /// (`None`: absent), writing only the masks whose bit changes.
+    /// (`None`: absent), writing only the masks whose bit changes: the changed slices are
+    /// computed from the two ranges, never found by scanning the axis.
+    #[inline]
     fn update_axis(
         &mut self,
         axis: usize,
@@ -96,31 +98,37 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         new: Option<(u32, u32)>,
     ) {
         let m = self.grid.slices()[axis];
-        let member = |r: Option<(u32, u32)>, keep: &dyn Fn((u32, u32)) -> bool| r.is_some_and(keep);
         match self.options.layout {
             Layout::Slices => {
-                let span = |r: Option<(u32, u32)>| r.unwrap_or((m, 0));
-                let (lo, hi) = (span(old).0.min(span(new).0), span(old).1.max(span(new).1));
-                for s in lo..=hi.min(m - 1) {
-                    let covers = |r: (u32, u32)| r.0 <= s && s <= r.1;
-                    let is = member(new, &covers);
-                    if member(old, &covers) != is {
-                        self.set_mask_bit(self.low_mask_index(axis, s), id, is);
+                let inside =
+                    |r: Option<(u32, u32)>, s: u32| r.is_some_and(|r| r.0 <= s && s <= r.1);
+                if let Some((lo, hi)) = old {
+                    for s in lo..=hi.min(m.saturating_sub(1)) {
+                        if !inside(new, s) {
+                            self.set_mask_bit(self.low_mask_index(axis, s), id, false);
+                        }
+                    }
+                }
+                if let Some((lo, hi)) = new {
+                    for s in lo..=hi.min(m.saturating_sub(1)) {
+                        if !inside(old, s) {
+                            self.set_mask_bit(self.low_mask_index(axis, s), id, true);
+                        }
                     }
                 }
             }
             Layout::PrefixSuffix => {
-                for s in 0..m {
-                    let starts_by = |r: (u32, u32)| r.0 <= s;
-                    let is = member(new, &starts_by);
-                    if member(old, &starts_by) != is {
-                        self.set_mask_bit(self.low_mask_index(axis, s), id, is);
-                    }
-                    let ends_from = |r: (u32, u32)| r.1 >= s;
-                    let is = member(new, &ends_from);
-                    if member(old, &ends_from) != is {
-                        self.set_mask_bit(self.high_mask_index(axis, s), id, is);
-                    }
+                // L[s] holds the object iff s >= lo (absent: lo = m); H[s] iff s < hi + 1
+                // (absent: 0). Only the slices between the old and new bound change.
+                let start = |r: Option<(u32, u32)>| r.map_or(m, |r| r.0.min(m));
+                let end = |r: Option<(u32, u32)>| r.map_or(0, |r| r.1.saturating_add(1).min(m));
+                let (was, is) = (start(old), start(new));
+                for s in was.min(is)..was.max(is) {
+                    self.set_mask_bit(self.low_mask_index(axis, s), id, s >= is);
+                }
+                let (was, is) = (end(old), end(new));
+                for s in was.min(is)..was.max(is) {
+                    self.set_mask_bit(self.high_mask_index(axis, s), id, s < is);
                 }
             }
         }

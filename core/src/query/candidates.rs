@@ -103,7 +103,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 Layout::Slices => {
                     let (first, last) =
                         (self.low_mask_index(axis, lo), self.low_mask_index(axis, hi));
-                    (first..=last).fold(0u64, |any, m| any | Self::mask_word(words, len, m, i))
+                    // An exclusive range: `..=` keeps an extra flag that costs in this loop.
+                    (first..last + 1).fold(0u64, |any, m| any | Self::mask_word(words, len, m, i))
                 }
                 Layout::PrefixSuffix => {
                     let high = self.high_mask_index(axis, lo);
@@ -172,7 +173,7 @@ pub(crate) fn visit_slots<const D: usize, S: Storage, K: Kernel, B>(
 impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// The candidates' ids, in increasing slot order (increasing id order unless curve ids
     /// are on).
-    #[inline]
+    #[inline(always)]
     pub fn iter(&self) -> CandidateIds<'i, D, S, K> {
         CandidateIds::new(self.index, &self.range)
     }
@@ -186,7 +187,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     }
 
     /// Number of candidates.
-    #[inline]
+    #[inline(always)]
     pub fn count(&self) -> usize {
         if let Some(small) = self.index.small_words(&self.range) {
             return small.words().iter().map(|w| w.count_ones() as usize).sum();
@@ -407,7 +408,7 @@ impl<const D: usize, S: Storage, K: Kernel> PlanWords<'_, D, S, K> {
 }
 
 impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
-    #[inline]
+    #[inline(always)]
     fn new(index: &'i BinaryMasks<D, S, K>, range: &CellRange<D>) -> Self {
         let source = match index.small_words(range) {
             Some(words) => WordSource::Small { words, next: 0 },
@@ -441,28 +442,40 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
     }
 
     /// Loads the next non-zero result word; `false` when there is none.
-    #[inline]
+    #[inline(always)]
     fn refill(&mut self) -> bool {
         match &mut self.source {
             WordSource::Small { words, next } => {
-                while let Some(&word) = words.words().get(*next) {
+                // Bounded by SMALL_WORDS and `len`: the loop unrolls for a constant W.
+                while *next < words.len {
+                    let i = *next;
                     *next += 1;
+                    let word = words.words.get(i).copied().unwrap_or(0);
                     if word != 0 {
                         self.word = word;
-                        self.base = 64 * (*next - 1);
+                        self.base = 64 * i;
                         return true;
                     }
                 }
                 false
             }
-            WordSource::Plan(plan) => match plan.next_word() {
-                Some((word, i)) => {
-                    self.word = word;
-                    self.base = 64 * i;
-                    true
-                }
-                None => false,
-            },
+            WordSource::Plan(_) => self.refill_from_plan(),
+        }
+    }
+
+    /// [`Self::refill`] for a large index, out of line so the small path stays short.
+    #[inline(never)]
+    fn refill_from_plan(&mut self) -> bool {
+        let WordSource::Plan(plan) = &mut self.source else {
+            return false;
+        };
+        match plan.next_word() {
+            Some((word, i)) => {
+                self.word = word;
+                self.base = 64 * i;
+                true
+            }
+            None => false,
         }
     }
 }
@@ -470,7 +483,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
 impl<const D: usize, S: Storage, K: Kernel> Iterator for CandidateIds<'_, D, S, K> {
     type Item = ObjectId;
 
-    #[inline]
+    #[inline(always)]
     fn next(&mut self) -> Option<ObjectId> {
         if self.word == 0 && !self.refill() {
             return None;
