@@ -4,16 +4,20 @@ use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
 use crate::curve::morton_key;
 use crate::kernel::Kernel;
-use crate::layout::Layout;
-use crate::{Aabb, CellRange, Error, Storage};
+use crate::layout::{IdOrder, Layout};
+use crate::query::broad_phase::{coordinate_key, SweepTracker};
+use crate::storage::{block_mut, StorageMut};
+use crate::{Aabb, CellRange, Error};
 
-impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// Adds an object with box `b` and returns its id: the lowest free one.
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
+        self.sweep_exact = false;
         if !self.options.curve_ids {
             self.occupy(slot, &range);
+            self.keep_sweep_order(slot as usize);
             return Ok(slot);
         }
         // The lowest free id, searched from the floor below which every id is in use, so
@@ -26,6 +30,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.occupy(slot, &range);
         self.map(slot as usize, id);
         self.free_id_floor = id + 1;
+        self.keep_sweep_order(slot as usize);
         Ok(id as ObjectId)
     }
 
@@ -83,7 +88,30 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 self.update_axis(axis, slot, Some(was), Some(is));
             }
         }
+        self.sweep_exact = false;
+        if let Some(axis) = self.sweep_axis {
+            if old.lo.get(axis) != new.lo.get(axis) {
+                self.keep_sweep_order(slot as usize);
+            }
+        }
         Ok(())
+    }
+
+    /// After live slot `slot` changed its first slice on the sweep axis (or appeared),
+    /// keeps the sweep order only if it still holds next to `slot`.
+    fn keep_sweep_order(&mut self, slot: usize) {
+        let Some(axis) = self.sweep_axis else {
+            return;
+        };
+        let first = |s: usize| self.cells_of_live(s as ObjectId).lo.get(axis).copied();
+        let here = first(slot);
+        let live = self.live_mask();
+        let before = neighbour_slot(live, slot, false).map(first);
+        let after = neighbour_slot(live, slot, true).map(first);
+        let sorted = before.is_none_or(|b| b <= here) && after.is_none_or(|a| here <= a);
+        if !sorted {
+            self.sweep_axis = None;
+        }
     }
 
     /// Sets object `id`'s bits on `axis` from covering slices `old` to covering `new`
@@ -138,12 +166,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     fn set_mask_bit(&mut self, m: usize, id: ObjectId, on: bool) {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
         let parts = self.storage.parts_mut();
-        let mask = &mut parts.masks[m * w..(m + 1) * w];
+        let mask = block_mut(parts.masks, m, w);
         set_bit(mask, id as usize, on);
         if sw > 0 {
             let word = id as usize / 64;
-            let nonzero = mask[word] != 0;
-            set_bit(&mut parts.summaries[m * sw..(m + 1) * sw], word, nonzero);
+            let nonzero = mask.get(word).is_some_and(|&x| x != 0);
+            set_bit(block_mut(parts.summaries, m, sw), word, nonzero);
         }
     }
 
@@ -160,12 +188,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         self.clear();
         if !self.options.curve_ids {
+            let mut order = SweepTracker::new();
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
                     self.place(id as ObjectId, &range);
+                    order.push(&range, b);
                 }
             }
             self.finish_placing();
+            self.sweep_axis = order.sorted_axis();
+            self.sweep_exact = order.exactly_sorted(self.sweep_axis);
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -206,27 +238,26 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     self.low_mask_index(axis, s - 1),
                     self.low_mask_index(axis, s),
                 );
-                let masks = self.storage.parts_mut().masks;
-                let (lower, upper) = masks.split_at_mut(at * w);
-                self.kernel.or_into(&mut upper[..w], &lower[below * w..]);
+                or_block(self.kernel, self.storage.parts_mut().masks, at, below, w);
             }
             for s in (0..m.saturating_sub(1)).rev() {
                 let (at, above) = (
                     self.high_mask_index(axis, s),
                     self.high_mask_index(axis, s + 1),
                 );
-                let masks = self.storage.parts_mut().masks;
-                let (lower, upper) = masks.split_at_mut(above * w);
-                self.kernel
-                    .or_into(&mut lower[at * w..at * w + w], &upper[..w]);
+                or_block(self.kernel, self.storage.parts_mut().masks, at, above, w);
             }
         }
         let sw = self.summary_words_per_mask();
         if sw > 0 {
             let used = self.mask_count();
             let parts = self.storage.parts_mut();
-            for (mask, summary) in parts.masks[..used * w]
-                .chunks(w)
+            let used_words = parts.masks.len().min(used.saturating_mul(w));
+            for (mask, summary) in parts
+                .masks
+                .get(..used_words)
+                .unwrap_or_default()
+                .chunks(w.max(1))
                 .zip(parts.summaries.chunks_mut(sw))
             {
                 summary.fill(0);
@@ -261,25 +292,49 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// valid): sorts them along the curve, then gives them slots `0..n`.
     fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
         let grid = self.grid;
+        let sweep_axis = match self.options.id_order {
+            IdOrder::Morton => None,
+            IdOrder::Sweep => {
+                let mut spread = SweepTracker::new();
+                for &w in &self.storage.parts().id_map[..n] {
+                    let b = &boxes[low(w) as usize];
+                    if let Ok(range) = grid.cover(b) {
+                        spread.push(&range, b);
+                    }
+                }
+                Some(spread.best_axis())
+            }
+        };
         let map = self.storage.parts_mut().id_map;
-        // Key: the top 32 bits of the Morton code above the id, so one u64 sort orders
-        // by curve position, ties by id.
-        for w in map[..n].iter_mut() {
+        let n = n.min(map.len());
+        let (placed, free) = map.split_at_mut(n);
+        // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis)
+        // above the id, so one u64 sort orders by curve position, ties by id. An id
+        // without a box (not so for any caller) sorts last and is placed nowhere.
+        for w in placed.iter_mut() {
             let id = low(*w) as usize;
-            *w = (u64::from(morton_key(grid.domain(), &boxes[id])) << 32) | id as u64;
+            let key = boxes.get(id).map_or(u32::MAX, |b| match sweep_axis {
+                Some(axis) => b.lo.get(axis).map_or(u32::MAX, |&x| coordinate_key(x)),
+                None => morton_key(grid.domain(), b),
+            });
+            *w = (u64::from(key) << 32) | id as u64;
         }
-        map[..n].sort_unstable();
-        map[..n].iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
-        map[n..].fill(!0); // free slots, free ids
+        crate::sort::heapsort(placed);
+        placed.iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
+        free.fill(!0); // free slots, free ids
+        let mut order = SweepTracker::new();
         for slot in 0..n {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
-            if let Ok(range) = grid.cover(&boxes[id]) {
+            if let Some(Ok(range)) = boxes.get(id).map(|b| grid.cover(b)) {
                 self.place(slot as ObjectId, &range);
+                order.push(&range, &boxes[id]);
             }
             self.map(slot, id);
         }
         self.ids_map_mut().match_free(n);
         self.finish_placing();
+        self.sweep_axis = order.sorted_axis();
+        self.sweep_exact = order.exactly_sorted(self.sweep_axis);
     }
 
     /// The id map over the capacity's slots, mutably (empty without curve ids).
@@ -302,12 +357,63 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Empties the live mask, masks and summaries (not the id map).
     fn clear_masks(&mut self) {
-        let used = self.mask_count() * self.words_per_mask();
-        let summaries = self.mask_count() * self.summary_words_per_mask();
+        let used = self.mask_count().saturating_mul(self.words_per_mask());
+        let summaries = self
+            .mask_count()
+            .saturating_mul(self.summary_words_per_mask());
         let parts = self.storage.parts_mut();
         parts.live.fill(0);
-        parts.masks[..used].fill(0);
-        parts.summaries[..summaries].fill(0);
+        parts.masks.iter_mut().take(used).for_each(|w| *w = 0);
+        parts
+            .summaries
+            .iter_mut()
+            .take(summaries)
+            .for_each(|w| *w = 0);
         self.len = 0;
+        // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
+        self.sweep_axis = Some(0);
+        self.sweep_exact = true;
+    }
+}
+
+/// The nearest set bit of `words` above (`up`) or below `slot`.
+fn neighbour_slot(words: &[u64], slot: usize, up: bool) -> Option<usize> {
+    let (word, bit) = (slot / 64, slot % 64);
+    let own = *words.get(word)?;
+    if up {
+        let here = own & (!1u64 << bit);
+        if here != 0 {
+            return Some(64 * word + here.trailing_zeros() as usize);
+        }
+        let (k, &w) = words
+            .iter()
+            .enumerate()
+            .skip(word + 1)
+            .find(|(_, &w)| w != 0)?;
+        Some(64 * k + w.trailing_zeros() as usize)
+    } else {
+        let here = own & ((1u64 << bit) - 1);
+        if here != 0 {
+            return Some(64 * word + 63 - here.leading_zeros() as usize);
+        }
+        let below = words.get(..word).unwrap_or(&[]);
+        let (k, &w) = below.iter().enumerate().rev().find(|(_, &w)| w != 0)?;
+        Some(64 * k + 63 - w.leading_zeros() as usize)
+    }
+}
+
+/// `words` block `dst` `|=` block `src` (blocks of `w` words, `dst != src`); nothing
+/// happens to a block that lies past the end.
+fn or_block<K: Kernel>(kernel: K, words: &mut [u64], dst: usize, src: usize, w: usize) {
+    let (first, second) = (dst.min(src), dst.max(src));
+    let Some((lower, upper)) = words.split_at_mut_checked(second.saturating_mul(w)) else {
+        return;
+    };
+    let low_block = block_mut(lower, first, w);
+    let high_block = upper.get_mut(..w).unwrap_or_default();
+    if dst < src {
+        kernel.or_into(low_block, high_block);
+    } else {
+        kernel.or_into(high_block, low_block);
     }
 }

@@ -4,6 +4,7 @@
 //! one evaluator, `plan`.
 
 mod boxes;
+pub mod broad_phase;
 mod candidates;
 mod cell;
 mod cells_of;

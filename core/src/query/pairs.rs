@@ -10,7 +10,7 @@ use super::candidates::BoxSource;
 use super::plan::Count;
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
-use crate::{BinaryMasks, Storage};
+use crate::{Aabb, BinaryMasks, Storage};
 
 /// The candidate pairs of an index: every two live objects whose slices meet on every axis,
 /// each pair once as `(a, b)` with `a < b`.
@@ -31,6 +31,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         &self,
         visit: &mut dyn FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        if self.sweep_axis.is_some() {
+            let mut visit = |a, b| visit(a, b);
+            return self.sweep_or_region_pairs(0..self.capacity(), None::<&&[Aabb<D>]>, &mut visit);
+        }
         for a in self.slots() {
             let range = self.cells_of_live(a as ObjectId);
             let id_a = self.id_at(a);
@@ -45,7 +49,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Number of candidate pairs, by popcount where slots are ids.
     fn count_pair_slots(&self) -> usize {
-        if self.options.curve_ids {
+        if self.options.curve_ids || self.sweep_axis.is_some() {
             // Through the ids, so a corrupt map counts exactly what `visit_pairs` visits.
             let mut n = 0;
             let _ = self.visit_pairs(&mut |_, _| {
@@ -95,6 +99,18 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Pairs<'i, D, S, K> {
         self.index.count_pair_slots()
     }
 
+    /// The part of the pairs whose lower slot lies in `slots` (the unit of parallel work:
+    /// disjoint slot ranges give disjoint pair sets whose union is every pair), until
+    /// `Break(r)`.
+    pub fn for_each_from_slots<R>(
+        &self,
+        slots: core::ops::Range<usize>,
+        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        self.index
+            .sweep_or_region_pairs(slots, None::<&&[Aabb<D>]>, &mut visit)
+    }
+
     /// The pairs whose boxes, as `boxes` holds them, really overlap (the narrow phase).
     /// Pairs with an object `boxes` has no box for are left out.
     pub fn exact<B: BoxSource<D>>(self, boxes: B) -> ExactPairs<'i, D, S, K, B> {
@@ -110,11 +126,29 @@ pub struct ExactPairs<'i, const D: usize, S: Storage, K: Kernel, B> {
 }
 
 impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactPairs<'_, D, S, K, B> {
-    /// Calls `visit(a, b)` with `a < b` for every overlapping pair until `Break(r)`.
+    /// The part of the overlapping pairs whose lower slot lies in `slots` (see
+    /// [`Pairs::for_each_from_slots`]), until `Break(r)`.
+    pub fn for_each_from_slots<R>(
+        &self,
+        slots: core::ops::Range<usize>,
+        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        self.pairs
+            .index
+            .sweep_or_region_pairs(slots, Some(&self.boxes), &mut visit)
+    }
+
+    /// Calls `visit(a, b)` with `a < b` for every overlapping pair until `Break(r)`. In
+    /// sweep order (see [`crate::query::broad_phase`]) the exact test is fused into the
+    /// sweep, which reads only the words that can hold partners.
     pub fn for_each<R>(
         &self,
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> ControlFlow<R> {
+        let index = self.pairs.index;
+        if index.sweep_axis.is_some() {
+            return index.sweep_or_region_pairs(0..index.capacity(), Some(&self.boxes), &mut visit);
+        }
         self.pairs.for_each(|a, b| {
             let overlap = self
                 .boxes

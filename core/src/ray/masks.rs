@@ -187,10 +187,11 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
         let (level1, rest) = buf.split_at_mut_checked(l2_start).ok_or(bad)?;
         let (level2, rest) = rest.split_at_mut_checked(total * l2).ok_or(bad)?;
         let (prefix, packed) = rest.split_at_mut_checked(total * l1).ok_or(bad)?;
+        // `l1, l2 >= 1` as `w >= 1`; `max(1)` says so to the compiler (a zero chunk panics).
         let mut rows = level1
-            .chunks_exact_mut(l1)
-            .zip(level2.chunks_exact_mut(l2))
-            .zip(prefix.chunks_exact_mut(l1));
+            .chunks_exact_mut(l1.max(1))
+            .zip(level2.chunks_exact_mut(l2.max(1)))
+            .zip(prefix.chunks_exact_mut(l1.max(1)));
         let mut row_base = [0usize; D];
         let mut row = 0usize;
         let mut at = 0usize;

@@ -9,6 +9,7 @@
 mod brute_force;
 mod formulas;
 mod harness;
+mod objects;
 mod residency;
 mod uniform_grid;
 
@@ -18,42 +19,7 @@ pub use harness::{IdVisitor, PairVisitor, SpatialIndex};
 pub use residency::ResidencyMasks;
 pub use uniform_grid::UniformGrid;
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-/// Lowest-free-id allocation, the rule BM follows, so all methods hand out the same ids.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct IdAllocator {
-    /// One past the highest id ever issued.
-    end: u32,
-    free: BinaryHeap<Reverse<u32>>,
-}
-
-impl IdAllocator {
-    pub(crate) fn next(&mut self) -> u32 {
-        match self.free.pop() {
-            Some(Reverse(id)) => id,
-            None => {
-                self.end += 1;
-                self.end - 1
-            }
-        }
-    }
-
-    pub(crate) fn release(&mut self, id: u32) {
-        self.free.push(Reverse(id));
-    }
-
-    /// Every id below `n` in use, none free.
-    pub(crate) fn reset(&mut self, n: u32) {
-        self.end = n;
-        self.free.clear();
-    }
-
-    pub(crate) fn heap_bytes(&self) -> usize {
-        self.free.capacity() * 4
-    }
-}
+pub(crate) use objects::Objects;
 
 use std::ops::ControlFlow;
 
@@ -88,22 +54,10 @@ pub trait SortedAnswers<const D: usize> {
 
 impl<const D: usize, T: SpatialIndex<D> + ?Sized> SortedAnswers<D> for T {
     fn cell_sorted(&self, cell: [u32; D]) -> Result<Vec<ObjectId>, Error> {
-        let mut out = Vec::new();
-        let _ = self.visit_cell(cell, &mut |id| {
-            out.push(id);
-            ControlFlow::Continue(())
-        })?;
-        out.sort_unstable();
-        Ok(out)
+        sorted_visits(|visit| self.visit_cell(cell, visit))
     }
     fn box_sorted(&self, query: &Aabb<D>) -> Result<Vec<ObjectId>, Error> {
-        let mut out = Vec::new();
-        let _ = self.visit_box(query, &mut |id| {
-            out.push(id);
-            ControlFlow::Continue(())
-        })?;
-        out.sort_unstable();
-        Ok(out)
+        sorted_visits(|visit| self.visit_box(query, visit))
     }
     fn pairs_sorted(&self) -> Vec<(ObjectId, ObjectId)> {
         let mut out = Vec::new();
@@ -114,4 +68,17 @@ impl<const D: usize, T: SpatialIndex<D> + ?Sized> SortedAnswers<D> for T {
         out.sort_unstable();
         out
     }
+}
+
+/// Every id `query` visits (it runs the query with the visitor it is given), sorted.
+fn sorted_visits(
+    query: impl FnOnce(&mut IdVisitor<'_>) -> Result<ControlFlow<()>, Error>,
+) -> Result<Vec<ObjectId>, Error> {
+    let mut out = Vec::new();
+    let _ = query(&mut |id| {
+        out.push(id);
+        ControlFlow::Continue(())
+    })?;
+    out.sort_unstable();
+    Ok(out)
 }

@@ -4,7 +4,7 @@ use slicemask::{Aabb, Error, ObjectId};
 use slicemask_std::baseline::{BruteForce, SortedAnswers};
 use slicemask_std::{GrowableMasks, SpatialIndex};
 
-use slicemask_std::synthetic::uniform_boxes;
+use slicemask_std::synthetic::try_uniform_boxes;
 
 use super::{Check, JobConfig};
 
@@ -61,12 +61,12 @@ pub(super) fn check_boxes<const D: usize>(
     bm: &GrowableMasks<D>,
     boxes: &[Aabb<D>],
     config: JobConfig,
-) -> Check {
-    let queries = uniform_boxes::<D>(
+) -> Result<Check, Error> {
+    let queries = try_uniform_boxes::<D>(
         config.box_queries,
         2.0 * config.size,
         config.seed ^ 0x626f78,
-    );
+    )?;
     let (mut answers, mut passed) = (0, true);
     for q in &queries {
         let want = oracle.box_sorted(q);
@@ -86,12 +86,12 @@ pub(super) fn check_boxes<const D: usize>(
         passed &= exact == truth;
         answers += n as u64;
     }
-    Check {
+    Ok(Check {
         question: "box, random, 2x object size (+ exact filter)".into(),
         count: queries.len(),
         answers,
         passed,
-    }
+    })
 }
 
 pub(super) fn check_cells_of<const D: usize>(
