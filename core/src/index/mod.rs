@@ -365,6 +365,25 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         for axis in 0..D {
             let m = self.grid.slices()[axis];
             match self.options.layout {
+                Layout::Slices if m <= 64 => {
+                    // The object's bit of every slice mask gathered into one word without
+                    // branches, then two bit scans: no early exits to mispredict.
+                    let (w, word, shift) = (self.words_per_mask(), id / 64, id % 64);
+                    let masks = self.storage.parts().masks;
+                    let first = self.low_mask_index(axis, 0);
+                    let bits = (0..m as usize).fold(0u64, |acc, s| {
+                        let at = (first + s).saturating_mul(w).saturating_add(word);
+                        let b = masks.get(at).map_or(0, |x| x >> shift & 1);
+                        acc | b.checked_shl(s as u32).unwrap_or(0)
+                    });
+                    if bits != 0 {
+                        let lo = bits.trailing_zeros();
+                        range.lo[axis] = lo;
+                        range.hi[axis] = lo
+                            .saturating_add((bits >> lo).trailing_ones())
+                            .saturating_sub(1);
+                    }
+                }
                 Layout::Slices => {
                     let has = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
                     if let Some(lo) = (0..m).find(|&s| has(s)) {
