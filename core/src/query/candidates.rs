@@ -340,16 +340,13 @@ pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     /// The unvisited bits of the current result word, and the slot of its bit 0.
     word: u64,
     base: usize,
-    source: WordSource<'i, D, S, K>,
-}
-
-/// Where a [`CandidateIds`] gets its next result word.
-#[derive(Clone, Debug)]
-enum WordSource<'i, const D: usize, S: Storage, K: Kernel> {
-    /// The candidate words, computed up front; `next` is the next one to use.
-    Small { words: SmallWords, next: usize },
-    /// A plan evaluated word by word.
-    Plan(PlanWords<'i, D, S, K>),
+    /// A small index's candidate words, computed up front, and the next one to use
+    /// (`small.len = 0` for a large index). Kept apart from `plan`, which the out-of-line
+    /// refill borrows, so these stay in registers.
+    small: SmallWords,
+    next: usize,
+    /// A large index's plan, evaluated word by word.
+    plan: Option<PlanWords<'i, D, S, K>>,
 }
 
 #[derive(Clone, Debug)]
@@ -410,8 +407,8 @@ impl<const D: usize, S: Storage, K: Kernel> PlanWords<'_, D, S, K> {
 impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
     #[inline(always)]
     fn new(index: &'i BinaryMasks<D, S, K>, range: &CellRange<D>) -> Self {
-        let source = match index.small_words(range) {
-            Some(words) => WordSource::Small { words, next: 0 },
+        let (small, plan) = match index.small_words(range) {
+            Some(words) => (words, None),
             None => {
                 let w = index.words_per_mask();
                 let parts = index.storage.parts();
@@ -420,7 +417,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
                 } else {
                     (&[][..], 0)
                 };
-                WordSource::Plan(PlanWords {
+                let plan = PlanWords {
                     index,
                     range: *range,
                     masks: parts.masks,
@@ -430,46 +427,39 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
                     next: 0,
                     pending: 0,
                     pending_base: 0,
-                })
+                };
+                let none = SmallWords {
+                    words: [0; SMALL_WORDS],
+                    len: 0,
+                };
+                (none, Some(plan))
             }
         };
         Self {
             index,
             word: 0,
             base: 0,
-            source,
+            small,
+            next: 0,
+            plan,
         }
     }
 
     /// Loads the next non-zero result word; `false` when there is none.
     #[inline(always)]
     fn refill(&mut self) -> bool {
-        match &mut self.source {
-            WordSource::Small { words, next } => {
-                // Bounded by SMALL_WORDS and `len`: the loop unrolls for a constant W.
-                while *next < words.len {
-                    let i = *next;
-                    *next += 1;
-                    let word = words.words.get(i).copied().unwrap_or(0);
-                    if word != 0 {
-                        self.word = word;
-                        self.base = 64 * i;
-                        return true;
-                    }
-                }
-                false
+        // Bounded by SMALL_WORDS and `len`: the loop unrolls for a constant W.
+        while self.next < self.small.len {
+            let i = self.next;
+            self.next += 1;
+            let word = self.small.words.get(i).copied().unwrap_or(0);
+            if word != 0 {
+                self.word = word;
+                self.base = 64 * i;
+                return true;
             }
-            WordSource::Plan(_) => self.refill_from_plan(),
         }
-    }
-
-    /// [`Self::refill`] for a large index, out of line so the small path stays short.
-    #[inline(never)]
-    fn refill_from_plan(&mut self) -> bool {
-        let WordSource::Plan(plan) = &mut self.source else {
-            return false;
-        };
-        match plan.next_word() {
+        match self.plan.as_mut().and_then(next_plan_word) {
             Some((word, i)) => {
                 self.word = word;
                 self.base = 64 * i;
@@ -478,6 +468,14 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             None => false,
         }
     }
+}
+
+/// The next word of a large index's plan, out of line so the small path stays short.
+#[inline(never)]
+fn next_plan_word<const D: usize, S: Storage, K: Kernel>(
+    plan: &mut PlanWords<'_, D, S, K>,
+) -> Option<(u64, usize)> {
+    plan.next_word()
 }
 
 impl<const D: usize, S: Storage, K: Kernel> Iterator for CandidateIds<'_, D, S, K> {
