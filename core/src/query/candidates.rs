@@ -103,7 +103,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 Layout::Slices => {
                     let (first, last) =
                         (self.low_mask_index(axis, lo), self.low_mask_index(axis, hi));
-                    (first..=last).fold(0u64, |any, m| any | Self::mask_word(words, len, m, i))
+                    // An exclusive range: `..=` keeps an extra flag that costs in this loop.
+                    (first..last + 1).fold(0u64, |any, m| any | Self::mask_word(words, len, m, i))
                 }
                 Layout::PrefixSuffix => {
                     let high = self.high_mask_index(axis, lo);
@@ -172,7 +173,7 @@ pub(crate) fn visit_slots<const D: usize, S: Storage, K: Kernel, B>(
 impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// The candidates' ids, in increasing slot order (increasing id order unless curve ids
     /// are on).
-    #[inline]
+    #[inline(always)]
     pub fn iter(&self) -> CandidateIds<'i, D, S, K> {
         CandidateIds::new(self.index, &self.range)
     }
@@ -186,7 +187,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     }
 
     /// Number of candidates.
-    #[inline]
+    #[inline(always)]
     pub fn count(&self) -> usize {
         if let Some(small) = self.index.small_words(&self.range) {
             return small.words().iter().map(|w| w.count_ones() as usize).sum();
@@ -339,16 +340,13 @@ pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     /// The unvisited bits of the current result word, and the slot of its bit 0.
     word: u64,
     base: usize,
-    source: WordSource<'i, D, S, K>,
-}
-
-/// Where a [`CandidateIds`] gets its next result word.
-#[derive(Clone, Debug)]
-enum WordSource<'i, const D: usize, S: Storage, K: Kernel> {
-    /// The candidate words, computed up front; `next` is the next one to use.
-    Small { words: SmallWords, next: usize },
-    /// A plan evaluated word by word.
-    Plan(PlanWords<'i, D, S, K>),
+    /// A small index's candidate words, computed up front, and the next one to use
+    /// (`small.len = 0` for a large index). Kept apart from `plan`, which the out-of-line
+    /// refill borrows, so these stay in registers.
+    small: SmallWords,
+    next: usize,
+    /// A large index's plan, evaluated word by word.
+    plan: Option<PlanWords<'i, D, S, K>>,
 }
 
 #[derive(Clone, Debug)]
@@ -407,10 +405,10 @@ impl<const D: usize, S: Storage, K: Kernel> PlanWords<'_, D, S, K> {
 }
 
 impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
-    #[inline]
+    #[inline(always)]
     fn new(index: &'i BinaryMasks<D, S, K>, range: &CellRange<D>) -> Self {
-        let source = match index.small_words(range) {
-            Some(words) => WordSource::Small { words, next: 0 },
+        let (small, plan) = match index.small_words(range) {
+            Some(words) => (words, None),
             None => {
                 let w = index.words_per_mask();
                 let parts = index.storage.parts();
@@ -419,7 +417,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
                 } else {
                     (&[][..], 0)
                 };
-                WordSource::Plan(PlanWords {
+                let plan = PlanWords {
                     index,
                     range: *range,
                     masks: parts.masks,
@@ -429,48 +427,61 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
                     next: 0,
                     pending: 0,
                     pending_base: 0,
-                })
+                };
+                let none = SmallWords {
+                    words: [0; SMALL_WORDS],
+                    len: 0,
+                };
+                (none, Some(plan))
             }
         };
         Self {
             index,
             word: 0,
             base: 0,
-            source,
+            small,
+            next: 0,
+            plan,
         }
     }
 
     /// Loads the next non-zero result word; `false` when there is none.
-    #[inline]
+    #[inline(always)]
     fn refill(&mut self) -> bool {
-        match &mut self.source {
-            WordSource::Small { words, next } => {
-                while let Some(&word) = words.words().get(*next) {
-                    *next += 1;
-                    if word != 0 {
-                        self.word = word;
-                        self.base = 64 * (*next - 1);
-                        return true;
-                    }
-                }
-                false
+        // Bounded by SMALL_WORDS and `len`: the loop unrolls for a constant W.
+        while self.next < self.small.len {
+            let i = self.next;
+            self.next += 1;
+            let word = self.small.words.get(i).copied().unwrap_or(0);
+            if word != 0 {
+                self.word = word;
+                self.base = 64 * i;
+                return true;
             }
-            WordSource::Plan(plan) => match plan.next_word() {
-                Some((word, i)) => {
-                    self.word = word;
-                    self.base = 64 * i;
-                    true
-                }
-                None => false,
-            },
+        }
+        match self.plan.as_mut().and_then(next_plan_word) {
+            Some((word, i)) => {
+                self.word = word;
+                self.base = 64 * i;
+                true
+            }
+            None => false,
         }
     }
+}
+
+/// The next word of a large index's plan, out of line so the small path stays short.
+#[inline(never)]
+fn next_plan_word<const D: usize, S: Storage, K: Kernel>(
+    plan: &mut PlanWords<'_, D, S, K>,
+) -> Option<(u64, usize)> {
+    plan.next_word()
 }
 
 impl<const D: usize, S: Storage, K: Kernel> Iterator for CandidateIds<'_, D, S, K> {
     type Item = ObjectId;
 
-    #[inline]
+    #[inline(always)]
     fn next(&mut self) -> Option<ObjectId> {
         if self.word == 0 && !self.refill() {
             return None;
