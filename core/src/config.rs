@@ -771,7 +771,7 @@ fn start_guess(a: &Axis, n: f64, dims: usize) -> u32 {
 
 /// `ceil(x)` for `x >= 0` (no `std` here); huge values come back as they are.
 fn ceil(x: f64) -> f64 {
-    if !(x < 9.0e15) {
+    if x.is_nan() || x >= 9.0e15 {
         return x;
     }
     let t = x.max(0.0) as u64 as f64;
@@ -794,8 +794,11 @@ fn log2(x: f64) -> f64 {
 /// The `d`-th root of `x >= 1` by Newton's method from a power-of-two guess.
 fn root(x: f64, d: usize) -> f64 {
     let d = d.max(1) as i32;
-    if d == 1 || !(x > 1.0) || !x.is_finite() {
-        return x.max(1.0).min(f64::MAX);
+    if x.is_nan() || x <= 1.0 {
+        return 1.0;
+    }
+    if d == 1 || !x.is_finite() {
+        return x.min(f64::MAX);
     }
     let mut y =
         f64::from_bits((((log2(x) / f64::from(d)) as i64 + 1023).clamp(1, 2046) as u64) << 52);
