@@ -43,10 +43,12 @@ pub fn words<const D: usize>(
 ) -> Result<(Vec<u64>, Shape), Error> {
     let shape = options.shape(grid, boxes.len());
     let mut words = vec![0u64; shape.words()];
-    let storage = BufferStorage::with_shape(&mut words, shape)?;
-    let mut index = BinaryMasks::with_options(*grid, storage, options)?;
-    index.build(boxes)?;
-    drop(index);
+    // The index borrows `words` only inside this block.
+    {
+        let storage = BufferStorage::with_shape(&mut words, shape)?;
+        let mut index = BinaryMasks::with_options(*grid, storage, options)?;
+        index.build(boxes)?;
+    }
     Ok((words, shape))
 }
 

@@ -147,7 +147,6 @@ fn borrowed_storage_builds_in_place_like_owned() {
         borrowed.remove(3).unwrap();
         borrowed.validate().unwrap();
         assert_eq!(borrowed.len(), boxes.len() - 1);
-        drop(borrowed);
         // The words stayed in the caller's storage: reopen them.
         let reopened = BinaryMasks::open(grid(), &storage, options).unwrap();
         reopened.validate().unwrap();
