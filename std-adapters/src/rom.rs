@@ -43,8 +43,8 @@ pub fn words<const D: usize>(
 ) -> Result<(Vec<u64>, Shape), Error> {
     let shape = options.shape(grid, boxes.len());
     let mut words = vec![0u64; shape.words()];
-    // The index borrows `words` only inside this block.
     {
+        // The index borrows the words only while it builds them.
         let storage = BufferStorage::with_shape(&mut words, shape)?;
         let mut index = BinaryMasks::with_options(*grid, storage, options)?;
         index.build(boxes)?;
