@@ -21,11 +21,11 @@ use arbitrary::{Arbitrary, Unstructured};
 use libfuzzer_sys::fuzz_target;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{CellWalk, Hit, Ray, RayTest, Sphere, WatertightRay};
-use slicemask::{Aabb, Grid, Layout, ObjectId, Options, SpatialIndex};
+use slicemask::{Aabb, Grid, Layout, ObjectId, Options};
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::baseline::UniformGrid;
 use slicemask_std::ray_grid::{GridRays, GridScratch};
-use slicemask_std::GrowableMasks;
+use slicemask_std::{GrowableMasks, SpatialIndex};
 
 /// A coordinate in quarter-slices of an 8-unit domain (so often on a boundary), or raw
 /// bits for hostile values.

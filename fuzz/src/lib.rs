@@ -7,7 +7,6 @@ use slicemask::{
     Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Kernel, MemoryReport, ObjectId,
     Options, Storage, StorageMut,
 };
-use slicemask_std::SpatialIndex;
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::{GrowableMasks, IdVisitor, SpatialIndex};
 
