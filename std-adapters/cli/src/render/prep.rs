@@ -31,9 +31,9 @@ pub struct RayScene {
 
 impl RayScene {
     /// Numbers `primitives` along a Morton curve and sizes a grid for them: by default the
-    /// configuration chooser's grid for rays ([`chosen_grid`]); with `long_slices` the long
-    /// axis of the bounds gets that many slices, the others as many as keeps cells
-    /// near-cubic.
+    /// configuration chooser's grid for rays (`chosen_grid` in this module, not exported);
+    /// with `long_slices` the long axis of the bounds gets that many slices, the others as
+    /// many as keeps cells near-cubic.
     pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, PrepError> {
         let boxes: Vec<Aabb<3>> = primitives.iter().map(Primitive::aabb).collect();
         let bounds = boxes
