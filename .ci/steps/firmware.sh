@@ -20,6 +20,7 @@ awk '/<!-- firmware-example -->/ {on = 1; next} on && /^```rust,ignore$/ {copy =
      copy && /^```$/ {exit} copy {print}' README.md | diff - tests/firmware/src/bin/example.rs
 
 cd tests/firmware
+mkdir -p target # a fresh clone has none; the link logs go there before the first build
 bins=(harness minimal full example)
 elf() { echo "target/thumbv7em-none-eabihf/release/$1"; }
 
