@@ -422,3 +422,17 @@ fn huge_capacities_are_typed_errors_not_aborts() {
     assert_eq!(bm.capacity(), 64, "unchanged after the failed reserve");
     assert!(bm.contains(id));
 }
+
+/// Fuzz finding (`rays`): the hit distance of a ray from -3.8e23 with a 3.2e-20 direction
+/// overflows `f32` to infinity. A hit at infinite distance is no hit, so the exact test's
+/// answer (through `Ray::accepts`) and BM's and SS's walks agree that the ray misses.
+#[test]
+fn a_hit_at_infinite_distance_is_no_hit() {
+    let grid = Grid::new(Aabb::new([0.0], [3.0]), [4]).unwrap();
+    let boxes = [Aabb::new([0.0], [0.0])];
+    let ray = Ray::new([-3.82e23], [3.2e-20]).unwrap();
+    assert_eq!(boxes[0].ray_hit(&ray), Some(f32::INFINITY));
+    assert!(!ray.accepts(f32::INFINITY));
+    assert_eq!(brute_closest(&boxes, &ray), None);
+    check_box_ray(grid, &boxes, &ray);
+}

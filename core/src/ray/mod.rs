@@ -145,10 +145,11 @@ impl<const D: usize> Ray<D> {
         self.t_max
     }
 
-    /// Whether `t` lies in the accepted range (false for NaN).
+    /// Whether `t` lies in the accepted range: finite (a distance that overflowed `f32` to
+    /// infinity is no hit, even when `t_max` is infinite) and within `t_min..=t_max`.
     #[inline]
     pub fn accepts(&self, t: f32) -> bool {
-        t >= self.t_min && t <= self.t_max
+        t.is_finite() && t >= self.t_min && t <= self.t_max
     }
 
     /// The point at distance `t`.
