@@ -154,6 +154,8 @@ impl<const D: usize> SceneSummary<D> {
 /// The questions the caller will ask, as relative counts (how many of each per rebuild),
 /// and limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Workload {
     /// Cell queries (Q2).
     pub cells: f32,
@@ -280,10 +282,13 @@ const SLICE_STEPS: [u32; 37] = [
 /// A chosen configuration: everything needed to build the index, and what the model
 /// expects of it. Print it (`{}` or `{:?}`) to see it and pin it.
 #[derive(Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Config<const D: usize> {
     /// The grid's domain: the scene's bounds, widened where an axis has no extent.
     pub domain: Aabb<D>,
     /// Slices per axis.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_arrays"))]
     pub slices: [u32; D],
     /// Layout, summaries and id order.
     pub options: Options,

@@ -8,6 +8,8 @@ use crate::ray::RayError;
 /// changes anything, so on `Err` the index is exactly as it was.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Error {
     /// A coordinate is NaN or infinite.
     NonFinite {

@@ -4,10 +4,14 @@ use crate::Error;
 
 /// A closed axis-aligned box `[lo, hi]` in `D` dimensions. Points are boxes with `lo == hi`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Aabb<const D: usize> {
     /// Lower corner.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_arrays"))]
     pub lo: [f32; D],
     /// Upper corner.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_arrays"))]
     pub hi: [f32; D],
 }
 

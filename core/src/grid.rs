@@ -24,6 +24,15 @@ pub const MAX_SLICES_PER_AXIS: usize = 1 << 16;
 
 /// A domain box and a number of slices per axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        try_from = "crate::serde_arrays::GridFields<D>",
+        into = "crate::serde_arrays::GridFields<D>"
+    )
+)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Grid<const D: usize> {
     domain: Aabb<D>,
     slices: [u32; D],

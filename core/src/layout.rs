@@ -6,6 +6,8 @@ use crate::Grid;
 /// How the masks of each axis are laid out.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 #[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Layout {
     /// The paper's layout: one mask per slice, bit `i` of `S[s]` set iff object `i` covers
     /// slice `s`. `k·M` masks. A box over slices `a..=b` ORs `b - a + 1` masks per axis.
@@ -21,6 +23,8 @@ pub enum Layout {
 /// The order in which `build` and `reorder` number objects internally when
 /// [`Options::curve_ids`] is on (callers keep their own ids through the id map).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum IdOrder {
     /// Along the Morton curve of the box centres: near objects share words, which makes
     /// summaries sparse for cell and box queries.
@@ -34,6 +38,8 @@ pub enum IdOrder {
 
 /// Construction options of a [`BinaryMasks`](crate::BinaryMasks) index.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Options {
     /// The mask layout.
     pub layout: Layout,

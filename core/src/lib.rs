@@ -41,6 +41,9 @@ pub mod memory;
 mod mint_conversions;
 pub mod query;
 pub mod ray;
+#[cfg(feature = "serde")]
+mod serde_arrays;
+pub mod snapshot;
 mod sort;
 pub mod storage;
 mod validate;

@@ -107,6 +107,8 @@ impl<S: StorageMut + ?Sized> StorageMut for &mut S {
 /// The sizes of a storage: `masks` masks of `words_per_mask` words, with or without
 /// summaries. [`Options::shape`](crate::Options::shape) computes it for a grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Shape {
     /// Number of masks.
     pub masks: usize,

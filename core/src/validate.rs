@@ -11,6 +11,8 @@ use crate::{BinaryMasks, Storage};
 /// What [`BinaryMasks::validate`] found wrong, naming the object and axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Inconsistency {
     /// A live object is in no slice of this axis (the paper's check: the OR of the axis's
     /// slices must cover every object).

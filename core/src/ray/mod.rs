@@ -43,6 +43,8 @@ pub use walk::{CellWalk, RayCell};
 
 /// What is wrong with a ray.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum RayError {
     /// An origin coordinate is NaN or infinite.
     NonFiniteOrigin {
