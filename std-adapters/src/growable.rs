@@ -44,6 +44,24 @@ impl VecStorage {
     }
 }
 
+impl VecStorage {
+    /// Storage from its four parts as they are (the snapshot reader checks their lengths).
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_parts(
+        live: Vec<u64>,
+        masks: Vec<u64>,
+        summaries: Vec<u64>,
+        id_map: Vec<u64>,
+    ) -> Self {
+        Self {
+            live,
+            masks,
+            summaries,
+            id_map,
+        }
+    }
+}
+
 /// A vector of `n` copies of `value`, or [`Error::AllocationFailed`] if memory cannot be
 /// reserved for it: the one way a user-given size reaches an allocation here.
 pub(crate) fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>, Error> {
@@ -126,6 +144,12 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         let storage = VecStorage::try_new(options.shape(&grid, capacity))?;
         let inner = BinaryMasks::with_options(grid, storage, options)?.with_kernel(kernel);
         Ok(Self { inner })
+    }
+
+    /// Wraps a core index over `Vec` storage (the snapshot reader builds one).
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_inner(inner: BinaryMasks<D, VecStorage, K>) -> Self {
+        Self { inner }
     }
 
     /// The core index inside.

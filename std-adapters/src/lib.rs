@@ -21,6 +21,8 @@ mod growable;
 pub mod ray_grid;
 pub mod rom;
 pub mod scene;
+#[cfg(feature = "serde")]
+pub mod snapshot;
 pub mod synthetic;
 
 pub use baseline::{IdVisitor, PairVisitor, SpatialIndex};
