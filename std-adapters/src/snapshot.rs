@@ -88,11 +88,9 @@ impl<const D: usize> OwnedSnapshot<D> {
             self.summaries.len(),
             self.id_map.len(),
         ];
-        if expected != got {
-            return Err(SnapshotError::Shape(Error::BufferSize {
-                expected: shape.words(),
-                got: got.iter().fold(0usize, |n, &len| n.saturating_add(len)),
-            }));
+        // The first part whose length is wrong, named by its own lengths.
+        if let Some((&expected, &got)) = expected.iter().zip(&got).find(|(e, g)| e != g) {
+            return Err(SnapshotError::Shape(Error::BufferSize { expected, got }));
         }
         let storage = VecStorage::from_parts(self.live, self.masks, self.summaries, self.id_map);
         let inner = BinaryMasks::open(self.grid, storage, self.options)

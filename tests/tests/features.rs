@@ -350,12 +350,24 @@ fn corrupt_snapshots_are_typed_errors() {
     // Truncated and padded parts.
     let mut short = good.clone();
     short.masks.pop();
+    assert_eq!(
+        short.into_index().err(),
+        Some(SnapshotError::Shape(Error::BufferSize {
+            expected: good.masks.len(),
+            got: good.masks.len() - 1
+        })),
+        "truncated masks"
+    );
+    // A word moved from one part to another keeps the total but not the parts.
+    let mut moved = good.clone();
+    let word = moved.masks.pop().unwrap();
+    moved.summaries.push(word);
     assert!(
         matches!(
-            short.into_index(),
+            moved.into_index(),
             Err(SnapshotError::Shape(Error::BufferSize { .. }))
         ),
-        "truncated masks"
+        "a word moved between parts"
     );
     let mut long = good.clone();
     long.summaries.push(0);
