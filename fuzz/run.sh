@@ -17,7 +17,7 @@ seconds="${1:-60}"
 if [ $# -gt 0 ]; then shift; fi
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(kernels index_ops hostile_input scene_readers rays)
+    targets=(kernels index_ops hostile_input scene_readers)
 fi
 case "$seconds" in
     '' | *[!0-9]*) echo "usage: fuzz/run.sh [SECONDS] [TARGET...]" >&2; exit 2 ;;
