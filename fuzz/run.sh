@@ -3,8 +3,8 @@
 #
 #   fuzz/run.sh [SECONDS] [TARGET...]
 #
-# SECONDS per target (default 60); TARGETs default to all five: kernels, index_ops,
-# hostile_input, scene_readers, rays. Installs the nightly toolchain and cargo-fuzz if missing.
+# SECONDS per target (default 60); TARGETs default to kernels, index_ops, hostile_input and
+# scene_readers (rays has an open finding, see fuzz/known-findings and the README; name it). Installs the nightly toolchain and cargo-fuzz if missing.
 # Corpora grow in fuzz/corpus/<target> (only the committed seed-* files are tracked);
 # findings land in fuzz/artifacts/<target>/ and fail the run. Builds go to fuzz/target.
 # Prints, per target, exec/s, total execs and findings; exits 1 on any finding.
@@ -18,6 +18,7 @@ if [ $# -gt 0 ]; then shift; fi
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
     targets=(kernels index_ops hostile_input scene_readers)
+    build_all=1
 fi
 case "$seconds" in
     '' | *[!0-9]*) echo "usage: fuzz/run.sh [SECONDS] [TARGET...]" >&2; exit 2 ;;
@@ -37,7 +38,7 @@ logs="$here/target/fuzz-logs"
 mkdir -p "$logs"
 
 # One build of every target first, so each run's time is spent fuzzing.
-if [ ${#targets[@]} -eq 5 ]; then
+if [ "${build_all:-0}" = 1 ]; then
     cargo +nightly fuzz build
 else
     for t in "${targets[@]}"; do cargo +nightly fuzz build "$t"; done
