@@ -241,12 +241,15 @@ fn forced_scalar_runs_through_the_dispatch_path() {
 fn concurrent_first_calls_agree() {
     let _guard = lock();
     Dispatched::reset();
-    let a = words(1000, 11);
+    // Miri interprets every SIMD instruction: fewer rounds there, the same race on the
+    // first calls.
+    let (len, rounds) = if cfg!(miri) { (64, 4) } else { (1000, 100) };
+    let a = words(len, 11);
     let want = Scalar.popcount(&a);
     std::thread::scope(|s| {
         for _ in 0..4 {
             s.spawn(|| {
-                for _ in 0..100 {
+                for _ in 0..rounds {
                     assert_eq!(Dispatched.popcount(&a), want);
                 }
             });
