@@ -20,23 +20,37 @@ pub struct RayCell<const D: usize> {
 /// The cells a ray crosses, in order (Amanatides–Woo), with their entry and exit distances.
 ///
 /// # Which cells
-/// For every `t` of the walked range, the cell [`Grid::slice_of`] gives for the point at
-/// `t` is visited: the boundary rule with its clamping. Outside the domain the point's
+/// For every `t` of the walked range, every cell holding the point at `t` by the boundary
+/// rule of [`Grid::slice_of`], with its clamping, is visited. Outside the domain the point's
 /// cell is the edge cell it clamps to, which is where an object sticking out of the domain
 /// is registered, so a ray meets every object it hits in some visited cell whatever the
-/// object's position. Only boundaries between slices are steps (an axis at its edge slice
-/// stays there), so a walk has at most `1 + Σ (M_a - 1)` cells, however long the ray.
+/// object's position.
+///
+/// Precisely: a boundary's distance is computed in `f64` as [`Ray::clip`] computes a box's
+/// slab distances, `(boundary - origin) / direction`, so the walk and the exact box test
+/// round alike, and rounding is monotone. On each axis the slices then own closed ranges of
+/// `t` that follow each other, and the walk visits, for every `t`, **every** cell whose
+/// ranges on all axes hold `t`. A box the exact test hits at `t` holds `t` in the ranges of
+/// the slices it is registered in, so it is found in a cell visited at `t`.
+///
+/// Usually that is one cell, or two at a boundary. Where boundaries of several axes have the
+/// same distance (the ray crosses an edge or a corner), or whole runs of boundaries round
+/// to one distance (an origin so far away that `f64` cannot tell the slices' distances
+/// apart), the cells holding that `t` form a box of slices: the walk visits all of it as
+/// cells of zero width, first in a boustrophedon (one slice on one axis per step, each cell
+/// once), then straight back to the box's far corner, where it goes on.
+///
+/// Only boundaries between slices are steps (an axis at its edge slice stays there), so a
+/// walk has at most `1 + Σ (M_a - 1)` cells of non-zero width, however long the ray, and at
+/// most `Π M_a + Σ (M_a - 1)` cells in all (the boxes of different crossings share only
+/// corners; the way back to a far corner revisits at most `Σ (M_a - 1)` cells).
 ///
 /// [`CellWalk::new`] walks the ray's whole accepted range. [`CellWalk::within`] walks only
 /// the part inside a box known to hold every object (and the domain), to skip the edge
 /// cells a ray crosses after it left every object behind.
 ///
-/// Where the ray crosses several boundaries at once (an edge or a corner), the axes moving
-/// up step before those moving down (the boundary belongs to the slice above it), so the
-/// cell holding the crossing point itself is visited, as a cell of zero width.
-///
-/// Boundary distances are computed afresh in `f64` from the slice index at every step, so
-/// long walks do not drift, and a subnormal direction component stays finite.
+/// Boundary distances are computed afresh from the slice index at every step, so long walks
+/// do not drift, and a subnormal direction component stays finite.
 #[derive(Clone, Debug)]
 pub struct CellWalk<const D: usize> {
     cell: [u32; D],
@@ -47,7 +61,7 @@ pub struct CellWalk<const D: usize> {
     /// Distance of the next boundary between slices per axis (`∞` when there is none).
     t_next: [f64; D],
     origin: [f64; D],
-    inv_dir: [f64; D],
+    dir: [f64; D],
     lo: [f64; D],
     width: [f64; D],
     t_enter: f64,
@@ -55,6 +69,30 @@ pub struct CellWalk<const D: usize> {
     changed: usize,
     done: bool,
     slack: f32,
+    /// The box of cells around a crossing where boundaries tie, while it is visited.
+    tie: Tie<D>,
+}
+
+/// Where a [`CellWalk`] is in the box of cells of a crossing (see the type's docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// Not in a box: the walk steps boundary by boundary.
+    Off,
+    /// Visiting every cell of the box.
+    Sweep,
+    /// Going back to the far corner.
+    Return,
+}
+
+#[derive(Clone, Debug)]
+struct Tie<const D: usize> {
+    phase: Phase,
+    /// The corner the walk came in by.
+    from: [u32; D],
+    /// The far corner, where the walk goes on.
+    to: [u32; D],
+    /// The sweep's current direction per axis (+1, -1; 0 where the box is one slice).
+    sweep: [i8; D],
 }
 
 impl<const D: usize> CellWalk<D> {
@@ -88,7 +126,7 @@ impl<const D: usize> CellWalk<D> {
             step: [0; D],
             t_next: [f64::INFINITY; D],
             origin: ray.origin().map(f64::from),
-            inv_dir: [0.0; D],
+            dir: ray.direction().map(f64::from),
             lo: domain.lo.map(f64::from),
             width: [0.0; D],
             t_enter: 0.0,
@@ -96,19 +134,24 @@ impl<const D: usize> CellWalk<D> {
             changed: D,
             done: true,
             slack: 0.0,
+            tie: Tie {
+                phase: Phase::Off,
+                from: [0; D],
+                to: [0; D],
+                sweep: [0; D],
+            },
         };
         let Some((t0, t1)) = range else {
             return walk;
         };
-        let dir = ray.direction();
         let mut extent_sum = 0.0f64;
         let mut dir_max = 0.0f64;
         let axes = walk.width.iter_mut().zip(&domain.hi).zip(&walk.lo);
-        for (((width, &hi), &lo), (&m, &d)) in axes.zip(grid.slices().iter().zip(&dir)) {
+        for (((width, &hi), &lo), (&m, &d)) in axes.zip(grid.slices().iter().zip(&walk.dir)) {
             let extent = f64::from(hi) - lo;
             *width = extent / f64::from(m);
             extent_sum += extent;
-            dir_max = dir_max.max(f64::from(d.abs()));
+            dir_max = dir_max.max(d.abs());
         }
         // Rounding allowance for stopping a closest-hit search, in units of t: a small
         // fraction of the time the ray needs to cross the domain (sum of the extents over
@@ -117,10 +160,9 @@ impl<const D: usize> CellWalk<D> {
         walk.t_enter = t0;
         walk.t_end = t1;
         for axis in 0..D {
-            let (Some(&d), Some(&o)) = (dir.get(axis), walk.origin.get(axis)) else {
+            let (Some(&d), Some(&o)) = (walk.dir.get(axis), walk.origin.get(axis)) else {
                 continue;
             };
-            let d = f64::from(d);
             let cell = start_slice(grid, axis, o, d, t0);
             let step: i8 = if d > 0.0 {
                 1
@@ -129,17 +171,11 @@ impl<const D: usize> CellWalk<D> {
             } else {
                 0
             };
-            if let (Some(c), Some(s), Some(inv)) = (
-                walk.cell.get_mut(axis),
-                walk.step.get_mut(axis),
-                walk.inv_dir.get_mut(axis),
-            ) {
+            if let (Some(c), Some(s)) = (walk.cell.get_mut(axis), walk.step.get_mut(axis)) {
                 *c = cell;
                 *s = step;
-                // In f64 the reciprocal of a subnormal f32 is finite.
-                *inv = if step == 0 { 0.0 } else { 1.0 / d };
             }
-            let next = walk.boundary(axis);
+            let next = walk.boundary(axis, cell);
             if let Some(t) = walk.t_next.get_mut(axis) {
                 *t = next;
             }
@@ -148,15 +184,11 @@ impl<const D: usize> CellWalk<D> {
         walk
     }
 
-    /// Distance of the next boundary between slices on `axis` from the current cell, `∞`
-    /// when the ray does not move on it or has reached the edge slice it moves towards.
+    /// Distance of the boundary between slices a ray in slice `c` of `axis` crosses next,
+    /// `∞` when it does not move on the axis or `c` is the edge slice it moves towards.
     #[inline(always)]
-    fn boundary(&self, axis: usize) -> f64 {
-        let (Some(&c), Some(&last), Some(&step)) = (
-            self.cell.get(axis),
-            self.last.get(axis),
-            self.step.get(axis),
-        ) else {
+    fn boundary(&self, axis: usize, c: u32) -> f64 {
+        let (Some(&last), Some(&step)) = (self.last.get(axis), self.step.get(axis)) else {
             return f64::INFINITY;
         };
         let s = match step {
@@ -164,15 +196,16 @@ impl<const D: usize> CellWalk<D> {
             -1 if c > 0 => c,
             _ => return f64::INFINITY,
         };
-        let (Some(&lo), Some(&w), Some(&o), Some(&inv)) = (
+        let (Some(&lo), Some(&w), Some(&o), Some(&d)) = (
             self.lo.get(axis),
             self.width.get(axis),
             self.origin.get(axis),
-            self.inv_dir.get(axis),
+            self.dir.get(axis),
         ) else {
             return f64::INFINITY;
         };
-        (lo + w * f64::from(s) - o) * inv
+        // Division, not a reciprocal: the same rounding as `Ray::clip_f64`.
+        (lo + w * f64::from(s) - o) / d
     }
 
     /// A distance allowance for rounding: a closest-hit search that has a hit at `t` may
@@ -181,13 +214,66 @@ impl<const D: usize> CellWalk<D> {
     pub fn slack(&self) -> f32 {
         self.slack
     }
+
+    /// The axis the sweep of the tie box steps next: the lowest one that can still move in
+    /// its direction (a reflected Gray code over the box's slices).
+    fn sweep_axis(&self) -> Option<usize> {
+        let t = &self.tie;
+        (0..D).find(|&a| {
+            let (Some(&c), Some(&f), Some(&to), Some(&s)) =
+                (self.cell.get(a), t.from.get(a), t.to.get(a), t.sweep.get(a))
+            else {
+                return false;
+            };
+            match s {
+                1 => c < f.max(to),
+                -1 => c > f.min(to),
+                _ => false,
+            }
+        })
+    }
+
+    /// One step inside the tie box: the sweep while it has cells left, then straight to
+    /// the far corner. The axis stepped, `None` at the far corner.
+    fn tie_step(&mut self) -> Option<usize> {
+        if self.tie.phase == Phase::Sweep {
+            if let Some(a) = self.sweep_axis() {
+                let (Some(c), Some(&s)) = (self.cell.get_mut(a), self.tie.sweep.get(a)) else {
+                    return None;
+                };
+                *c = if s > 0 {
+                    c.saturating_add(1)
+                } else {
+                    c.saturating_sub(1)
+                };
+                // The lower axes turn round (boustrophedon).
+                for s in self.tie.sweep.iter_mut().take(a) {
+                    *s = s.wrapping_neg();
+                }
+                return Some(a);
+            }
+            self.tie.phase = Phase::Return;
+        }
+        let axes = self.cell.iter_mut().zip(&self.tie.to).enumerate();
+        for (a, (c, &to)) in axes {
+            if *c < to {
+                *c = c.saturating_add(1);
+                return Some(a);
+            }
+            if *c > to {
+                *c = c.saturating_sub(1);
+                return Some(a);
+            }
+        }
+        None
+    }
 }
 
-/// The slice of the point at `t0` on `axis`, by the same boundary distances the walk
-/// steps on: the number of interior boundaries crossed by `t0` (binary search). Computing
-/// the point `o + t0·d` instead loses everything for a far origin (at `|o| = 1e30` an
-/// `f64` cannot tell the domain's slices apart), and the walk would start in the wrong
-/// slice.
+/// The first slice, in the walk's direction, whose range of distances holds `t0` on
+/// `axis`, by the same boundary distances the walk steps on: the number of interior
+/// boundaries already crossed before `t0` (binary search). Computing the point `o + t0·d`
+/// instead loses everything for a far origin (at `|o| = 1e30` an `f64` cannot tell the
+/// domain's slices apart), and the walk would start in the wrong slice.
 fn start_slice<const D: usize>(grid: &Grid<D>, axis: usize, o: f64, d: f64, t0: f64) -> u32 {
     let (Some(&lo), Some(&hi), Some(&m)) = (
         grid.domain().lo.get(axis),
@@ -204,13 +290,14 @@ fn start_slice<const D: usize>(grid: &Grid<D>, axis: usize, o: f64, d: f64, t0: 
         (f64::from(hi) - f64::from(lo)) / f64::from(m),
     );
     let t_of = |s: u32| (lo + w * f64::from(s) - o) / d;
-    // Boundaries 1..m-1; moving up, the point is at or above boundary s iff t0 >= t(s);
-    // moving down iff t0 <= t(s). Either holds for a prefix of 1..m.
+    // Boundaries 1..m-1. Moving up, boundary s is behind iff t(s) < t0; moving down, the
+    // slices above boundary s come first, so it counts iff t(s) >= t0. Either holds for a
+    // prefix of 1..m. A boundary at exactly t0 is then the walk's first crossing.
     let (mut below, mut above) = (1u32, m);
     while below < above {
         let mid = below + (above - below) / 2;
         let reached = if d > 0.0 {
-            t0 >= t_of(mid)
+            t0 > t_of(mid)
         } else {
             t0 <= t_of(mid)
         };
@@ -231,14 +318,29 @@ impl<const D: usize> Iterator for CellWalk<D> {
         if self.done {
             return None;
         }
-        // The axis that crosses first; on a tie, one moving up before one moving down
-        // (the shared boundary point belongs to the slice above), else the lowest axis.
-        let mut axis = 0;
+        if self.tie.phase != Phase::Off {
+            if let Some(axis) = self.tie_step() {
+                self.changed = axis;
+                let home = self.cell == self.tie.to
+                    && (self.tie.phase == Phase::Return || self.sweep_axis().is_none());
+                if !home {
+                    let t = self.t_enter as f32;
+                    return Some(RayCell {
+                        cell: self.cell,
+                        t_enter: t,
+                        t_exit: t,
+                        changed: axis,
+                    });
+                }
+            }
+            // At the far corner: it is the walk's current cell again.
+            self.tie.phase = Phase::Off;
+        }
+        // The next crossing: the nearest boundary on any axis.
         let mut next = f64::INFINITY;
-        let mut up = false;
-        for (a, (&t, &step)) in self.t_next.iter().zip(&self.step).enumerate() {
-            if t < next || (t == next && step > 0 && !up) {
-                (axis, next, up) = (a, t, step > 0);
+        for &t in &self.t_next {
+            if t < next {
+                next = t;
             }
         }
         // Plain comparisons: f64::min/max cost more.
@@ -258,22 +360,61 @@ impl<const D: usize> Iterator for CellWalk<D> {
             self.done = true;
             return Some(out);
         }
-        // A finite boundary means the axis can step that way.
-        let (Some(c), Some(&step)) = (self.cell.get_mut(axis), self.step.get(axis)) else {
-            self.done = true;
-            return Some(out);
-        };
-        *c = if step > 0 {
-            c.saturating_add(1)
-        } else {
-            c.saturating_sub(1)
-        };
-        self.t_enter = t_exit;
-        let b = self.boundary(axis);
-        if let Some(t) = self.t_next.get_mut(axis) {
-            *t = if b > t_exit { b } else { t_exit };
+        // Every axis whose next boundary is at `next` crosses it, and every further
+        // boundary of that axis at the same distance (monotone rounding: none nearer).
+        let from = self.cell;
+        let mut to = self.cell;
+        let mut moved = 0usize;
+        let mut single = D;
+        for axis in 0..D {
+            let (Some(&t), Some(&step)) = (self.t_next.get(axis), self.step.get(axis)) else {
+                continue;
+            };
+            if t != next {
+                continue;
+            }
+            let Some(&start) = from.get(axis) else {
+                continue;
+            };
+            let mut c = start;
+            let after = loop {
+                // A finite boundary means the axis can step that way.
+                c = if step > 0 {
+                    c.saturating_add(1)
+                } else {
+                    c.saturating_sub(1)
+                };
+                let b = self.boundary(axis, c);
+                // Also ends at an edge slice (`∞`) and on NaN.
+                if b.partial_cmp(&next).is_none_or(|o| o.is_gt()) {
+                    break b;
+                }
+            };
+            if let (Some(t), Some(to)) = (self.t_next.get_mut(axis), to.get_mut(axis)) {
+                *t = after;
+                *to = c;
+            }
+            moved += 1;
+            single = if c.abs_diff(start) == 1 { axis } else { D };
         }
-        self.changed = axis;
+        self.t_enter = t_exit;
+        if moved == 1 && single < D {
+            // The common case: one axis, one slice.
+            self.cell = to;
+            self.changed = single;
+        } else {
+            // A box of cells holds the crossing: visit it all, from this corner.
+            self.tie = Tie {
+                phase: Phase::Sweep,
+                from,
+                to,
+                sweep: core::array::from_fn(|a| match (from.get(a), to.get(a)) {
+                    (Some(f), Some(t)) if t > f => 1,
+                    (Some(f), Some(t)) if t < f => -1,
+                    _ => 0,
+                }),
+            };
+        }
         Some(out)
     }
 }
@@ -289,33 +430,48 @@ mod tests {
         let cells = |o: [f32; 2], d: [f32; 2]| {
             let r = Ray::new(o, d).unwrap();
             let mut out = [[0u32; 2]; 16];
+            let mut wide = [false; 16];
             let mut n = 0;
             for c in CellWalk::new(&grid, &r) {
                 out[n] = c.cell;
+                wide[n] = c.t_exit > c.t_enter;
                 n += 1;
             }
-            (out, n)
+            (out, wide, n)
         };
-        // The main diagonal up: each corner's upper cell comes right after the previous.
-        let (c, n) = cells([-1.0, -1.0], [1.0, 1.0]);
+        // The main diagonal up: at each corner all four cells holding the corner point, as
+        // cells of zero width (sweep, then back to the far corner); the diagonal's own
+        // cells have width.
+        let (c, wide, n) = cells([-1.0, -1.0], [1.0, 1.0]);
+        #[rustfmt::skip]
         assert_eq!(
             &c[..n],
-            &[[0, 0], [1, 0], [1, 1], [2, 1], [2, 2], [3, 2], [3, 3]]
+            &[[0, 0],
+              [1, 0], [1, 1], [0, 1], [1, 1],
+              [2, 1], [2, 2], [1, 2], [2, 2],
+              [3, 2], [3, 3], [2, 3], [3, 3]]
         );
-        // Down-right through corners: the cell above each corner point is visited.
-        let (c, n) = cells([0.0, 4.0], [1.0, -1.0]);
+        for (i, &w) in wide[..n].iter().enumerate() {
+            assert_eq!(w, i % 4 == 0, "cell {i}: {:?}", c[i]);
+        }
+        // Down-right through corners: the same four cells around each corner point.
+        let (c, _, n) = cells([0.0, 4.0], [1.0, -1.0]);
+        #[rustfmt::skip]
         assert_eq!(
             &c[..n],
-            &[[0, 3], [1, 3], [1, 2], [2, 2], [2, 1], [3, 1], [3, 0]]
+            &[[0, 3],
+              [1, 3], [1, 2], [0, 2], [1, 2],
+              [2, 2], [2, 1], [1, 1], [2, 1],
+              [3, 1], [3, 0], [2, 0], [3, 0]]
         );
         // Axis-parallel along a grid line: the upper slice on the boundary.
-        let (c, n) = cells([-2.0, 2.0], [1.0, 0.0]);
+        let (c, _, n) = cells([-2.0, 2.0], [1.0, 0.0]);
         assert_eq!(&c[..n], &[[0, 2], [1, 2], [2, 2], [3, 2]]);
         // Passing above the domain: the edge cells it clamps to. Pointing away: the one
         // clamped cell of its origin.
-        let (c, n) = cells([-1.0, 5.0], [1.0, 0.0]);
+        let (c, _, n) = cells([-1.0, 5.0], [1.0, 0.0]);
         assert_eq!(&c[..n], &[[0, 3], [1, 3], [2, 3], [3, 3]]);
-        let (c, n) = cells([-1.0, 1.0], [-1.0, 0.0]);
+        let (c, _, n) = cells([-1.0, 1.0], [-1.0, 0.0]);
         assert_eq!(&c[..n], &[[0, 1]]);
         // Within the domain as the bounds, those rays walk nothing.
         let walk = |o: [f32; 2], d: [f32; 2]| {
@@ -323,9 +479,9 @@ mod tests {
         };
         assert_eq!(walk([-1.0, 5.0], [1.0, 0.0]), 0);
         assert_eq!(walk([-1.0, 1.0], [-1.0, 0.0]), 0);
-        assert_eq!(walk([-1.0, -1.0], [1.0, 1.0]), 7);
+        assert_eq!(walk([-1.0, -1.0], [1.0, 1.0]), 13);
         // Starting inside, going down.
-        let (c, n) = cells([2.5, 2.5], [0.0, -1.0]);
+        let (c, _, n) = cells([2.5, 2.5], [0.0, -1.0]);
         assert_eq!(&c[..n], &[[2, 2], [2, 1], [2, 0]]);
     }
 
