@@ -3,9 +3,12 @@
 #
 #   fuzz/run.sh [SECONDS] [TARGET...]
 #
-# SECONDS per target (default 60); TARGETs default to kernels, index_ops, hostile_input and
-# scene_readers (rays has an open finding, see fuzz/known-findings and the README; name it). Installs the nightly toolchain and cargo-fuzz if missing.
+# SECONDS per target (default 60); TARGETs default to all five: kernels, index_ops,
+# hostile_input, scene_readers and rays. Installs the nightly toolchain and cargo-fuzz if
+# missing.
 # Corpora grow in fuzz/corpus/<target> (only the committed seed-* files are tracked);
+# fuzz/seeds/<target> (committed: the corpora of the long runs, minimised, and past
+# findings) is read as a second corpus and never written.
 # findings land in fuzz/artifacts/<target>/ and fail the run. Builds go to fuzz/target.
 # Prints, per target, exec/s, total execs and findings; exits 1 on any finding.
 set -euo pipefail
@@ -17,7 +20,7 @@ seconds="${1:-60}"
 if [ $# -gt 0 ]; then shift; fi
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(kernels index_ops hostile_input scene_readers)
+    targets=(kernels index_ops hostile_input scene_readers rays)
     build_all=1
 fi
 case "$seconds" in
@@ -58,7 +61,9 @@ for t in "${targets[@]}"; do
     log="$logs/$t.log"
     echo "=== $t: ${seconds}s (log: $log)"
     set +e
-    cargo +nightly fuzz run "$t" -- \
+    corpora=("corpus/$t")
+    if [ -d "seeds/$t" ]; then corpora+=("seeds/$t"); fi
+    cargo +nightly fuzz run "$t" "${corpora[@]}" -- \
         -max_total_time="$seconds" -timeout=120 -print_final_stats=1 >"$log" 2>&1
     status=$?
     set -e

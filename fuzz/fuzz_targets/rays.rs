@@ -157,20 +157,31 @@ fn brute<const D: usize>(shapes: &[Shape<D>], ray: &Ray<D>) -> (Option<Hit>, Vec
     (best, all)
 }
 
-/// The walk's own invariants: cells in `t` order, one axis and one slice per step, and
-/// each cell holds the midpoint of its span by the boundary rule.
+/// The walk's own invariants: cells in `t` order, one axis and one slice per step, each
+/// cell of non-zero width holds the midpoint of its span by the boundary rule, at most
+/// `1 + Σ (M - 1)` cells of non-zero width and `Π M + Σ (M - 1)` cells in all (where
+/// boundaries tie, the walk visits the whole box of tied slices as zero-width cells).
 fn check_walk<const D: usize>(grid: &Grid<D>, walk: CellWalk<D>, ray: &Ray<D>) {
     let mut prev: Option<slicemask::ray::RayCell<D>> = None;
-    let bound: u64 = 1 + grid.slices().iter().map(|&m| u64::from(m) - 1).sum::<u64>();
-    let mut n = 0u64;
+    let steps: u64 = grid.slices().iter().map(|&m| u64::from(m) - 1).sum();
+    let cells: u64 = grid.slices().iter().map(|&m| u64::from(m)).product();
+    let (mut n, mut wide) = (0u64, 0u64);
     for c in walk {
         n += 1;
-        assert!(n <= bound, "walk longer than 1 + sum(M - 1)");
+        assert!(n <= cells + steps, "walk longer than Π M + Σ (M - 1)");
         assert!(c.t_enter <= c.t_exit, "{c:?}");
+        if c.t_exit > c.t_enter {
+            wide += 1;
+            assert!(
+                wide <= 1 + steps,
+                "more than 1 + Σ (M - 1) cells of non-zero width"
+            );
+        }
         if let Some(p) = prev {
             assert_eq!(p.t_exit, c.t_enter);
             let diff: u32 = (0..D).map(|a| p.cell[a].abs_diff(c.cell[a])).sum();
             assert_eq!(diff, 1, "{p:?} -> {c:?}");
+            assert_eq!(p.cell[c.changed].abs_diff(c.cell[c.changed]), 1, "{c:?}");
         }
         if c.t_exit.is_finite() && c.t_exit - c.t_enter > 1e-3 * (1.0 + c.t_enter.abs()) {
             let mid = ray.at(0.5 * (c.t_enter + c.t_exit));

@@ -202,3 +202,25 @@ fn exact_corner_crossings_visit_every_cell_around_the_corner() {
     ];
     check(grid, &boxes, &ray);
 }
+
+/// The fuzz finding's own ray (`fuzz/seeds/rays/far-origin-misses-hits`, 1-D): from
+/// -4.1268115e25 every boundary rounds to the distance where the ray meets the object
+/// bounds, so the walk clipped to them started in the last slice (the first slice "at or
+/// above" every boundary) and never saw the boxes in the others.
+#[test]
+fn far_origin_fuzz_ray_in_one_dimension() {
+    let ray = Ray::new([-4.126_811_5e25], [1.020_328_9]).unwrap();
+    for m in [2usize, 5, 16] {
+        let grid = Grid::uniform(Aabb::new([0.0], [9.0]), m).unwrap();
+        let boxes: Vec<Aabb<1>> = (0..9)
+            .map(|i| Aabb::new([i as f32 + 0.25], [i as f32 + 0.5]))
+            .chain([Aabb::new([-3.0], [-2.0]), Aabb::new([10.0], [11.0])])
+            .collect();
+        let (_, all) = brute(&boxes, &ray);
+        assert_eq!(all.len(), boxes.len(), "the slab test hits every box");
+        check(grid, &boxes, &ray);
+        let bounds = boxes.iter().copied().reduce(|a, b| a.union(&b)).unwrap();
+        let cells = walk_cells(&grid, CellWalk::within(&grid, &ray, &bounds));
+        assert_eq!(cells.len(), m, "every slice once: {cells:?}");
+    }
+}
