@@ -7,9 +7,12 @@ use crate::Aabb;
 /// The top 32 bits of the Morton code of the centre of `b`, quantised to `domain` with
 /// `32 / D` bits per axis (axis 0 the most significant of each group). Centres outside
 /// the domain clamp to its faces; a flat or non-finite domain axis contributes zeros.
+/// Computed in `f32` (no soft-float `f64` on a microcontroller): with more than 24 bits
+/// per axis (`D = 1`) the lowest bits are those of the rounded position, which only makes
+/// the curve order coarser, never wrong.
 pub fn morton_key<const D: usize>(domain: &Aabb<D>, b: &Aabb<D>) -> u32 {
     let bits = (32 / D.max(1) as u32).max(1);
-    let top = ((1u64 << bits) - 1) as f64;
+    let top = ((1u64 << bits) - 1) as f32;
     let mut quantised = [0u32; D];
     for (((q, lo), hi), (b_lo, b_hi)) in quantised
         .iter_mut()
@@ -17,8 +20,9 @@ pub fn morton_key<const D: usize>(domain: &Aabb<D>, b: &Aabb<D>) -> u32 {
         .zip(&domain.hi)
         .zip(b.lo.iter().zip(&b.hi))
     {
-        let (lo, hi) = (f64::from(*lo), f64::from(*hi));
-        let centre = 0.5 * (f64::from(*b_lo) + f64::from(*b_hi));
+        // Halved coordinates, so that no sum or difference of finite ones overflows.
+        let (lo, hi) = (0.5 * lo, 0.5 * hi);
+        let centre = 0.25 * b_lo + 0.25 * b_hi;
         let t = ((centre - lo) / (hi - lo)).clamp(0.0, 1.0);
         // `as` saturates and maps NaN (flat axis) to 0.
         *q = (t * top) as u32;

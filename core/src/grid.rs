@@ -4,10 +4,20 @@
 //! # The boundary rule
 //! Axis `a` of domain `[lo, hi]` with `M` slices: slice `s` is the half-open interval
 //! `[lo + s·w, lo + (s+1)·w)` with `w = (hi - lo) / M`, except the last, which is closed at
-//! `hi`. A coordinate `x` lies in slice `floor((x - lo) · M / (hi - lo))`, computed in `f64`
-//! and clamped to `0..M`. A closed box `[a, b]` covers slices `slice(a)..=slice(b)`: a box
+//! `hi`. A coordinate `x` lies in slice `floor((x - lo) · scale)` with the per-axis
+//! `scale = M / (hi - lo)` computed once, everything in `f32` (one subtraction, one
+//! multiplication, no division per call: no soft-float `f64` on a single-precision FPU),
+//! clamped to `0..M`. A closed box `[a, b]` covers slices `slice(a)..=slice(b)`: a box
 //! whose upper face lies exactly on a slice boundary touches the slice above it, as a closed
 //! box should.
+//!
+//! # Why rounding does not matter, and where it would
+//! The `f32` rule rounds, so its boundaries are not exactly at `lo + s·w`. Box, cell and
+//! pair answers need only that the rule is **monotone** (it is: each step is a monotone
+//! rounding): then two overlapping boxes have overlapping slice ranges, and the candidates
+//! are a superset of the exact answer. The ray walk needs more: it must step exactly where
+//! the rule changes value, so it takes its boundaries from [`Grid::boundary`], the least
+//! `f32` whose slice is at least `s`, found by searching the rule itself.
 //!
 //! # Outside the domain
 //! The domain is where the slices are fine, not a limit on the objects: a coordinate below
@@ -36,6 +46,9 @@ pub const MAX_SLICES_PER_AXIS: usize = 1 << 16;
 pub struct Grid<const D: usize> {
     domain: Aabb<D>,
     slices: [u32; D],
+    /// Slices per unit of length on each axis, `M / (hi - lo)`: derived from the two
+    /// fields above once, so that [`Grid::slice_of`] does not divide.
+    scale: [f32; D],
 }
 
 /// An inclusive range of slices on every axis: the cells `lo[a]..=hi[a]`. It is what a box
@@ -58,7 +71,9 @@ impl<const D: usize> Grid<D> {
             }
         }
         let mut counts = [0u32; D];
-        for (axis, (&m, count)) in slices.iter().zip(counts.iter_mut()).enumerate() {
+        let mut scale = [0f32; D];
+        let axes = slices.iter().zip(counts.iter_mut()).zip(scale.iter_mut());
+        for (axis, ((&m, count), scale)) in axes.enumerate() {
             if m == 0 {
                 return Err(Error::ZeroSubdivisions { axis });
             }
@@ -70,10 +85,12 @@ impl<const D: usize> Grid<D> {
                 });
             }
             *count = m as u32;
+            *scale = axis_scale(domain.lo[axis], domain.hi[axis], m as u32);
         }
         Ok(Self {
             domain,
             slices: counts,
+            scale,
         })
     }
 
@@ -114,25 +131,85 @@ impl<const D: usize> Grid<D> {
     /// edge slices outside the domain; NaN gives slice 0, and an axis past `D` slice 0.
     #[inline]
     pub fn slice_of(&self, axis: usize, x: f32) -> u32 {
-        self.slice_of_f64(axis, f64::from(x))
-    }
-
-    /// [`Grid::slice_of`] for a coordinate computed in `f64` (any value, even one past
-    /// the `f32` range).
-    #[inline]
-    pub(crate) fn slice_of_f64(&self, axis: usize, x: f64) -> u32 {
-        let (Some(&lo), Some(&hi), Some(&m)) = (
+        let (Some(&lo), Some(&scale), Some(&m)) = (
             self.domain.lo.get(axis),
-            self.domain.hi.get(axis),
+            self.scale.get(axis),
             self.slices.get(axis),
         ) else {
             return 0;
         };
-        let (lo, hi) = (f64::from(lo), f64::from(hi));
-        let t = (x - lo) * f64::from(m) / (hi - lo);
-        // `as` saturates (negative and NaN -> 0); the min keeps `hi` and everything above
-        // it in the last slice. `m >= 1` by construction.
-        (t as u32).min(m.saturating_sub(1))
+        slice_in(x, lo, scale, m)
+    }
+
+    /// Boundary `s` on `axis`: the least `f32` whose slice is at least `s`, for `s` in
+    /// `1..M` (the places where [`Grid::slice_of`] changes value, as the ray walk steps on
+    /// them); `None` for `s = 0`, `s >= M` and an axis past `D`. It lies in `(lo, hi]` and
+    /// near `lo + s·(hi - lo)/M`; found by searching the rule itself, so it is exact
+    /// whatever the rule's rounding.
+    pub fn boundary(&self, axis: usize, s: u32) -> Option<f32> {
+        let (Some(&lo), Some(&hi), Some(&scale), Some(&m)) = (
+            self.domain.lo.get(axis),
+            self.domain.hi.get(axis),
+            self.scale.get(axis),
+            self.slices.get(axis),
+        ) else {
+            return None;
+        };
+        if s == 0 || s >= m {
+            return None;
+        }
+        let reached = |key: u32| slice_in(key_to_f32(key), lo, scale, m) >= s;
+        // Invariant: `below` is short of slice `s`, `above` reaches it (`lo` is in slice 0,
+        // `hi` in the last: see `axis_scale`).
+        let (mut below, mut above) = (f32_key(lo), f32_key(hi));
+        let guess = f32_key((lo + s as f32 / scale).clamp(lo, hi));
+        // From the guess, gallop outwards (1, 2, 4, ... steps) to a bracket, then halve it:
+        // a couple of evaluations when the guess is off by an ulp or two, at most about 64
+        // however far it is (a catastrophic `x - lo` can make it far).
+        if guess > below && guess < above {
+            let up = !reached(guess);
+            if up {
+                below = guess;
+            } else {
+                above = guess;
+            }
+            let mut step = 1u32;
+            for _ in 0..32 {
+                let probe = if up {
+                    below.saturating_add(step)
+                } else {
+                    above.saturating_sub(step)
+                };
+                if probe <= below || probe >= above {
+                    break;
+                }
+                match (reached(probe), up) {
+                    (true, true) => {
+                        above = probe;
+                        break;
+                    }
+                    (false, false) => {
+                        below = probe;
+                        break;
+                    }
+                    (true, false) => above = probe,
+                    (false, true) => below = probe,
+                }
+                step = step.saturating_mul(2);
+            }
+        }
+        for _ in 0..33 {
+            if above - below <= 1 {
+                break;
+            }
+            let mid = below + (above - below) / 2;
+            if reached(mid) {
+                above = mid;
+            } else {
+                below = mid;
+            }
+        }
+        Some(key_to_f32(above))
     }
 
     /// The slices a box covers on every axis (clamped to the edge slices where it lies
@@ -168,15 +245,23 @@ impl<const D: usize> Grid<D> {
         }
     }
 
-    /// The box of one cell (for display and for exact tests against cells).
+    /// The box of one cell (for display and for exact tests against cells): from boundary
+    /// `c` to boundary `c + 1` on each axis ([`Grid::boundary`]; the domain's faces for the
+    /// edge slices), so the points of the box's interior lie in the cell.
     pub fn cell_box(&self, cell: [u32; D]) -> Aabb<D> {
         let mut b = self.domain;
-        let axes = b.lo.iter_mut().zip(b.hi.iter_mut());
-        for ((lo, hi), (&c, &m)) in axes.zip(cell.iter().zip(&self.slices)) {
-            let start = f64::from(*lo);
-            let w = (f64::from(*hi) - start) / f64::from(m);
-            *lo = (start + w * f64::from(c)) as f32;
-            *hi = (start + w * (f64::from(c) + 1.0)) as f32;
+        let axes = b.lo.iter_mut().zip(b.hi.iter_mut()).enumerate();
+        for ((axis, (lo, hi)), &c) in axes.zip(cell.iter()) {
+            if let Some(x) = self.boundary(axis, c) {
+                *lo = x;
+            }
+            if let Some(x) = self.boundary(axis, c.saturating_add(1)) {
+                *hi = x;
+            }
+            // A cell past the last slice: the last slice's box (never inverted).
+            if *lo > *hi {
+                *lo = *hi;
+            }
         }
         b
     }
@@ -192,6 +277,49 @@ impl<const D: usize> Grid<D> {
                 idx.wrapping_mul(u64::from(m)).wrapping_add(u64::from(c))
             })
     }
+}
+
+/// `M / (hi - lo)` in `f32` for a finite domain axis `lo < hi`: `lo` is then in slice 0 and
+/// `hi` in slice `M - 1` or above (the product `(hi - lo)·scale` rounds to within an ulp of
+/// `M`, and `M - 1 < M·(1 - 2^-24)` for `M <= 2^16`). A domain wider than `f32::MAX` is
+/// halved first so the scale stays finite; one narrower than `M / f32::MAX` (a few
+/// subnormals) gets an infinite scale, which keeps the rule monotone (its only property
+/// answers depend on) with every point above `lo` in the last slice.
+fn axis_scale(lo: f32, hi: f32, m: u32) -> f32 {
+    let extent = hi - lo;
+    if extent.is_finite() {
+        m as f32 / extent
+    } else {
+        (m as f32 * 0.5) / (hi * 0.5 - lo * 0.5)
+    }
+}
+
+/// The boundary rule on one axis: `floor((x - lo) · scale)` clamped to `0..m`.
+#[inline(always)]
+fn slice_in(x: f32, lo: f32, scale: f32, m: u32) -> u32 {
+    // `as` saturates (negative and NaN -> 0, also `0 · ∞`); the min keeps `hi` and
+    // everything above it in the last slice. `m >= 1` by construction.
+    (((x - lo) * scale) as u32).min(m.saturating_sub(1))
+}
+
+/// An order-preserving `u32` key of an `f32` (`-0.0` just below `+0.0`), so that the
+/// floats between two finite ones are the keys between theirs.
+fn f32_key(x: f32) -> u32 {
+    let bits = x.to_bits();
+    if bits >> 31 == 1 {
+        !bits
+    } else {
+        bits | 1 << 31
+    }
+}
+
+/// The inverse of [`f32_key`].
+fn key_to_f32(key: u32) -> f32 {
+    f32::from_bits(if key >> 31 == 1 {
+        key & !(1 << 31)
+    } else {
+        !key
+    })
 }
 
 impl<const D: usize> CellRange<D> {
@@ -315,7 +443,6 @@ mod tests {
         assert_eq!(g.slice_of(0, f32::MAX), 7);
         assert_eq!(g.slice_of(0, f32::NAN), 0);
         assert_eq!(g.slice_of(1, 0.5), 0, "an axis past D");
-        assert_eq!(g.slice_of_f64(0, 1e300), 7);
         let r = g.cover(&Aabb::new([2.0], [3.0])).unwrap();
         assert_eq!((r.lo, r.hi), ([7], [7]));
         let r = g.cover(&Aabb::new([-3.0], [-2.0])).unwrap();
@@ -362,5 +489,190 @@ mod tests {
         };
         assert_eq!(r.cell_count(), 6);
         assert_eq!(r.cells().count(), 6);
+    }
+    /// A small seeded generator (xorshift64*), so the random grids below are reproducible.
+    struct Gen(u64);
+
+    impl Gen {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+        }
+
+        fn below(&mut self, n: u64) -> u64 {
+            self.next() % n.max(1)
+        }
+
+        /// A finite `f32` of any magnitude: random bits, re-drawn until finite.
+        fn any_finite(&mut self) -> f32 {
+            loop {
+                let x = f32::from_bits(self.next() as u32);
+                if x.is_finite() {
+                    return x;
+                }
+            }
+        }
+
+        /// A domain axis `lo < hi`: ordinary, far from zero, tiny, huge or random bits.
+        fn axis(&mut self) -> (f32, f32) {
+            loop {
+                let (lo, hi) = match self.below(6) {
+                    0 => (-(self.below(100) as f32), 1.0 + self.below(100) as f32),
+                    1 => {
+                        let base = 1e6 + self.below(1000) as f32;
+                        (base, base + 0.5 + self.below(50) as f32)
+                    }
+                    2 => (0.0, f32::from_bits(1 + self.below(1 << 24) as u32)),
+                    3 => (-f32::MAX, f32::MAX),
+                    4 => (-3.0e38, 1.0 + self.below(10) as f32),
+                    _ => {
+                        let (a, b) = (self.any_finite(), self.any_finite());
+                        (a.min(b), a.max(b))
+                    }
+                };
+                if lo < hi {
+                    return (lo, hi);
+                }
+            }
+        }
+    }
+
+    fn random_grid(gen: &mut Gen) -> Grid<1> {
+        let (lo, hi) = gen.axis();
+        let m = match gen.below(3) {
+            0 => 1 + gen.below(8),
+            1 => 1 + gen.below(300),
+            _ => 1 + gen.below(MAX_SLICES_PER_AXIS as u64),
+        };
+        Grid::uniform(Aabb::new([lo], [hi]), m as usize).unwrap()
+    }
+
+    #[test]
+    fn boundaries_are_where_the_rule_changes() {
+        let mut gen = Gen(0x5eed_0fb0_a4a4);
+        for _ in 0..3000 {
+            let g = random_grid(&mut gen);
+            let m = g.slices()[0];
+            let (lo, hi) = (g.domain().lo[0], g.domain().hi[0]);
+            assert_eq!(g.slice_of(0, lo), 0, "{g:?}");
+            assert_eq!(g.slice_of(0, hi), m - 1, "{g:?}");
+            assert_eq!(g.boundary(0, 0), None);
+            assert_eq!(g.boundary(0, m), None);
+            assert_eq!(g.boundary(1, 1), None, "an axis past D");
+            // Every boundary when there are few, else a random sample of them.
+            let count = (m - 1).min(200);
+            let mut previous = lo;
+            for k in 1..=count {
+                let s = if m - 1 <= 200 {
+                    k
+                } else {
+                    1 + gen.below(u64::from(m - 1)) as u32
+                };
+                let b = g.boundary(0, s).unwrap();
+                assert!(lo < b && b <= hi, "boundary {s} = {b} of {g:?}");
+                assert!(g.slice_of(0, b) >= s, "at boundary {s} = {b} of {g:?}");
+                assert!(
+                    g.slice_of(0, b.next_down()) < s,
+                    "below boundary {s} = {b} of {g:?}"
+                );
+                if m - 1 <= 200 {
+                    assert!(previous <= b, "boundaries in order: {g:?}");
+                    previous = b;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_rule_is_monotone() {
+        let mut gen = Gen(0x0b5e_55ed);
+        for _ in 0..2000 {
+            let g = random_grid(&mut gen);
+            let (lo, hi) = (g.domain().lo[0], g.domain().hi[0]);
+            let mut xs = [0f32; 64];
+            for x in xs.iter_mut() {
+                *x = match gen.below(3) {
+                    0 => gen.any_finite(),
+                    // A point of the domain, so most pairs land on different slices.
+                    _ => lo + (hi - lo) * (gen.below(1 << 20) as f32 / (1 << 20) as f32),
+                };
+            }
+            xs.sort_by(f32::total_cmp);
+            for pair in xs.windows(2) {
+                let (a, b) = (g.slice_of(0, pair[0]), g.slice_of(0, pair[1]));
+                assert!(
+                    a <= b,
+                    "{} -> {a} above {} -> {b} in {g:?}",
+                    pair[0],
+                    pair[1]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn cell_boxes_hold_their_cells() {
+        let g = Grid::new(Aabb::new([-1.0, 1e6], [3.0, 1e6 + 7.0]), [7, 13]).unwrap();
+        for cell in (CellRange {
+            lo: [0, 0],
+            hi: [6, 12],
+        })
+        .cells()
+        {
+            let b = g.cell_box(cell);
+            for axis in 0..2 {
+                assert_eq!(g.slice_of(axis, b.lo[axis]), cell[axis]);
+                let top = g.slice_of(axis, b.hi[axis].next_down());
+                assert_eq!(top, cell[axis], "{cell:?} {b:?}");
+            }
+        }
+        let b = g.cell_box([0, 12]);
+        assert_eq!(
+            (b.lo[0], b.hi[1]),
+            (-1.0, 1e6 + 7.0),
+            "edge cells reach the faces"
+        );
+    }
+    #[test]
+    fn the_ray_walk_steps_on_the_boundaries() {
+        use crate::ray::{CellWalk, Ray};
+        let mut gen = Gen(0x0a1c_e5ee);
+        for _ in 0..500 {
+            let g = random_grid(&mut gen);
+            let m = g.slices()[0];
+            if m > 5000 {
+                continue; // long walks: the sampled boundary test covers those grids
+            }
+            let (lo, hi) = (g.domain().lo[0], g.domain().hi[0]);
+            let up = gen.below(2) == 0;
+            let o = if up { lo } else { hi };
+            let ray = Ray::new([o], [if up { 1.0 } else { -1.0 }]).unwrap();
+            let mut expected = g.slice_of(0, o);
+            let mut n = 0;
+            for c in CellWalk::new(&g, &ray) {
+                assert_eq!(c.cell, [expected], "{g:?} from {o}");
+                // Where the walk leaves the cell: exactly at the boundary it crosses.
+                let crosses = if up { expected + 1 < m } else { expected > 0 };
+                if crosses {
+                    let b = g.boundary(0, if up { expected + 1 } else { expected });
+                    let t = (f64::from(b.unwrap()) - f64::from(o)).abs() as f32;
+                    assert_eq!(c.t_exit, t, "exit of {expected} in {g:?}");
+                }
+                expected = if up {
+                    expected + 1
+                } else {
+                    expected.wrapping_sub(1)
+                };
+                n += 1;
+            }
+            let want = if up {
+                m - g.slice_of(0, o)
+            } else {
+                g.slice_of(0, o) + 1
+            };
+            assert_eq!(n, want, "every slice once: {g:?}");
+        }
     }
 }

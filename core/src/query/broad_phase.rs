@@ -354,33 +354,44 @@ impl<const D: usize> SweepTracker<D> {
         self.count += 1;
     }
 
-    /// How many box widths the first slices span on `axis`: the larger, the fewer objects
-    /// a sweep along it meets per object.
-    fn spread(&self, axis: usize) -> f64 {
-        if self.count == 0 {
-            return 0.0;
-        }
+    /// How many box widths the first slices span on `axis` (the larger, the fewer objects a
+    /// sweep along it meets per object): `span / mean width = span · count / widths`, kept
+    /// as the pair `(span, widths)`; `count` is the same on every axis, so [`Self::wider`]
+    /// compares spreads exactly, in integers (no floating point).
+    fn spread(&self, axis: usize) -> (u128, u128) {
         let (Some(&high), Some(&low), Some(&widths)) = (
             self.highest.get(axis),
             self.lowest.get(axis),
             self.width_sum.get(axis),
         ) else {
-            return 0.0;
+            return (0, 1);
         };
-        let span = f64::from(high.saturating_sub(low)) + 1.0;
-        let mean_width = widths as f64 / self.count as f64;
-        span / mean_width
+        if self.count == 0 || widths == 0 {
+            return (0, 1);
+        }
+        (u128::from(high.saturating_sub(low)) + 1, u128::from(widths))
+    }
+
+    /// Whether the spread on axis `a` is larger than on axis `b`: `span_a / widths_a >
+    /// span_b / widths_b`, cross-multiplied (spans are at most 2^32, widths below 2^64, so
+    /// the products fit a `u128`).
+    fn wider(&self, a: usize, b: usize) -> bool {
+        let ((span_a, widths_a), (span_b, widths_b)) = (self.spread(a), self.spread(b));
+        span_a * widths_b > span_b * widths_a
     }
 
     /// The axis a sweep order should sort along: the largest [`Self::spread`].
     pub(crate) fn best_axis(&self) -> usize {
-        (0..D).fold(0, |best, axis| {
-            if self.spread(axis) > self.spread(best) {
-                axis
-            } else {
-                best
-            }
-        })
+        (0..D).fold(
+            0,
+            |best, axis| {
+                if self.wider(axis, best) {
+                    axis
+                } else {
+                    best
+                }
+            },
+        )
     }
 
     /// Whether the slots seen are sorted by the boxes' exact lower faces on `axis`.
@@ -395,7 +406,7 @@ impl<const D: usize> SweepTracker<D> {
         (0..D)
             .filter(|&axis| self.sorted[axis])
             .fold(None, |best, axis| match best {
-                Some(b) if self.spread(b) >= self.spread(axis) => Some(b),
+                Some(b) if !self.wider(axis, b) => Some(b),
                 _ => Some(axis),
             })
     }

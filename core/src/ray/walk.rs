@@ -36,7 +36,9 @@ pub struct RayCell<const D: usize> {
 /// cell holding the crossing point itself is visited, as a cell of zero width.
 ///
 /// Boundary distances are computed afresh in `f64` from the slice index at every step, so
-/// long walks do not drift, and a subnormal direction component stays finite.
+/// long walks do not drift, and a subnormal direction component stays finite. The
+/// boundaries themselves are [`Grid::boundary`]: the exact `f32` places where
+/// [`Grid::slice_of`] changes value, so the walk steps where the rule does.
 #[derive(Clone, Debug)]
 pub struct CellWalk<const D: usize> {
     cell: [u32; D],
@@ -48,8 +50,7 @@ pub struct CellWalk<const D: usize> {
     t_next: [f64; D],
     origin: [f64; D],
     inv_dir: [f64; D],
-    lo: [f64; D],
-    width: [f64; D],
+    grid: Grid<D>,
     t_enter: f64,
     t_end: f64,
     changed: usize,
@@ -89,8 +90,7 @@ impl<const D: usize> CellWalk<D> {
             t_next: [f64::INFINITY; D],
             origin: ray.origin().map(f64::from),
             inv_dir: [0.0; D],
-            lo: domain.lo.map(f64::from),
-            width: [0.0; D],
+            grid: *grid,
             t_enter: 0.0,
             t_end: 0.0,
             changed: D,
@@ -103,11 +103,8 @@ impl<const D: usize> CellWalk<D> {
         let dir = ray.direction();
         let mut extent_sum = 0.0f64;
         let mut dir_max = 0.0f64;
-        let axes = walk.width.iter_mut().zip(&domain.hi).zip(&walk.lo);
-        for (((width, &hi), &lo), (&m, &d)) in axes.zip(grid.slices().iter().zip(&dir)) {
-            let extent = f64::from(hi) - lo;
-            *width = extent / f64::from(m);
-            extent_sum += extent;
+        for ((&hi, &lo), &d) in domain.hi.iter().zip(&domain.lo).zip(&dir) {
+            extent_sum += f64::from(hi) - f64::from(lo);
             dir_max = dir_max.max(f64::from(d.abs()));
         }
         // Rounding allowance for stopping a closest-hit search, in units of t: a small
@@ -164,15 +161,14 @@ impl<const D: usize> CellWalk<D> {
             -1 if c > 0 => c,
             _ => return f64::INFINITY,
         };
-        let (Some(&lo), Some(&w), Some(&o), Some(&inv)) = (
-            self.lo.get(axis),
-            self.width.get(axis),
+        let (Some(x), Some(&o), Some(&inv)) = (
+            self.grid.boundary(axis, s),
             self.origin.get(axis),
             self.inv_dir.get(axis),
         ) else {
             return f64::INFINITY;
         };
-        (lo + w * f64::from(s) - o) * inv
+        (f64::from(x) - o) * inv
     }
 
     /// A distance allowance for rounding: a closest-hit search that has a hit at `t` may
@@ -189,21 +185,17 @@ impl<const D: usize> CellWalk<D> {
 /// `f64` cannot tell the domain's slices apart), and the walk would start in the wrong
 /// slice.
 fn start_slice<const D: usize>(grid: &Grid<D>, axis: usize, o: f64, d: f64, t0: f64) -> u32 {
-    let (Some(&lo), Some(&hi), Some(&m)) = (
-        grid.domain().lo.get(axis),
-        grid.domain().hi.get(axis),
-        grid.slices().get(axis),
-    ) else {
+    let Some(&m) = grid.slices().get(axis) else {
         return 0;
     };
     if d == 0.0 || t0 == 0.0 {
-        return grid.slice_of_f64(axis, o + t0 * d);
+        // The point is the origin, an `f32`.
+        return grid.slice_of(axis, o as f32);
     }
-    let (lo, w) = (
-        f64::from(lo),
-        (f64::from(hi) - f64::from(lo)) / f64::from(m),
-    );
-    let t_of = |s: u32| (lo + w * f64::from(s) - o) / d;
+    let t_of = |s: u32| {
+        grid.boundary(axis, s)
+            .map_or(f64::INFINITY, |x| (f64::from(x) - o) / d)
+    };
     // Boundaries 1..m-1; moving up, the point is at or above boundary s iff t0 >= t(s);
     // moving down iff t0 <= t(s). Either holds for a prefix of 1..m.
     let (mut below, mut above) = (1u32, m);
