@@ -162,7 +162,8 @@ impl<const D: usize> Grid<D> {
         // Invariant: `below` is short of slice `s`, `above` reaches it (`lo` is in slice 0,
         // `hi` in the last: see `axis_scale`).
         let (mut below, mut above) = (f32_key(lo), f32_key(hi));
-        let guess = f32_key((lo + s as f32 / scale).clamp(lo, hi));
+        // (`max`/`min`, not `clamp`: clamp panics on bounds it cannot prove ordered.)
+        let guess = f32_key((lo + s as f32 / scale).max(lo).min(hi));
         // From the guess, gallop outwards (1, 2, 4, ... steps) to a bracket, then halve it:
         // a couple of evaluations when the guess is off by an ulp or two, at most about 64
         // however far it is (a catastrophic `x - lo` can make it far).
