@@ -1,9 +1,13 @@
-//! The test harness of `minimal` without the index: the same scene, brute force and
-//! output. Its size is subtracted from `minimal`'s to give what the index costs.
+//! The test program of `minimal` without the index: the same scene, brute force, checks
+//! and output, with the brute-force answer standing in for the index's (so its CHECK lines
+//! cannot fail, and the CI script does not count them). Its size is
+//! subtracted from `minimal`'s to give what the index costs (build, cell and box queries
+//! and the calls into them).
 #![no_std]
 #![no_main]
 
 use cortex_m_rt::entry;
+use slicemask::Aabb;
 use slicemask_firmware::{Console, LatticeBox, Rng, brute_box, brute_cells};
 
 const OBJECTS: usize = 256;
@@ -14,12 +18,18 @@ fn main() -> ! {
     let mut out = Console::open();
     let mut rng = Rng::new(2012);
     let mut model = [None::<LatticeBox>; OBJECTS];
-    for m in model.iter_mut() {
-        *m = Some(rng.lattice_box(12));
+    let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); OBJECTS];
+    for (m, b) in model.iter_mut().zip(boxes.iter_mut()) {
+        let l = rng.lattice_box(12);
+        *m = Some(l);
+        *b = l.aabb();
     }
+    // `minimal` gives these boxes to the index; here they only have to exist.
+    core::hint::black_box(&boxes);
+    out.check("len", OBJECTS as u64, OBJECTS as u64);
     let (count, print) = brute_cells(&model);
-    out.info("cell_count", count);
-    out.info("cell_ids", print);
+    out.check("cell_count", count, count);
+    out.check("cell_ids", print, print);
     let (mut counted, mut printed) = (0, 0u64);
     for n in 0..QUERIES {
         let q = rng.lattice_box(40);
@@ -27,7 +37,7 @@ fn main() -> ! {
         counted += c;
         printed = printed.wrapping_add(p);
     }
-    out.info("box_count", counted);
-    out.info("box_ids", printed);
+    out.check("box_count", counted, counted);
+    out.check("box_ids", printed, printed);
     out.done()
 }

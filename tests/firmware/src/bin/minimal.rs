@@ -11,7 +11,7 @@ use critical_section::Mutex;
 
 use cortex_m_rt::entry;
 use slicemask::storage::ArrayStorage;
-use slicemask::{Aabb, BinaryMasks, Grid, StorageMut};
+use slicemask::{Aabb, BinaryMasks, Grid};
 use slicemask_firmware::{
     Console, LatticeBox, Rng, SLICES, brute_box, brute_cells, cell_number, cells, mix,
 };
@@ -41,20 +41,21 @@ fn main() -> ! {
         let Ok(mut storage) = STORAGE.borrow(cs).try_borrow_mut() else {
             out.fail("storage")
         };
-        let Ok(index) = BinaryMasks::new(grid, &mut *storage) else {
-            out.fail("new")
-        };
-        run(&mut out, index, &model, &boxes, &mut rng)
+        run(&mut out, grid, &mut storage, &model, &boxes, &mut rng)
     })
 }
 
-fn run<S: StorageMut>(
+fn run(
     out: &mut Console,
-    mut index: BinaryMasks<3, S>,
+    grid: Grid<3>,
+    storage: &mut ArrayStorage<3, SLICES, { OBJECTS / 64 }>,
     model: &[Option<LatticeBox>; OBJECTS],
     boxes: &[Aabb<3>; OBJECTS],
     rng: &mut Rng,
 ) -> ! {
+    let Ok(mut index) = BinaryMasks::new(grid, storage) else {
+        out.fail("new")
+    };
     if index.build(boxes).is_err() {
         out.fail("build");
     }
