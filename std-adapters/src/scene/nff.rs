@@ -276,6 +276,7 @@ fn read_view<R: BufRead>(lines: &mut Lines<R>, start: usize) -> Result<Camera, S
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::support::*;
     use super::super::{LimitKind, Position, Triangle};
     use super::*;
     use slicemask::Aabb;
@@ -286,13 +287,7 @@ mod tests {
 
     #[track_caller]
     fn parse_err(text: &str, want_line: usize) -> String {
-        match read(text) {
-            Err(SceneError::Parse { line, message }) => {
-                assert_eq!(line, want_line, "{message}");
-                message
-            }
-            other => panic!("expected a parse error, got {other:?}"),
-        }
+        parse_message(read(text), want_line)
     }
 
     const VIEW: &str = "v\nfrom 2.1 1.3 1.7\nat 0 0 0\nup 0 0 1\nangle 45\nhither 0.01\n\
@@ -483,27 +478,12 @@ mod tests {
 
     #[test]
     fn garbage_never_panics() {
-        let mut state = 0x0123_4567_89ab_cdefu64;
-        let alphabet = b"vspcfblp 0123456789-.e\n\n#";
-        for round in 0..2000 {
-            let len = round % 150;
-            let bytes: Vec<u8> = (0..len)
-                .map(|_| {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    if state.is_multiple_of(32) {
-                        (state >> 24) as u8
-                    } else {
-                        alphabet[(state >> 40) as usize % alphabet.len()]
-                    }
-                })
-                .collect();
-            if let Ok(s) = read_nff(&bytes[..]) {
-                for b in s.aabbs() {
-                    assert!(b.check().is_ok());
-                }
-            }
-        }
+        super::super::tests::support::garbage_never_panics(
+            0x0123_4567_89ab_cdefu64,
+            b"",
+            b"vspcfblp 0123456789-.e\n\n#",
+            150,
+            |bytes| read_nff(bytes),
+        );
     }
 }

@@ -180,6 +180,7 @@ fn vertex_ref(token: &str, line: usize) -> Result<i64, SceneError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::support::*;
     use super::super::{Position, Primitive, Triangle};
     use super::*;
 
@@ -187,22 +188,9 @@ mod tests {
         read_obj(text.as_bytes())
     }
 
-    fn tri(scene: &Scene, i: usize) -> Triangle {
-        match scene.primitives[i] {
-            Primitive::Triangle(t) => t,
-            other => panic!("primitive {i} is {other:?}"),
-        }
-    }
-
     #[track_caller]
     fn parse_err(text: &str, want_line: usize) -> String {
-        match read(text) {
-            Err(SceneError::Parse { line, message }) => {
-                assert_eq!(line, want_line, "{message}");
-                message
-            }
-            other => panic!("expected a parse error, got {other:?}"),
-        }
+        parse_message(read(text), want_line)
     }
 
     #[track_caller]
@@ -224,7 +212,7 @@ mod tests {
         let s = read("v 0 0 0\nv 1 2 3\nv -1 0.5 1e1\nf 1 2 3\n").unwrap();
         assert_eq!(s.triangle_count(), 1);
         assert_eq!(
-            tri(&s, 0),
+            triangle(&s, 0),
             Triangle {
                 a: [0.0, 0.0, 0.0],
                 b: [1.0, 2.0, 3.0],
@@ -242,13 +230,13 @@ mod tests {
         let text = format!("{SQUARE}v 0.5 2 0\nf 1 2 3 4\nf 1 2 3 5 4\n");
         let s = read(&text).unwrap();
         assert_eq!(s.triangle_count(), 2 + 3);
-        assert_eq!(tri(&s, 0).a, [0.0, 0.0, 0.0]);
-        assert_eq!(tri(&s, 1).b, [1.0, 1.0, 0.0]);
-        assert_eq!(tri(&s, 1).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 0).a, [0.0, 0.0, 0.0]);
+        assert_eq!(triangle(&s, 1).b, [1.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 1).c, [0.0, 1.0, 0.0]);
         for i in 2..5 {
-            assert_eq!(tri(&s, i).a, [0.0, 0.0, 0.0]);
+            assert_eq!(triangle(&s, i).a, [0.0, 0.0, 0.0]);
         }
-        assert_eq!(tri(&s, 4).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 4).c, [0.0, 1.0, 0.0]);
     }
 
     #[test]
@@ -259,11 +247,11 @@ mod tests {
         let s = read(&text).unwrap();
         assert_eq!(s.triangle_count(), 1 + 2 + 1);
         assert_eq!(
-            tri(&s, 1),
-            tri(&read(&format!("{SQUARE}f 1 2 3")).unwrap(), 0)
+            triangle(&s, 1),
+            triangle(&read(&format!("{SQUARE}f 1 2 3")).unwrap(), 0)
         );
-        assert_eq!(tri(&s, 3).a, [5.0, 5.0, 5.0]);
-        assert_eq!(tri(&s, 3).b, [0.0, 0.0, 0.0]);
+        assert_eq!(triangle(&s, 3).a, [5.0, 5.0, 5.0]);
+        assert_eq!(triangle(&s, 3).b, [0.0, 0.0, 0.0]);
     }
 
     #[test]
@@ -274,7 +262,7 @@ mod tests {
                     p 1\r\nf 1 2 3 # trailing\r\n#f 1 2 3\r\n\tf\t1 2  3";
         let s = read(text).unwrap();
         assert_eq!(s.triangle_count(), 2);
-        assert_eq!(tri(&s, 1).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 1).c, [0.0, 1.0, 0.0]);
     }
 
     #[test]
@@ -355,27 +343,12 @@ mod tests {
 
     #[test]
     fn garbage_never_panics() {
-        let mut state = 0x1234_5678_9abc_def0u64;
-        let alphabet = b"vf 0123456789-./#\n\r\tenaixyzp";
-        for round in 0..2000 {
-            let len = round % 200;
-            let bytes: Vec<u8> = (0..len)
-                .map(|_| {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    if state.is_multiple_of(16) {
-                        (state >> 32) as u8
-                    } else {
-                        alphabet[(state >> 40) as usize % alphabet.len()]
-                    }
-                })
-                .collect();
-            if let Ok(s) = read_obj(&bytes[..]) {
-                for b in s.aabbs() {
-                    assert!(b.check().is_ok());
-                }
-            }
-        }
+        super::super::tests::support::garbage_never_panics(
+            0x1234_5678_9abc_def0u64,
+            b"",
+            b"vf 0123456789-./#\n\r\tenaixyzp",
+            200,
+            |bytes| read_obj(bytes),
+        );
     }
 }

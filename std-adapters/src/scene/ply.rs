@@ -692,6 +692,7 @@ fn read_header<R: BufRead>(
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::support::*;
     use super::super::{Primitive, Triangle};
     use super::*;
 
@@ -699,22 +700,9 @@ mod tests {
         read_ply(text.as_bytes())
     }
 
-    fn tri(scene: &Scene, i: usize) -> Triangle {
-        match scene.primitives[i] {
-            Primitive::Triangle(t) => t,
-            other => panic!("primitive {i} is {other:?}"),
-        }
-    }
-
     #[track_caller]
     fn parse_err(text: &str, want_line: usize) -> String {
-        match read(text) {
-            Err(SceneError::Parse { line, message }) => {
-                assert_eq!(line, want_line, "{message}");
-                message
-            }
-            other => panic!("expected a parse error, got {other:?}"),
-        }
+        parse_message(read(text), want_line)
     }
 
     #[track_caller]
@@ -742,14 +730,14 @@ mod tests {
         let s = read(&text).unwrap();
         assert_eq!(s.triangle_count(), 3);
         assert_eq!(
-            tri(&s, 0),
+            triangle(&s, 0),
             Triangle {
                 a: [0.0; 3],
                 b: [1.0, 0.0, 0.0],
                 c: [1.0, 1.0, 0.0]
             }
         );
-        assert_eq!(tri(&s, 2).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 2).c, [0.0, 1.0, 0.0]);
         let b = s.bounds().unwrap();
         assert_eq!((b.lo, b.hi), ([0.0; 3], [1.0, 1.0, 0.0]));
     }
@@ -774,7 +762,7 @@ mod tests {
         let s = read(text).unwrap();
         assert_eq!(s.triangle_count(), 1);
         assert_eq!(
-            tri(&s, 0),
+            triangle(&s, 0),
             Triangle {
                 a: [-7.0, 2.5, 3.5],
                 b: [1.0, 0.0, 0.0],
@@ -959,30 +947,12 @@ mod tests {
 
     #[test]
     fn garbage_never_panics() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let prefix = header("3", "2");
-        let alphabet = b"0123 -.\n\n\n3 1 2 e";
-        for round in 0..2000 {
-            let len = round % 120;
-            let mut bytes = prefix.as_bytes().to_vec();
-            if round % 3 == 0 {
-                bytes.truncate(round % prefix.len());
-            }
-            bytes.extend((0..len).map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                if state.is_multiple_of(32) {
-                    (state >> 24) as u8
-                } else {
-                    alphabet[(state >> 40) as usize % alphabet.len()]
-                }
-            }));
-            if let Ok(s) = read_ply(&bytes[..]) {
-                for b in s.aabbs() {
-                    assert!(b.check().is_ok());
-                }
-            }
-        }
+        super::super::tests::support::garbage_never_panics(
+            0x9e37_79b9_7f4a_7c15u64,
+            header("3", "2").as_bytes(),
+            b"0123 -.\n\n\n3 1 2 e",
+            120,
+            |bytes| read_ply(bytes),
+        );
     }
 }

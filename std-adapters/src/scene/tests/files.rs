@@ -149,22 +149,19 @@ fn mutated_real_files_never_panic() {
     let Some(dir) = data_dir() else {
         return;
     };
-    let mut state = 0xdead_beef_cafe_f00du64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let mut random = super::support::XorShift(0xdead_beef_cafe_f00d);
+    let mut next = move || random.next_u64();
     for (rel, format) in [
         ("meshes/bunny-3674.obj", Format::Obj),
         ("spd/balls_s3.nff", Format::Nff),
         ("spd/rings_s3.nff", Format::Nff),
         ("spd/gears_default.nff", Format::Nff),
     ] {
-        let Ok(bytes) = std::fs::read(dir.join(rel)) else {
+        let path = dir.join(rel);
+        if !path.is_file() && missing(&path).is_none() {
             continue;
-        };
+        }
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{rel}: {e}"));
         let sample = &bytes[..bytes.len().min(3000)];
         for _ in 0..300 {
             let mut m = sample.to_vec();

@@ -3,4 +3,5 @@
 pub(crate) mod convert;
 mod files;
 mod regressions;
+pub(crate) mod support;
 mod types;

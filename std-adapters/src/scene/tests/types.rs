@@ -98,13 +98,8 @@ fn basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 
 #[test]
 fn cone_boxes_are_conservative_and_tight() {
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut rand = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut random = super::support::XorShift(0x2545_f491_4f6c_dd1d);
+    let mut rand = move || (random.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
     for _ in 0..200 {
         let cone = Cone {
             base: [rand() * 10.0, rand() * 10.0, rand() * 10.0].map(|x| x as f32),
