@@ -181,7 +181,7 @@ fn vertex_ref(token: &str, line: usize) -> Result<i64, SceneError> {
 #[cfg(test)]
 mod tests {
     use super::super::tests::support::*;
-    use super::super::{Position, Primitive, Triangle};
+    use super::super::{Position, Triangle};
     use super::*;
 
     fn read(text: &str) -> Result<Scene, SceneError> {

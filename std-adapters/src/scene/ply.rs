@@ -693,7 +693,7 @@ fn read_header<R: BufRead>(
 #[cfg(test)]
 mod tests {
     use super::super::tests::support::*;
-    use super::super::{Primitive, Triangle};
+    use super::super::Triangle;
     use super::*;
 
     fn read(text: &str) -> Result<Scene, SceneError> {
