@@ -285,11 +285,6 @@ mod tests {
         read_nff(text.as_bytes())
     }
 
-    #[track_caller]
-    fn parse_err(text: &str, want_line: usize) -> String {
-        parse_message(read(text), want_line)
-    }
-
     const VIEW: &str = "v\nfrom 2.1 1.3 1.7\nat 0 0 0\nup 0 0 1\nangle 45\nhither 0.01\n\
                         resolution 512 256\n";
 
@@ -376,25 +371,25 @@ mod tests {
 
     #[test]
     fn entity_errors() {
-        parse_err("s 1 2 3\n", 1);
-        parse_err("s 1 2 3 4 5\n", 1);
-        parse_err("\ns 1 2 x 4\n", 2);
-        let m = parse_err("s 0 0 0 -1\n", 1);
+        parse_message(read("s 1 2 3\n"), 1);
+        parse_message(read("s 1 2 3 4 5\n"), 1);
+        parse_message(read("\ns 1 2 x 4\n"), 2);
+        let m = parse_message(read("s 0 0 0 -1\n"), 1);
         assert!(m.contains("negative"), "{m}");
-        parse_err("c 0 0 0 1 0 0 1 -1\n", 1);
-        parse_err("c\n0 0 0 -1\n0 0 1 1\n", 1);
-        parse_err("c 0 0 0 1 0 0 1\n", 1);
-        parse_err("c\n0 0 0 1\n0 0 1\n", 3);
-        parse_err("c\n0 0 0 1\n", 2);
-        parse_err("c\n", 1);
-        parse_err("b 1 2\n", 1);
-        parse_err("l 1 2\n", 1);
-        parse_err("l 1 2 3 4\n", 1);
-        parse_err("l 1 2 3 4 5 six\n", 1);
-        let m = parse_err("s 0 0 0 1\ntt 1 2 3\n", 2);
+        parse_message(read("c 0 0 0 1 0 0 1 -1\n"), 1);
+        parse_message(read("c\n0 0 0 -1\n0 0 1 1\n"), 1);
+        parse_message(read("c 0 0 0 1 0 0 1\n"), 1);
+        parse_message(read("c\n0 0 0 1\n0 0 1\n"), 3);
+        parse_message(read("c\n0 0 0 1\n"), 2);
+        parse_message(read("c\n"), 1);
+        parse_message(read("b 1 2\n"), 1);
+        parse_message(read("l 1 2\n"), 1);
+        parse_message(read("l 1 2 3 4\n"), 1);
+        parse_message(read("l 1 2 3 4 5 six\n"), 1);
+        let m = parse_message(read("s 0 0 0 1\ntt 1 2 3\n"), 2);
         assert!(m.contains("'tt'"), "{m}");
-        parse_err("ply\n", 1);
-        parse_err("s\u{a0}0 0 0 1\n", 1);
+        parse_message(read("ply\n"), 1);
+        parse_message(read("s\u{a0}0 0 0 1\n"), 1);
         match read_nff(&b"s 0 0 0 1\n\xff\xfe\n"[..]) {
             Err(SceneError::Parse { line: 2, message }) => assert!(message.contains("UTF-8")),
             other => panic!("{other:?}"),
@@ -403,17 +398,17 @@ mod tests {
 
     #[test]
     fn polygon_errors() {
-        let m = parse_err("p 2\n0 0 0\n1 0 0\n", 1);
+        let m = parse_message(read("p 2\n0 0 0\n1 0 0\n"), 1);
         assert!(m.contains("at least 3"), "{m}");
-        parse_err("p 0\n", 1);
-        parse_err("p\n", 1);
-        parse_err("p 3 4\n", 1);
-        parse_err("p -3\n", 1);
-        parse_err("p three\n", 1);
-        parse_err("p 3\n0 0 0\n1 0 0\n", 3);
-        parse_err("p 3\n0 0 0\n1 0\n0 1 0\n", 3);
-        parse_err("p 3\n0 0 0\n1 0 0 1\n0 1 0\n", 3);
-        parse_err("pp 3\n0 0 0 0 0 1\n1 0 0\n0 1 0 0 0 1\n", 3);
+        parse_message(read("p 0\n"), 1);
+        parse_message(read("p\n"), 1);
+        parse_message(read("p 3 4\n"), 1);
+        parse_message(read("p -3\n"), 1);
+        parse_message(read("p three\n"), 1);
+        parse_message(read("p 3\n0 0 0\n1 0 0\n"), 3);
+        parse_message(read("p 3\n0 0 0\n1 0\n0 1 0\n"), 3);
+        parse_message(read("p 3\n0 0 0\n1 0 0 1\n0 1 0\n"), 3);
+        parse_message(read("pp 3\n0 0 0 0 0 1\n1 0 0\n0 1 0 0 0 1\n"), 3);
         // huge counts hit the corner limit before reading on; unparsable ones are errors
         match read("p 18446744073709551615\n0 0 0\n") {
             Err(SceneError::Limit {
@@ -423,7 +418,7 @@ mod tests {
             }) => {}
             other => panic!("{other:?}"),
         }
-        parse_err("p 99999999999999999999\n", 1);
+        parse_message(read("p 99999999999999999999\n"), 1);
     }
 
     #[test]
@@ -438,16 +433,16 @@ mod tests {
 
     #[test]
     fn view_errors() {
-        parse_err("from 0 0 0\n", 1);
-        parse_err("v 1\n", 1);
-        parse_err("v\nfrom 0 0 0\nat 0 0 1\n", 3);
-        parse_err("v\nfrom 0 0 0\nat 0 0 1\nfrom 1 1 1\n", 4);
-        parse_err("v\nfrom 0 0 0\nat 0 0 1\ns 0 0 0 1\n", 4);
-        parse_err("v\nfrom 0 0\n", 2);
-        parse_err("v\nangle 1 2\n", 2);
-        parse_err("v\nresolution 512\n", 2);
-        parse_err("v\nresolution 512 -1\n", 2);
-        parse_err("v\nresolution 512 1.5\n", 2);
+        parse_message(read("from 0 0 0\n"), 1);
+        parse_message(read("v 1\n"), 1);
+        parse_message(read("v\nfrom 0 0 0\nat 0 0 1\n"), 3);
+        parse_message(read("v\nfrom 0 0 0\nat 0 0 1\nfrom 1 1 1\n"), 4);
+        parse_message(read("v\nfrom 0 0 0\nat 0 0 1\ns 0 0 0 1\n"), 4);
+        parse_message(read("v\nfrom 0 0\n"), 2);
+        parse_message(read("v\nangle 1 2\n"), 2);
+        parse_message(read("v\nresolution 512\n"), 2);
+        parse_message(read("v\nresolution 512 -1\n"), 2);
+        parse_message(read("v\nresolution 512 1.5\n"), 2);
         match read("v\nfrom 0 0 0\nat 0 0 nan\n") {
             Err(SceneError::NonFinite { line: 3 }) => {}
             other => panic!("{other:?}"),

@@ -189,11 +189,6 @@ mod tests {
     }
 
     #[track_caller]
-    fn parse_err(text: &str, want_line: usize) -> String {
-        parse_message(read(text), want_line)
-    }
-
-    #[track_caller]
     fn index_err(text: &str, want: (usize, i64, usize)) {
         match read(text) {
             Err(SceneError::IndexOutOfRange {
@@ -275,15 +270,15 @@ mod tests {
 
     #[test]
     fn face_errors() {
-        let m = parse_err(&format!("{SQUARE}f 1 2\n"), 5);
+        let m = parse_message(read(&format!("{SQUARE}f 1 2\n")), 5);
         assert!(m.contains("at least 3"), "{m}");
-        parse_err(&format!("{SQUARE}f\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 x\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 /3\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 3/a\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 3/1/1/1\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 1.5\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 99999999999999999999\n"), 5);
+        parse_message(read(&format!("{SQUARE}f\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 x\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 /3\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 3/a\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 3/1/1/1\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 1.5\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 99999999999999999999\n")), 5);
         index_err(&format!("{SQUARE}f 1 2 5\n"), (5, 5, 4));
         index_err(&format!("{SQUARE}f 0 1 2\n"), (5, 0, 4));
         index_err(&format!("{SQUARE}f -1 -2 -5\n"), (5, -5, 4));
@@ -296,11 +291,11 @@ mod tests {
 
     #[test]
     fn vertex_errors() {
-        parse_err("v 1 2\n", 1);
-        parse_err("v\n", 1);
-        parse_err("v 0 0 0\nv 1 two 3\n", 2);
-        parse_err("v 1 2 3 x\n", 1);
-        parse_err("v 1 2 3 4 5 6 7 8\n", 1);
+        parse_message(read("v 1 2\n"), 1);
+        parse_message(read("v\n"), 1);
+        parse_message(read("v 0 0 0\nv 1 two 3\n"), 2);
+        parse_message(read("v 1 2 3 x\n"), 1);
+        parse_message(read("v 1 2 3 4 5 6 7 8\n"), 1);
         for bad in ["nan", "inf", "-inf", "NaN", "infinity", "1e39", "-1e40"] {
             match read(&format!("v 0 0 0\n\nv 1 {bad} 2\n")) {
                 Err(SceneError::NonFinite { line: 3 }) => {}

@@ -701,11 +701,6 @@ mod tests {
     }
 
     #[track_caller]
-    fn parse_err(text: &str, want_line: usize) -> String {
-        parse_message(read(text), want_line)
-    }
-
-    #[track_caller]
     fn unsupported(text: &str) -> String {
         match read(text) {
             Err(SceneError::Unsupported { message }) => message,
@@ -794,70 +789,91 @@ mod tests {
 
     #[test]
     fn header_errors() {
-        parse_err("", 1);
-        parse_err("plyx\nformat ascii 1.0\n", 1);
-        parse_err("v 0 0 0\n", 1);
-        parse_err("ply\nformat ascii 1.0\nelement vertex 3\n", 3);
-        parse_err("ply\nformat ascii 1.0\nformat ascii 1.0\n", 3);
-        parse_err("ply\nformat ascii\nend_header\n", 2);
-        parse_err("ply\nformat utf8 1.0\nend_header\n", 2);
-        parse_err("ply\nelement vertex 1\nend_header\n", 2);
-        parse_err("ply\nformat ascii 1.0\nproperty float x\nend_header\n", 3);
-        parse_err("ply\nformat ascii 1.0\nelement vertex -1\nend_header\n", 3);
-        parse_err("ply\nformat ascii 1.0\nelement vertex\nend_header\n", 3);
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 99999999999999999999\nend_header\n",
+        parse_message(read(""), 1);
+        parse_message(read("plyx\nformat ascii 1.0\n"), 1);
+        parse_message(read("v 0 0 0\n"), 1);
+        parse_message(read("ply\nformat ascii 1.0\nelement vertex 3\n"), 3);
+        parse_message(read("ply\nformat ascii 1.0\nformat ascii 1.0\n"), 3);
+        parse_message(read("ply\nformat ascii\nend_header\n"), 2);
+        parse_message(read("ply\nformat utf8 1.0\nend_header\n"), 2);
+        parse_message(read("ply\nelement vertex 1\nend_header\n"), 2);
+        parse_message(
+            read("ply\nformat ascii 1.0\nproperty float x\nend_header\n"),
             3,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex -1\nend_header\n"),
+            3,
+        );
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex\nend_header\n"),
+            3,
+        );
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex 99999999999999999999\nend_header\n"),
+            3,
+        );
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n"),
             4,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float x\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float x\n"),
             5,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement a 1\nproperty list float int b\nend_header\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement a 1\nproperty list float int b\nend_header\n"),
             4,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement a 1\nproperty list int b\nend_header\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement a 1\nproperty list int b\nend_header\n"),
             4,
         );
-        parse_err("ply\nformat ascii 1.0\nend_header junk\n", 3);
-        parse_err("ply\nformat ascii 1.0\nelemnt vertex 1\n", 3);
-        let m = parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+        parse_message(read("ply\nformat ascii 1.0\nend_header junk\n"), 3);
+        parse_message(read("ply\nformat ascii 1.0\nelemnt vertex 1\n"), 3);
+        let m = parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
              end_header\n1 2\n",
+            ),
             3,
         );
         assert!(m.contains("'z'"), "{m}");
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
              property list uchar float z\nend_header\n1 2\n",
+            ),
             3,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
              property float z\nelement face 0\nproperty list uchar int vertex_list\n\
              end_header\n",
+            ),
             7,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
              property float z\nelement face 0\nproperty list uchar float vertex_indices\n\
              end_header\n",
+            ),
             7,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\n\
              end_header\n",
+            ),
             3,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
              property float z\nelement vertex 0\nend_header\n",
+            ),
             7,
         );
     }
@@ -881,37 +897,43 @@ mod tests {
     #[test]
     fn body_errors() {
         // truncated vertex and face data; the line is the last one read
-        let m = parse_err(&format!("{}0 0 0\n1 0 0\n", header("3", "1")), 12);
+        let m = parse_message(read(&format!("{}0 0 0\n1 0 0\n", header("3", "1"))), 12);
         assert!(m.contains("end of file"), "{m}");
-        parse_err(&format!("{}{VERTS}3 0 1\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}", header("4", "1")), 14);
+        parse_message(read(&format!("{}{VERTS}3 0 1\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}", header("4", "1"))), 14);
         // huge counts just run out of data
-        parse_err(
-            &format!("{}{VERTS}", header("18446744073709551615", "1")),
+        parse_message(
+            read(&format!("{}{VERTS}", header("18446744073709551615", "1"))),
             14,
         );
-        parse_err(
-            &format!("{}{VERTS}3 0 1 2\n", header("4", "4000000000")),
+        parse_message(
+            read(&format!("{}{VERTS}3 0 1 2\n", header("4", "4000000000"))),
             15,
         );
-        parse_err(&format!("{}{VERTS}255 0 1 2\n", header("4", "1")), 15);
+        parse_message(read(&format!("{}{VERTS}255 0 1 2\n", header("4", "1"))), 15);
         // bad numbers
-        parse_err(&format!("{}0 0 0\n1 x 0\n1 1 0\n", header("3", "0")), 12);
-        parse_err(&format!("{}{VERTS}3 0 1 2.0\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}3 0 1 a\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}x 0 1 2\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}256 0 1 2\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}-3 0 1 2\n", header("4", "1")), 15);
-        parse_err(
-            &format!("{}{VERTS}3 0 1 2147483648\n", header("4", "1")),
+        parse_message(
+            read(&format!("{}0 0 0\n1 x 0\n1 1 0\n", header("3", "0"))),
+            12,
+        );
+        parse_message(read(&format!("{}{VERTS}3 0 1 2.0\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}3 0 1 a\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}x 0 1 2\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}256 0 1 2\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}-3 0 1 2\n", header("4", "1"))), 15);
+        parse_message(
+            read(&format!("{}{VERTS}3 0 1 2147483648\n", header("4", "1"))),
             15,
         );
         // short faces
-        let m = parse_err(&format!("{}{VERTS}2 0 1\n", header("4", "1")), 15);
+        let m = parse_message(read(&format!("{}{VERTS}2 0 1\n", header("4", "1"))), 15);
         assert!(m.contains("at least 3"), "{m}");
-        parse_err(&format!("{}{VERTS}0\n", header("4", "1")), 15);
+        parse_message(read(&format!("{}{VERTS}0\n", header("4", "1"))), 15);
         // trailing data
-        parse_err(&format!("{}{VERTS}3 0 1 2\n\n7\n", header("4", "1")), 17);
+        parse_message(
+            read(&format!("{}{VERTS}3 0 1 2\n\n7\n", header("4", "1"))),
+            17,
+        );
         // invalid UTF-8 in the body
         let mut bytes = format!("{}0 0 0\n", header("2", "0")).into_bytes();
         bytes.extend(b"1 \xc3\x28 0\n");
