@@ -153,23 +153,17 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         for slice in 0..self.grid.slices()[axis] {
             let cur = word_at(self.mask(self.low_mask_index(axis, slice)), i);
             let ghost = cur & !live;
-            if ghost != 0 {
-                let object = first(ghost, i);
-                return Err(Inconsistency::Ghost {
-                    object,
-                    axis,
-                    slice,
-                });
-            }
+            flag(ghost, i, |object| Inconsistency::Ghost {
+                object,
+                axis,
+                slice,
+            })?;
             let gap = ended & cur;
-            if gap != 0 {
-                let object = first(gap, i);
-                return Err(Inconsistency::Gap {
-                    object,
-                    axis,
-                    slice,
-                });
-            }
+            flag(gap, i, |object| Inconsistency::Gap {
+                object,
+                axis,
+                slice,
+            })?;
             ended |= prev & !cur;
             prev = cur;
             union |= cur;
@@ -186,24 +180,18 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let low = word_at(self.mask(self.low_mask_index(axis, slice)), i);
             let high = word_at(self.mask(self.high_mask_index(axis, slice)), i);
             let ghost = (low | high) & !live;
-            if ghost != 0 {
-                let object = first(ghost, i);
-                return Err(Inconsistency::Ghost {
-                    object,
-                    axis,
-                    slice,
-                });
-            }
+            flag(ghost, i, |object| Inconsistency::Ghost {
+                object,
+                axis,
+                slice,
+            })?;
             // An object leaving L, or entering H, after the first slice breaks its run.
             let broken = (prev_low & !low) | (high & !prev_high);
-            if broken != 0 {
-                let object = first(broken, i);
-                return Err(Inconsistency::Gap {
-                    object,
-                    axis,
-                    slice,
-                });
-            }
+            flag(broken, i, |object| Inconsistency::Gap {
+                object,
+                axis,
+                slice,
+            })?;
             covered |= low & high;
             (prev_low, prev_high) = (low, high);
         }
@@ -248,12 +236,17 @@ fn first(bits: u64, i: usize) -> ObjectId {
 }
 
 fn uncovered(bits: u64, i: usize, axis: usize) -> Result<(), Inconsistency> {
-    if bits == 0 {
-        Ok(())
-    } else {
-        Err(Inconsistency::Uncovered {
-            object: first(bits, i),
-            axis,
-        })
+    flag(bits, i, |object| Inconsistency::Uncovered { object, axis })
+}
+
+/// `Err` naming the first object of word `i` that `bits` flags, if it flags any.
+fn flag(
+    bits: u64,
+    i: usize,
+    inconsistency: impl FnOnce(ObjectId) -> Inconsistency,
+) -> Result<(), Inconsistency> {
+    match bits {
+        0 => Ok(()),
+        _ => Err(inconsistency(first(bits, i))),
     }
 }

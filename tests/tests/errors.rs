@@ -412,14 +412,24 @@ fn validate_catches_corruption_in_prefix_suffix_and_summaries() {
     );
 }
 
+/// A 4-slice grid, curve ids on, and a zeroed buffer shaped for 64 objects.
+fn curve_id_buffer() -> (
+    Grid<3>,
+    slicemask::Options,
+    slicemask::storage::Shape,
+    Vec<u64>,
+) {
+    let grid = Grid::uniform(unit(), 4).unwrap();
+    let options = slicemask::Options::PLAIN.with_curve_ids(true);
+    let shape = options.shape(&grid, 64);
+    (grid, options, shape, vec![0u64; shape.words()])
+}
+
 /// A reopened id map in which every id names a slot although slots are free: `insert`
 /// must not hand out an id twice; it says the map is corrupt and changes nothing.
 #[test]
 fn insert_on_a_corrupt_id_map_is_an_error() {
-    let grid = Grid::uniform(unit(), 4).unwrap();
-    let options = slicemask::Options::PLAIN.with_curve_ids(true);
-    let shape = options.shape(&grid, 64);
-    let mut buf = vec![0u64; shape.words()];
+    let (grid, options, shape, mut buf) = curve_id_buffer();
     {
         let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
         let mut bm = BinaryMasks::with_options(grid, storage, options).unwrap();
@@ -472,10 +482,7 @@ fn storage_errors_name_the_part() {
 
 #[test]
 fn reorder_names_the_object_without_a_box() {
-    let grid = Grid::uniform(unit(), 4).unwrap();
-    let options = slicemask::Options::PLAIN.with_curve_ids(true);
-    let shape = options.shape(&grid, 64);
-    let mut buf = vec![0u64; shape.words()];
+    let (grid, options, shape, mut buf) = curve_id_buffer();
     let storage = BufferStorage::with_shape(&mut buf, shape).unwrap();
     let mut bm = BinaryMasks::with_options(grid, storage, options).unwrap();
     let boxes = [unit(), Aabb::new([0.1; 3], [0.2; 3]), unit()];

@@ -44,6 +44,15 @@ impl Iterator for CellsAll {
     }
 }
 
+/// Room for 256 objects in the fixed grid: the owned index every other kind is compared with.
+type Owned = ArrayStorage<3, { 2 * M }, 4, 1, 4>;
+
+fn owned_index(options: Options, boxes: &[Aabb<3>]) -> BinaryMasks<3, Owned> {
+    let mut index = BinaryMasks::with_options(grid(), Owned::new(), options).unwrap();
+    index.build(boxes).unwrap();
+    index
+}
+
 fn every_option() -> Vec<Options> {
     let mut all = Vec::new();
     for layout in [Layout::Slices, Layout::PrefixSuffix] {
@@ -65,13 +74,7 @@ fn every_option() -> Vec<Options> {
 fn rom_words_answer_like_the_index_they_came_from() {
     let boxes = uniform_boxes::<3>(150, 0.15, 5);
     for options in every_option() {
-        let mut owned = BinaryMasks::with_options(
-            grid(),
-            ArrayStorage::<3, { 2 * M }, 4, 1, 4>::new(),
-            options,
-        )
-        .unwrap();
-        owned.build(&boxes).unwrap();
+        let owned = owned_index(options, &boxes);
         let (words, shape) = slicemask_std::rom::words(&grid(), options, &boxes).unwrap();
         let rom =
             BinaryMasks::open(grid(), RomStorage::new(&words, shape).unwrap(), options).unwrap();
@@ -133,14 +136,8 @@ fn rom_source_names_its_words_shape_and_options() {
 fn borrowed_storage_builds_in_place_like_owned() {
     let boxes = uniform_boxes::<3>(200, 0.1, 3);
     for options in every_option() {
-        let mut owned = BinaryMasks::with_options(
-            grid(),
-            ArrayStorage::<3, { 2 * M }, 4, 1, 4>::new(),
-            options,
-        )
-        .unwrap();
-        owned.build(&boxes).unwrap();
-        let mut storage = ArrayStorage::<3, { 2 * M }, 4, 1, 4>::new();
+        let owned = owned_index(options, &boxes);
+        let mut storage = Owned::new();
         {
             // The index borrows the caller's storage only in this block.
             let mut borrowed = BinaryMasks::with_options(grid(), &mut storage, options).unwrap();
