@@ -218,25 +218,31 @@ mod tests {
         ])
     }
 
+    /// An L: a fan from corner 0 would cover the notch (2,2)-(4,4).
+    const L_SHAPE: [(f32, f32); 6] = [
+        (0.0, 0.0),
+        (4.0, 0.0),
+        (4.0, 2.0),
+        (2.0, 2.0),
+        (2.0, 4.0),
+        (0.0, 4.0),
+    ];
+
+    fn centroid_xy(t: &Triangle) -> [f32; 2] {
+        [0, 1].map(|axis| (t.a[axis] + t.b[axis] + t.c[axis]) / 3.0)
+    }
+
     #[test]
     fn concave_l_shape_stays_inside() {
         // an L: a fan from corner 0 would cover the notch (2,2)-(4,4)
-        let poly = flat(&[
-            (0.0, 0.0),
-            (4.0, 0.0),
-            (4.0, 2.0),
-            (2.0, 2.0),
-            (2.0, 4.0),
-            (0.0, 4.0),
-        ]);
+        let poly = flat(&L_SHAPE);
         let tris = run(&poly);
         assert_eq!(tris.len(), 4);
         let total: f64 = tris.iter().map(area_xy).sum();
         assert_eq!(total, 12.0);
         for t in &tris {
             assert!(area_xy(t) >= 0.0, "winding kept: {t:?}");
-            let cx = (t.a[0] + t.b[0] + t.c[0]) / 3.0;
-            let cy = (t.a[1] + t.b[1] + t.c[1]) / 3.0;
+            let [cx, cy] = centroid_xy(t);
             assert!(!(cx > 2.0 && cy > 2.0), "triangle in the notch: {t:?}");
         }
     }
@@ -249,8 +255,7 @@ mod tests {
         let total: f64 = tris.iter().map(|t| area_xy(t).abs()).sum();
         assert_eq!(total, 16.0 - 4.0, "the hole's area must stay uncovered");
         for t in &tris {
-            let cx = (t.a[0] + t.b[0] + t.c[0]) / 3.0;
-            let cy = (t.a[1] + t.b[1] + t.c[1]) / 3.0;
+            let [cx, cy] = centroid_xy(t);
             assert!(
                 !(cx > 1.0 && cx < 3.0 && cy > 1.0 && cy < 3.0),
                 "triangle in the hole: {t:?}"
@@ -261,17 +266,10 @@ mod tests {
     #[test]
     fn clockwise_and_tilted_polygons() {
         // the L reversed (clockwise) and rotated into the yz plane: same area, winding kept
-        let mut poly: Vec<[f32; 3]> = flat(&[
-            (0.0, 0.0),
-            (4.0, 0.0),
-            (4.0, 2.0),
-            (2.0, 2.0),
-            (2.0, 4.0),
-            (0.0, 4.0),
-        ])
-        .into_iter()
-        .map(|p| [0.5, p[0], p[1]])
-        .collect();
+        let mut poly: Vec<[f32; 3]> = flat(&L_SHAPE)
+            .into_iter()
+            .map(|p| [0.5, p[0], p[1]])
+            .collect();
         poly.reverse();
         let tris = run(&poly);
         assert_eq!(tris.len(), 4);
