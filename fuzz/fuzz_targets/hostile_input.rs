@@ -776,6 +776,42 @@ impl<const D: usize> State<'_, D> {
         })
     }
 
+    /// The checks every query answer passes: `all` (ids as visited) increasing where BM
+    /// promises id order, count and any agreeing with it, an early stop after `stop` ids
+    /// giving a prefix (a subset when unordered), and the model's answer (objects whose
+    /// cells `keep` accepts) where it is cheap. Returns `all` sorted.
+    fn check_answer(
+        &self,
+        what: &str,
+        mut all: Vec<ObjectId>,
+        (count, any): (Result<usize, Error>, Result<bool, Error>),
+        early: &(Vec<ObjectId>, std::ops::ControlFlow<()>),
+        stop: Option<usize>,
+        keep: impl Fn(&CellRange<D>) -> bool,
+    ) -> Vec<ObjectId> {
+        let ordered = self.ix.bm().expect("BM").in_id_order();
+        assert!(
+            !ordered || all.windows(2).all(|p| p[0] < p[1]),
+            "{what}: not in increasing order"
+        );
+        assert_eq!(count, Ok(all.len()), "{what}: count");
+        assert_eq!(any, Ok(!all.is_empty()), "{what}: any");
+        all.sort_unstable();
+        if ordered {
+            assert_eq!(
+                *early,
+                slicemask_fuzz::expected_prefix(&all, stop),
+                "{what}: early stop"
+            );
+        } else if self.valid {
+            slicemask_fuzz::check_unordered("BM", what, early, &all, stop);
+        }
+        if let Some(want) = self.oracle(keep) {
+            assert_eq!(all, want, "{what}: against the model");
+        }
+        all
+    }
+
     fn cell(&mut self, cell: [u32; MAX_DIMS], stop: u8) {
         let cell: [u32; D] = core::array::from_fn(|a| cell[a]);
         let grid = self.grid;
@@ -801,31 +837,13 @@ impl<const D: usize> State<'_, D> {
             &bm.cell_candidates(cell),
             &problems,
         );
-        if let Ok((mut all, _)) = visited {
-            let ordered = bm.in_id_order();
-            assert!(
-                !ordered || all.windows(2).all(|p| p[0] < p[1]),
-                "{what}: not in increasing order"
-            );
-            assert_eq!(bm.count_in_cell(cell), Ok(all.len()), "{what}: count");
-            assert_eq!(bm.any_in_cell(cell), Ok(!all.is_empty()), "{what}: any");
+        if let Ok((all, _)) = visited {
             let mut cands = bm.cell_candidates(cell).expect("valid cell");
             cands.sort_unstable();
-            all.sort_unstable();
-            assert_eq!(cands, all, "{what}: candidates");
             let early = visit_cell(self.ix.as_ref(), cell, stop).expect("valid cell");
-            if ordered {
-                assert_eq!(
-                    early,
-                    slicemask_fuzz::expected_prefix(&all, stop),
-                    "{what}: early stop"
-                );
-            } else if self.valid {
-                slicemask_fuzz::check_unordered("BM", &what, &early, &all, stop);
-            }
-            if let Some(want) = self.oracle(|r| r.contains(cell)) {
-                assert_eq!(all, want, "{what}: against the model");
-            }
+            let counted = (bm.count_in_cell(cell), bm.any_in_cell(cell));
+            let all = self.check_answer(&what, all, counted, &early, stop, |r| r.contains(cell));
+            assert_eq!(cands, all, "{what}: candidates");
         }
         self.after("cell query", &before, true);
     }
@@ -851,33 +869,15 @@ impl<const D: usize> State<'_, D> {
         );
         let cover = grid.cover(q);
         check_justified(&format_args!("cover({what})"), &cover, &problems);
-        if let (Ok((mut all, _)), Ok(range)) = (visited, cover) {
+        if let (Ok((all, _)), Ok(range)) = (visited, cover) {
             let m = grid.slices();
             assert!(
                 (0..D).all(|a| range.lo[a] <= range.hi[a] && range.hi[a] < m[a]),
                 "cover = {range:?}"
             );
-            let ordered = bm.in_id_order();
-            assert!(
-                !ordered || all.windows(2).all(|p| p[0] < p[1]),
-                "{what}: not in increasing order"
-            );
-            assert_eq!(bm.count_in_box(q), Ok(all.len()), "{what}: count");
-            assert_eq!(bm.any_in_box(q), Ok(!all.is_empty()), "{what}: any");
-            all.sort_unstable();
             let early = visit_box(self.ix.as_ref(), q, stop).expect("valid box");
-            if ordered {
-                assert_eq!(
-                    early,
-                    slicemask_fuzz::expected_prefix(&all, stop),
-                    "{what}: early stop"
-                );
-            } else if self.valid {
-                slicemask_fuzz::check_unordered("BM", &what, &early, &all, stop);
-            }
-            if let Some(want) = self.oracle(|r| r.overlaps(&range)) {
-                assert_eq!(all, want, "{what}: against the model");
-            }
+            let counted = (bm.count_in_box(q), bm.any_in_box(q));
+            self.check_answer(&what, all, counted, &early, stop, |r| r.overlaps(&range));
         }
         self.after("box query", &before, true);
     }
