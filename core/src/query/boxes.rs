@@ -9,14 +9,10 @@ use crate::{Aabb, BinaryMasks, Error, Storage};
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The candidates of box `query` at slice granularity: every object whose slices meet
     /// the query's on every axis. [`Candidates::exact`] keeps those whose box overlaps it.
-    #[inline]
+    #[inline(always)]
     pub fn overlapping(&self, query: &Aabb<D>) -> Result<Candidates<'_, D, S, K>, Error> {
         let range = self.grid.cover(query)?;
-        Ok(Candidates {
-            index: self,
-            range,
-            query: Some(*query),
-        })
+        Ok(Candidates::of_box(self, range, *query))
     }
 
     /// `Ok` if `dst` has exactly `W` words.

@@ -48,16 +48,18 @@ impl<const D: usize, const N: usize> BoxSource<D> for &[Aabb<D>; N] {
 }
 
 /// Indexes of at most this many words per mask take the fast path: the candidate words
-/// are computed straight from the slice range into an array on the stack, without a plan,
-/// a kernel call or a visitor behind a pointer. With [`ArrayStorage`](crate::storage::ArrayStorage)
-/// `W` is a constant, so the branch and the word loops fold away at compile time.
+/// are computed straight from the slice range into an array on the stack when the query is
+/// made, without a plan, a kernel call or a visitor behind a pointer. With
+/// [`ArrayStorage`](crate::storage::ArrayStorage) `W` is a constant, so the branch and the
+/// word loops fold away at compile time.
 pub(crate) const SMALL_WORDS: usize = 4;
 
-/// The candidate words of a small index (`W <= SMALL_WORDS`), word `i` at `words[i]`.
+/// The candidate words of a small index (`W <= SMALL_WORDS`), word `i` at `words[i]`;
+/// the words past `W` are zero.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SmallWords {
-    words: [u64; SMALL_WORDS],
-    len: usize,
+    pub(crate) words: [u64; SMALL_WORDS],
+    pub(crate) len: usize,
 }
 
 impl SmallWords {
@@ -65,27 +67,16 @@ impl SmallWords {
     pub(crate) fn words(&self) -> &[u64] {
         self.words.get(..self.len).unwrap_or(&self.words)
     }
-}
 
-/// The candidates of one cell or box: every object whose slices meet the query's slices on
-/// every axis (the AND of the slice masks). Nothing is computed until it is consumed, and
-/// every way of consuming it reads the masks once.
-#[derive(Clone, Debug)]
-pub struct Candidates<'i, const D: usize, S: Storage, K: Kernel> {
-    pub(super) index: &'i BinaryMasks<D, S, K>,
-    /// The slices of the query on every axis (all in the grid).
-    pub(super) range: CellRange<D>,
-    /// The query box; `None` for a cell, whose box is computed only if asked for.
-    pub(super) query: Option<Aabb<D>>,
+    /// Number of set bits (over the first `len` words only: without a popcount
+    /// instruction each word's count is a dozen operations).
+    #[inline(always)]
+    pub(crate) fn count(&self) -> usize {
+        self.words().iter().map(|w| w.count_ones() as usize).sum()
+    }
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
-    /// Word `i` of mask `m`, or 0 past the storage (never for a sound index).
-    #[inline(always)]
-    fn mask_word(masks: &[u64], w: usize, m: usize, i: usize) -> u64 {
-        masks.get(m * w + i).copied().unwrap_or(0)
-    }
-
     /// Word `i` of the AND over the axes of `range`'s slice sets, read from one level of
     /// flat words (`len` per mask): the masks (`len = W`) or the summaries.
     #[inline(always)]
@@ -96,6 +87,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         len: usize,
         i: usize,
     ) -> u64 {
+        let word = |m: usize| words.get(m * len + i).copied().unwrap_or(0);
         let mut out = !0u64;
         for axis in 0..D {
             let (lo, hi) = (range.lo[axis], range.hi[axis]);
@@ -104,19 +96,18 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     let (first, last) =
                         (self.low_mask_index(axis, lo), self.low_mask_index(axis, hi));
                     // An exclusive range: `..=` keeps an extra flag that costs in this loop.
-                    (first..last + 1).fold(0u64, |any, m| any | Self::mask_word(words, len, m, i))
+                    (first..last + 1).fold(0u64, |any, m| any | word(m))
                 }
                 Layout::PrefixSuffix => {
-                    let high = self.high_mask_index(axis, lo);
-                    let low = self.low_mask_index(axis, hi);
-                    Self::mask_word(words, len, high, i) & Self::mask_word(words, len, low, i)
+                    word(self.high_mask_index(axis, lo)) & word(self.low_mask_index(axis, hi))
                 }
             };
         }
         out
     }
 
-    /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`.
+    /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`. The layout is
+    /// matched once, not per word; a one-slice axis (every axis of a cell) reads one mask.
     #[inline(always)]
     pub(crate) fn small_words(&self, range: &CellRange<D>) -> Option<SmallWords> {
         let w = self.words_per_mask();
@@ -124,39 +115,168 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return None;
         }
         let masks = self.storage.parts().masks;
+        // One bounds check per word read; a bad mask number (never for a sound index)
+        // reads as zero.
+        let word = |m: usize, i: usize| {
+            masks
+                .get(m.wrapping_mul(w).wrapping_add(i))
+                .copied()
+                .unwrap_or(0)
+        };
         let mut words = [0u64; SMALL_WORDS];
-        for (i, word) in words.iter_mut().enumerate().take(w) {
-            *word = self.range_word(range, masks, w, i);
+        words.iter_mut().take(w).for_each(|x| *x = !0);
+        for axis in 0..D {
+            let (lo, hi) = (range.lo[axis], range.hi[axis]);
+            match self.options.layout {
+                Layout::Slices => {
+                    let first = self.low_mask_index(axis, lo);
+                    let last = self.low_mask_index(axis, hi);
+                    for (i, x) in words.iter_mut().enumerate().take(w) {
+                        let mut any = word(first, i);
+                        for m in first + 1..last + 1 {
+                            any |= word(m, i);
+                        }
+                        *x &= any;
+                    }
+                }
+                Layout::PrefixSuffix => {
+                    let (high, low) = (
+                        self.high_mask_index(axis, lo),
+                        self.low_mask_index(axis, hi),
+                    );
+                    for (i, x) in words.iter_mut().enumerate().take(w) {
+                        *x &= word(high, i) & word(low, i);
+                    }
+                }
+            }
+        }
+        Some(SmallWords { words, len: w })
+    }
+
+    /// [`Self::small_words`] for one cell (`cell` in the grid): one mask per axis (two in
+    /// the prefix/suffix layout), no loop over a slice run.
+    #[inline(always)]
+    pub(crate) fn small_cell_words(&self, cell: &[u32; D]) -> Option<SmallWords> {
+        let w = self.words_per_mask();
+        if w > SMALL_WORDS {
+            return None;
+        }
+        let masks = self.storage.parts().masks;
+        let word = |m: usize, i: usize| {
+            masks
+                .get(m.wrapping_mul(w).wrapping_add(i))
+                .copied()
+                .unwrap_or(0)
+        };
+        let mut words = [0u64; SMALL_WORDS];
+        for (i, x) in words.iter_mut().enumerate().take(w) {
+            *x = match self.options.layout {
+                Layout::Slices => (0..D).fold(!0u64, |acc, axis| {
+                    acc & word(self.low_mask_index(axis, cell[axis]), i)
+                }),
+                Layout::PrefixSuffix => (0..D).fold(!0u64, |acc, axis| {
+                    let s = cell[axis];
+                    acc & word(self.high_mask_index(axis, s), i)
+                        & word(self.low_mask_index(axis, s), i)
+                }),
+            };
         }
         Some(SmallWords { words, len: w })
     }
 }
 
+/// The candidates of one cell or box: every object whose slices meet the query's slices on
+/// every axis (the AND of the slice masks). A small index (`W <= 4`) computes its few
+/// candidate words when the query is made, so every way of consuming them is a loop over
+/// at most four words; a larger one reads the masks once, when it is consumed.
+#[derive(Clone, Debug)]
+pub struct Candidates<'i, const D: usize, S: Storage, K: Kernel> {
+    pub(super) index: &'i BinaryMasks<D, S, K>,
+    /// The slices of the query on every axis (all in the grid).
+    pub(super) range: CellRange<D>,
+    /// The query box; `None` for a cell, whose box is computed only if asked for.
+    pub(super) query: Option<Aabb<D>>,
+    /// The candidate words, for a small index.
+    pub(super) small: Option<SmallWords>,
+}
+
+impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
+    /// The candidates of box `query`, whose slices `range` are in the grid.
+    #[inline(always)]
+    pub(super) fn of_box(
+        index: &'i BinaryMasks<D, S, K>,
+        range: CellRange<D>,
+        query: Aabb<D>,
+    ) -> Self {
+        Self {
+            index,
+            range,
+            query: Some(query),
+            small: index.small_words(&range),
+        }
+    }
+
+    /// The candidates of `cell`, which is in the grid.
+    #[inline(always)]
+    pub(super) fn of_cell(index: &'i BinaryMasks<D, S, K>, cell: [u32; D]) -> Self {
+        Self {
+            index,
+            range: CellRange { lo: cell, hi: cell },
+            query: None,
+            small: index.small_cell_words(&cell),
+        }
+    }
+}
+
+/// Runs `visit` on every set bit of `words` (word `i` holding slots `64·i..`) from slot
+/// `first_slot` on.
+#[inline(always)]
+pub(crate) fn visit_small<B>(
+    words: &SmallWords,
+    first_slot: usize,
+    mut visit: impl FnMut(usize) -> ControlFlow<B>,
+) -> ControlFlow<B> {
+    for (i, &word) in words.words().iter().enumerate() {
+        let mut word = if i == first_slot / 64 {
+            word & (!0u64 << (first_slot % 64))
+        } else if i < first_slot / 64 {
+            0
+        } else {
+            word
+        };
+        while word != 0 {
+            visit(64 * i + word.trailing_zeros() as usize)?;
+            word &= word - 1;
+        }
+    }
+    ControlFlow::Continue(())
+}
+
 /// Runs `visit` on every candidate slot of `range` (from slot `first_slot` on), turning its
-/// `Break(b)` into the evaluator's `Break(())` and back.
+/// `Break(b)` into the evaluator's `Break(())` and back. `small` is `range`'s small words,
+/// if the index is small.
 #[inline(always)]
 pub(crate) fn visit_slots<const D: usize, S: Storage, K: Kernel, B>(
     index: &BinaryMasks<D, S, K>,
     range: &CellRange<D>,
+    small: Option<&SmallWords>,
     first_slot: usize,
     mut visit: impl FnMut(usize) -> ControlFlow<B>,
 ) -> ControlFlow<B> {
-    if let Some(small) = index.small_words(range) {
-        for (i, &word) in small.words().iter().enumerate() {
-            let mut word = if i == first_slot / 64 {
-                word & (!0u64 << (first_slot % 64))
-            } else if i < first_slot / 64 {
-                0
-            } else {
-                word
-            };
-            while word != 0 {
-                visit(64 * i + word.trailing_zeros() as usize)?;
-                word &= word - 1;
-            }
-        }
-        return ControlFlow::Continue(());
+    if let Some(small) = small {
+        return visit_small(small, first_slot, visit);
     }
+    visit_plan(index, range, first_slot, &mut visit)
+}
+
+/// The large-index half of [`visit_slots`]: the plan and the evaluator.
+#[inline(never)]
+fn visit_plan<const D: usize, S: Storage, K: Kernel, B>(
+    index: &BinaryMasks<D, S, K>,
+    range: &CellRange<D>,
+    first_slot: usize,
+    visit: &mut impl FnMut(usize) -> ControlFlow<B>,
+) -> ControlFlow<B> {
     let mut stopped = None;
     let mut on_slot = |slot: usize| match visit(slot) {
         ControlFlow::Continue(()) => ControlFlow::Continue(()),
@@ -175,7 +295,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// are on).
     #[inline(always)]
     pub fn iter(&self) -> CandidateIds<'i, D, S, K> {
-        CandidateIds::new(self.index, &self.range)
+        CandidateIds::new(self.index, &self.range, self.small)
     }
 
     /// Calls `visit` with every candidate id, in the order of [`Candidates::iter`], until it
@@ -183,14 +303,16 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     #[inline]
     pub fn for_each<B>(&self, mut visit: impl FnMut(ObjectId) -> ControlFlow<B>) -> ControlFlow<B> {
         let index = self.index;
-        visit_slots(index, &self.range, 0, |slot| visit(index.id_at(slot)))
+        visit_slots(index, &self.range, self.small.as_ref(), 0, |slot| {
+            visit(index.id_at(slot))
+        })
     }
 
     /// Number of candidates.
     #[inline(always)]
     pub fn count(&self) -> usize {
-        if let Some(small) = self.index.small_words(&self.range) {
-            return small.words().iter().map(|w| w.count_ones() as usize).sum();
+        if let Some(small) = &self.small {
+            return small.count();
         }
         let mut count = Count(0);
         let _ = self
@@ -202,8 +324,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// Whether there is any candidate; stops at the first non-zero word.
     #[inline]
     pub fn any(&self) -> bool {
-        if let Some(small) = self.index.small_words(&self.range) {
-            return small.words().iter().any(|&w| w != 0);
+        if let Some(small) = &self.small {
+            return small.words.iter().any(|&w| w != 0);
         }
         self.index
             .run_plan(&self.index.plan(&self.range), 0, &mut Any)
@@ -216,7 +338,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     #[inline]
     pub fn write_mask(&self, dst: &mut [u64]) -> Result<(), Error> {
         self.index.check_out_len(dst)?;
-        if let Some(small) = self.index.small_words(&self.range) {
+        if let Some(small) = &self.small {
             dst.iter_mut().zip(small.words()).for_each(|(d, &w)| *d = w);
             return Ok(());
         }
@@ -319,6 +441,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         let _ = visit_slots(
             index,
             &self.candidates.range,
+            self.candidates.small.as_ref(),
             0,
             |slot| -> ControlFlow<()> {
                 if self.boxes.overlaps(index.id_at(slot), &self.query) {
@@ -331,25 +454,25 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     }
 }
 
-/// The ids of [`Candidates`], as an iterator. A small index (`W <= 4`) computes its few
-/// candidate words up front; a larger one computes one result word at a time from the
-/// masks when the previous one is used up (with summaries, only the words they allow).
+/// The ids of [`Candidates`], as an iterator. A small index (`W <= 4`) carries its few
+/// candidate words along and shifts the next one in when the current one is used up, so
+/// the state stays in registers; a larger one computes one result word at a time from the
+/// masks (with summaries, only the words they allow).
 #[derive(Clone, Debug)]
 pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
     /// The unvisited bits of the current result word, and the slot of its bit 0.
     word: u64,
     base: usize,
-    /// A small index's candidate words, computed up front, and the next one to use
-    /// (`small.len = 0` for a large index). Kept apart from `plan`, which the out-of-line
-    /// refill borrows, so these stay in registers.
-    small: SmallWords,
-    next: usize,
+    /// A small index's candidate words after the current one, in order, and how many of
+    /// them there are (0 for a large index).
+    rest: [u64; SMALL_WORDS - 1],
+    rest_len: usize,
     /// A large index's plan, evaluated word by word.
     plan: Option<PlanWords<'i, D, S, K>>,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 struct PlanWords<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
     range: CellRange<D>,
@@ -366,6 +489,15 @@ struct PlanWords<'i, const D: usize, S: Storage, K: Kernel> {
     pending: u64,
     pending_base: usize,
 }
+
+// By hand: a derive would ask `S: Copy` and `K: Copy`, and only references are held.
+impl<const D: usize, S: Storage, K: Kernel> Clone for PlanWords<'_, D, S, K> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<const D: usize, S: Storage, K: Kernel> Copy for PlanWords<'_, D, S, K> {}
 
 impl<const D: usize, S: Storage, K: Kernel> PlanWords<'_, D, S, K> {
     /// The next non-zero result word and its index, if any.
@@ -406,60 +538,74 @@ impl<const D: usize, S: Storage, K: Kernel> PlanWords<'_, D, S, K> {
 
 impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
     #[inline(always)]
-    fn new(index: &'i BinaryMasks<D, S, K>, range: &CellRange<D>) -> Self {
-        let (small, plan) = match index.small_words(range) {
-            Some(words) => (words, None),
-            None => {
-                let w = index.words_per_mask();
-                let parts = index.storage.parts();
-                let (summaries, sw) = if index.options.summaries && w > 1 {
-                    (parts.summaries, index.summary_words_per_mask())
-                } else {
-                    (&[][..], 0)
-                };
-                let plan = PlanWords {
-                    index,
-                    range: *range,
-                    masks: parts.masks,
-                    w,
-                    summaries,
-                    sw,
-                    next: 0,
-                    pending: 0,
-                    pending_base: 0,
-                };
-                let none = SmallWords {
-                    words: [0; SMALL_WORDS],
-                    len: 0,
-                };
-                (none, Some(plan))
-            }
+    fn new(
+        index: &'i BinaryMasks<D, S, K>,
+        range: &CellRange<D>,
+        small: Option<SmallWords>,
+    ) -> Self {
+        if let Some(small) = small {
+            let [first, rest @ ..] = small.words;
+            return Self {
+                index,
+                word: first,
+                base: 0,
+                rest,
+                rest_len: small.len.saturating_sub(1),
+                plan: None,
+            };
+        }
+        let w = index.words_per_mask();
+        let parts = index.storage.parts();
+        let (summaries, sw) = if index.options.summaries && w > 1 {
+            (parts.summaries, index.summary_words_per_mask())
+        } else {
+            (&[][..], 0)
+        };
+        let plan = PlanWords {
+            index,
+            range: *range,
+            masks: parts.masks,
+            w,
+            summaries,
+            sw,
+            next: 0,
+            pending: 0,
+            pending_base: 0,
         };
         Self {
             index,
             word: 0,
             base: 0,
-            small,
-            next: 0,
-            plan,
+            rest: [0; SMALL_WORDS - 1],
+            rest_len: 0,
+            plan: Some(plan),
         }
     }
 
     /// Loads the next non-zero result word; `false` when there is none.
     #[inline(always)]
     fn refill(&mut self) -> bool {
-        // Bounded by SMALL_WORDS and `len`: the loop unrolls for a constant W.
-        while self.next < self.small.len {
-            let i = self.next;
-            self.next += 1;
-            let word = self.small.words.get(i).copied().unwrap_or(0);
-            if word != 0 {
-                self.word = word;
-                self.base = 64 * i;
+        // A shift of a fixed array, never an index by a variable: the words stay in
+        // registers, and for a constant W the loop unrolls.
+        while self.rest_len > 0 {
+            let [next, a, b] = self.rest;
+            self.rest = [a, b, 0];
+            self.rest_len -= 1;
+            self.base += 64;
+            if next != 0 {
+                self.word = next;
                 return true;
             }
         }
-        match self.plan.as_mut().and_then(next_plan_word) {
+        let Some(plan) = &mut self.plan else {
+            return false;
+        };
+        // The refill works on a copy: a pointer into `self` handed to an out-of-line
+        // call would pin the whole iterator to memory, the small path included.
+        let mut words = *plan;
+        let next = next_plan_word(&mut words);
+        *plan = words;
+        match next {
             Some((word, i)) => {
                 self.word = word;
                 self.base = 64 * i;

@@ -38,10 +38,13 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         for a in self.slots() {
             let range = self.cells_of_live(a as ObjectId);
             let id_a = self.id_at(a);
-            visit_slots(self, &range, a + 1, |b| match self.id_at(b) {
-                // Two slots with one id: only a corrupt reopened map does that.
-                id_b if id_b == id_a => ControlFlow::Continue(()),
-                id_b => visit(id_a.min(id_b), id_a.max(id_b)),
+            let small = self.small_words(&range);
+            visit_slots(self, &range, small.as_ref(), a + 1, |b| {
+                match self.id_at(b) {
+                    // Two slots with one id: only a corrupt reopened map does that.
+                    id_b if id_b == id_a => ControlFlow::Continue(()),
+                    id_b => visit(id_a.min(id_b), id_a.max(id_b)),
+                }
             })?;
         }
         ControlFlow::Continue(())
