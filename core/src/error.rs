@@ -102,6 +102,17 @@ pub enum Error {
         /// Id-map words the storage has.
         got: usize,
     },
+    /// Stored boxes were asked for ([`Options::stored_boxes`](crate::Options::stored_boxes))
+    /// but the storage has room for fewer than `2 · D · 64 · W` floats.
+    BoxFloats {
+        /// Floats needed.
+        needed: usize,
+        /// Floats the storage has.
+        got: usize,
+    },
+    /// [`BinaryMasks::boxes`](crate::BinaryMasks::boxes) on an index built without
+    /// [`Options::stored_boxes`](crate::Options::stored_boxes).
+    NoStoredBoxes,
     /// A slice of boxes that has no box for a live object (`boxes[id]` is object `id`'s).
     MissingBox {
         /// The live object without a box.
@@ -191,6 +202,13 @@ impl fmt::Display for Error {
                 f,
                 "storage holds {got} id-map words, curve ids need at least {needed}"
             ),
+            Error::BoxFloats { needed, got } => write!(
+                f,
+                "storage holds {got} box floats, stored boxes need at least {needed}"
+            ),
+            Error::NoStoredBoxes => {
+                write!(f, "the index keeps no boxes (Options::stored_boxes is off)")
+            }
             Error::MissingBox { id, boxes } => write!(
                 f,
                 "object {id} is live but only {boxes} boxes were given (boxes[id] is its box)"

@@ -52,6 +52,12 @@ pub struct Options {
     pub curve_ids: bool,
     /// Which order curve ids follow.
     pub id_order: IdOrder,
+    /// Keep each object's box in the storage, as `f32` structure-of-arrays beside the
+    /// masks (`2 · D · 4` bytes per object slot), so exact queries need no caller boxes:
+    /// see [`BinaryMasks::boxes`](crate::BinaryMasks::boxes). Absent in serialized options
+    /// written before it existed: off.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub stored_boxes: bool,
 }
 
 impl Options {
@@ -61,6 +67,7 @@ impl Options {
         summaries: false,
         curve_ids: false,
         id_order: IdOrder::Morton,
+        stored_boxes: false,
     };
 
     /// These options with `layout`.
@@ -85,6 +92,12 @@ impl Options {
     pub const fn with_id_order(mut self, order: IdOrder) -> Self {
         self.curve_ids = true;
         self.id_order = order;
+        self
+    }
+
+    /// These options with stored boxes on or off.
+    pub const fn with_stored_boxes(mut self, on: bool) -> Self {
+        self.stored_boxes = on;
         self
     }
 

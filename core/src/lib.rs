@@ -58,7 +58,9 @@ pub use memory::MemoryReport;
 pub use storage::{Storage, StorageMut};
 pub use validate::Inconsistency;
 
-pub use query::{BoxSource, CandidateIds, Candidates, ExactCandidates, ExactPairs, Pairs};
+pub use query::{
+    BoxSource, CandidateIds, Candidates, ExactCandidates, ExactPairs, Pairs, StoredBoxes,
+};
 
 /// An index in fixed arrays, no heap: up to `S` masks per axis on each of `D` axes and
 /// `64 · W` objects, plain layout without summaries or curve ids (for those, spell the

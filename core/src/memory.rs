@@ -28,6 +28,9 @@ pub struct MemoryReport {
     pub bm_id_map_bytes: usize,
     /// The live mask kept beside the slice masks: `W·8`.
     pub bm_live_bytes: usize,
+    /// Stored boxes ([`Options::stored_boxes`](crate::Options::stored_boxes)):
+    /// `2·k·64·W·4`, or 0.
+    pub bm_box_bytes: usize,
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
@@ -52,6 +55,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 0
             },
             bm_live_bytes: self.words_per_mask() * 8,
+            bm_box_bytes: if self.options.stored_boxes {
+                crate::storage::box_floats(D, self.words_per_mask()) * 4
+            } else {
+                0
+            },
         }
     }
 }

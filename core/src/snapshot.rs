@@ -24,6 +24,8 @@ pub struct Snapshot<'a, const D: usize> {
     pub summaries: &'a [u64],
     /// The id map, or empty.
     pub id_map: &'a [u64],
+    /// The stored boxes (see [`crate::storage`]), or empty.
+    pub boxes: &'a [f32],
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
@@ -38,6 +40,13 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             masks: parts.masks,
             summaries: parts.summaries,
             id_map: parts.id_map,
+            boxes: if self.options.stored_boxes {
+                let n = crate::storage::box_floats(D, self.words_per_mask());
+                let all = self.as_storage().boxes();
+                all.get(..n).unwrap_or(all)
+            } else {
+                &[]
+            },
         }
     }
 }

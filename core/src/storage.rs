@@ -7,11 +7,22 @@
 //! bit `j` of a mask's summary is set iff word `j` of the mask is non-zero), and optionally
 //! the id map (`64 · W` words: word `i` holds, in its low half, the caller's id of slot
 //! `i` and, in its high half, the slot of the caller's id `i`; `u32::MAX` for none).
+//!
+//! Apart from the words, a storage may keep the objects' boxes
+//! ([`Options::stored_boxes`](crate::Options::stored_boxes)): [`box_floats`]`(D, W)` floats
+//! as structure-of-arrays, the lower faces of axis `a` at `a · 64W ..`, the upper faces at
+//! `(D + a) · 64W ..`, one float per object slot.
 
 use crate::Error;
 
 /// The most words per mask any storage may have: ids must fit in `u32`.
 pub const MAX_WORDS: usize = (u32::MAX as usize) / 64;
+
+/// Floats a storage needs to keep the boxes of `64 · words_per_mask` object slots in `dims`
+/// dimensions: `2 · dims · 64 · words_per_mask` (saturated).
+pub const fn box_floats(dims: usize, words_per_mask: usize) -> usize {
+    dims.saturating_mul(128).saturating_mul(words_per_mask)
+}
 
 /// Block `i` of `words`, in blocks of `len` words (mask `i`, say); empty if it lies past
 /// the end, so a caller's length rule turns a bad block number into an empty answer.
@@ -66,6 +77,11 @@ pub trait Storage {
     fn words_per_mask(&self) -> usize;
     /// The parts.
     fn parts(&self) -> Parts<'_>;
+    /// The stored boxes (see the [module docs](self)): [`box_floats`]`(D, W)` floats, or
+    /// empty when the storage has no room for them (the default).
+    fn boxes(&self) -> &[f32] {
+        &[]
+    }
 }
 
 /// Words an index can also change: what the updates (insert, remove, build, clear, ...)
@@ -73,6 +89,10 @@ pub trait Storage {
 pub trait StorageMut: Storage {
     /// The parts, mutably.
     fn parts_mut(&mut self) -> PartsMut<'_>;
+    /// The stored boxes, mutably (empty when the storage has no room for them).
+    fn boxes_mut(&mut self) -> &mut [f32] {
+        &mut []
+    }
 }
 
 /// A borrowed storage: the index reads the caller's words where they are, so a large
@@ -84,6 +104,9 @@ impl<S: Storage + ?Sized> Storage for &S {
     fn parts(&self) -> Parts<'_> {
         (**self).parts()
     }
+    fn boxes(&self) -> &[f32] {
+        (**self).boxes()
+    }
 }
 
 /// A borrowed storage, read-only through a mutable borrow.
@@ -94,6 +117,9 @@ impl<S: Storage + ?Sized> Storage for &mut S {
     fn parts(&self) -> Parts<'_> {
         (**self).parts()
     }
+    fn boxes(&self) -> &[f32] {
+        (**self).boxes()
+    }
 }
 
 /// A mutably borrowed storage: `BinaryMasks::new(grid, &mut storage)` builds the index
@@ -101,6 +127,9 @@ impl<S: Storage + ?Sized> Storage for &mut S {
 impl<S: StorageMut + ?Sized> StorageMut for &mut S {
     fn parts_mut(&mut self) -> PartsMut<'_> {
         (**self).parts_mut()
+    }
+    fn boxes_mut(&mut self) -> &mut [f32] {
+        (**self).boxes_mut()
     }
 }
 
@@ -153,24 +182,71 @@ impl Shape {
 /// fixed-size arrays: no allocation, the size known and checked at compile time. `SW` is
 /// the summary words per mask: 0 (no summaries) or `ceil(W/64)`. The prefix/suffix layout
 /// needs `S >= 2·M` on each axis. `IW` is `W` to keep an id map (curve-ordered slots), or 0.
+/// `BW` is `W` to keep the objects' boxes ([`Options::stored_boxes`](crate::Options::stored_boxes)),
+/// or 0.
 ///
-/// Two storages are equal when every word (live mask, masks, summaries, id map) is equal.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// Two storages are equal when every word (live mask, masks, summaries, id map) and every
+/// stored box coordinate (bit for bit) is equal.
+#[derive(Clone, Debug)]
 pub struct ArrayStorage<
     const D: usize,
     const S: usize,
     const W: usize,
     const SW: usize = 0,
     const IW: usize = 0,
+    const BW: usize = 0,
 > {
     live: [u64; W],
     masks: [[[u64; W]; S]; D],
     summaries: [[[u64; SW]; S]; D],
     id_map: [[u64; 64]; IW],
+    /// Lower faces (`[0]`) and upper faces (`[1]`), per axis, per word, per bit.
+    boxes: [[[[f32; 64]; BW]; D]; 2],
 }
 
-impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize>
-    ArrayStorage<D, S, W, SW, IW>
+/// Stored boxes compared bit for bit, so equality is an equivalence (`Eq`) even for a
+/// NaN a caller wrote through [`StorageMut::boxes_mut`].
+fn same_floats(a: &[f32], b: &[f32]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+impl<
+        const D: usize,
+        const S: usize,
+        const W: usize,
+        const SW: usize,
+        const IW: usize,
+        const BW: usize,
+    > PartialEq for ArrayStorage<D, S, W, SW, IW, BW>
+{
+    fn eq(&self, other: &Self) -> bool {
+        self.live == other.live
+            && self.masks == other.masks
+            && self.summaries == other.summaries
+            && self.id_map == other.id_map
+            && same_floats(self.boxes(), other.boxes())
+    }
+}
+
+impl<
+        const D: usize,
+        const S: usize,
+        const W: usize,
+        const SW: usize,
+        const IW: usize,
+        const BW: usize,
+    > Eq for ArrayStorage<D, S, W, SW, IW, BW>
+{
+}
+
+impl<
+        const D: usize,
+        const S: usize,
+        const W: usize,
+        const SW: usize,
+        const IW: usize,
+        const BW: usize,
+    > ArrayStorage<D, S, W, SW, IW, BW>
 {
     const CHECK: () = {
         assert!(D >= 1, "an index needs at least one axis");
@@ -188,6 +264,7 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
             SW == 0 || SW == W.div_ceil(64),
             "SW must be 0 or ceil(W / 64)"
         );
+        assert!(BW == 0 || BW == W, "BW must be 0 or W");
     };
 
     /// Zeroed storage. Its parameters are checked at compile time.
@@ -199,20 +276,33 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
             masks: [[[0; W]; S]; D],
             summaries: [[[0; SW]; S]; D],
             id_map: [[0; 64]; IW],
+            boxes: [[[[0.0; 64]; BW]; D]; 2],
         }
     }
 }
 
-impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize> Default
-    for ArrayStorage<D, S, W, SW, IW>
+impl<
+        const D: usize,
+        const S: usize,
+        const W: usize,
+        const SW: usize,
+        const IW: usize,
+        const BW: usize,
+    > Default for ArrayStorage<D, S, W, SW, IW, BW>
 {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize> Storage
-    for ArrayStorage<D, S, W, SW, IW>
+impl<
+        const D: usize,
+        const S: usize,
+        const W: usize,
+        const SW: usize,
+        const IW: usize,
+        const BW: usize,
+    > Storage for ArrayStorage<D, S, W, SW, IW, BW>
 {
     fn words_per_mask(&self) -> usize {
         W
@@ -225,10 +315,19 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
             id_map: self.id_map.as_flattened(),
         }
     }
+    fn boxes(&self) -> &[f32] {
+        self.boxes.as_flattened().as_flattened().as_flattened()
+    }
 }
 
-impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: usize> StorageMut
-    for ArrayStorage<D, S, W, SW, IW>
+impl<
+        const D: usize,
+        const S: usize,
+        const W: usize,
+        const SW: usize,
+        const IW: usize,
+        const BW: usize,
+    > StorageMut for ArrayStorage<D, S, W, SW, IW, BW>
 {
     fn parts_mut(&mut self) -> PartsMut<'_> {
         PartsMut {
@@ -238,6 +337,12 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
             id_map: self.id_map.as_flattened_mut(),
         }
     }
+    fn boxes_mut(&mut self) -> &mut [f32] {
+        self.boxes
+            .as_flattened_mut()
+            .as_flattened_mut()
+            .as_flattened_mut()
+    }
 }
 
 /// A caller's buffer of words, split into the parts.
@@ -245,13 +350,26 @@ impl<const D: usize, const S: usize, const W: usize, const SW: usize, const IW: 
 /// Two buffer storages are equal when their words are equal part by part (not when they
 /// borrow the same buffer). There is no `Clone`: the storage holds the caller's `&mut`
 /// borrow, which cannot be shared; copy the words into a second buffer and wrap that instead.
-#[derive(Debug, PartialEq, Eq)]
+#[derive(Debug)]
 pub struct BufferStorage<'a> {
     live: &'a mut [u64],
     masks: &'a mut [u64],
     summaries: &'a mut [u64],
     id_map: &'a mut [u64],
+    boxes: &'a mut [f32],
 }
+
+impl PartialEq for BufferStorage<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.live == other.live
+            && self.masks == other.masks
+            && self.summaries == other.summaries
+            && self.id_map == other.id_map
+            && same_floats(self.boxes, other.boxes)
+    }
+}
+
+impl Eq for BufferStorage<'_> {}
 
 impl<'a> BufferStorage<'a> {
     /// Wraps `buf` for `masks` masks without summaries (`masks` is the grid's total slices
@@ -302,7 +420,15 @@ impl<'a> BufferStorage<'a> {
             masks,
             summaries,
             id_map,
+            boxes: &mut [],
         })
+    }
+
+    /// This storage with room for stored boxes in `boxes`, which should hold
+    /// [`box_floats`]`(D, W)` floats (opening an index with
+    /// [`Options::stored_boxes`](crate::Options::stored_boxes) checks that).
+    pub fn with_boxes(self, boxes: &'a mut [f32]) -> Self {
+        Self { boxes, ..self }
     }
 
     /// Words a buffer needs to hold `capacity` objects (rounded up to 64) over `masks`
@@ -326,6 +452,9 @@ impl Storage for BufferStorage<'_> {
             id_map: self.id_map,
         }
     }
+    fn boxes(&self) -> &[f32] {
+        self.boxes
+    }
 }
 
 impl StorageMut for BufferStorage<'_> {
@@ -337,6 +466,9 @@ impl StorageMut for BufferStorage<'_> {
             id_map: self.id_map,
         }
     }
+    fn boxes_mut(&mut self) -> &mut [f32] {
+        self.boxes
+    }
 }
 
 /// Read-only words, such as a `static` array in flash written at compile time (see
@@ -347,6 +479,7 @@ pub struct RomStorage<'a> {
     masks: &'a [u64],
     summaries: &'a [u64],
     id_map: &'a [u64],
+    boxes: &'a [f32],
 }
 
 impl<'a> RomStorage<'a> {
@@ -377,7 +510,14 @@ impl<'a> RomStorage<'a> {
             masks,
             summaries,
             id_map,
+            boxes: &[],
         })
+    }
+
+    /// This storage with the stored boxes `boxes` ([`box_floats`]`(D, W)` floats, laid out
+    /// as the [module docs](self) say).
+    pub const fn with_boxes(self, boxes: &'a [f32]) -> Self {
+        Self { boxes, ..self }
     }
 }
 
@@ -392,5 +532,8 @@ impl Storage for RomStorage<'_> {
             summaries: self.summaries,
             id_map: self.id_map,
         }
+    }
+    fn boxes(&self) -> &[f32] {
+        self.boxes
     }
 }

@@ -53,6 +53,12 @@ pub enum Inconsistency {
         /// The slot (or, for a dangling id, the slot it names).
         slot: usize,
     },
+    /// A live object's stored box ([`Options::stored_boxes`](crate::Options::stored_boxes))
+    /// is not a valid box, or does not cover the slices its masks hold.
+    StoredBox {
+        /// The slot.
+        slot: usize,
+    },
     /// The live count kept does not match the live mask.
     LenMismatch {
         /// The count kept.
@@ -79,6 +85,10 @@ impl fmt::Display for Inconsistency {
                 write!(f, "summary of mask {mask} is wrong about word {word}")
             }
             Inconsistency::IdMap { slot } => write!(f, "id map is inconsistent at slot {slot}"),
+            Inconsistency::StoredBox { slot } => write!(
+                f,
+                "the stored box of slot {slot} is invalid or disagrees with its masks"
+            ),
             Inconsistency::LenMismatch { recorded, live } => {
                 write!(f, "live count {recorded} but {live} live bits")
             }
@@ -91,7 +101,8 @@ impl core::error::Error for Inconsistency {}
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Checks the index: every live object covers one contiguous, non-empty run of slices
     /// on every axis, no mask holds a dead object, every summary bit says exactly whether
-    /// its word is non-zero, and the live count is right. `O(W · masks)`.
+    /// its word is non-zero, the live count is right, and stored boxes match the masks.
+    /// `O(W · masks)`.
     pub fn validate(&self) -> Result<(), Inconsistency> {
         let live = self.live_mask();
         let counted = live.iter().map(|w| w.count_ones() as usize).sum();
@@ -110,7 +121,26 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             }
         }
         self.check_summaries()?;
-        self.check_id_map()
+        self.check_id_map()?;
+        self.check_stored_boxes()
+    }
+
+    /// With stored boxes: every live slot's box is finite, not inverted, and covers exactly
+    /// the slices its masks hold.
+    fn check_stored_boxes(&self) -> Result<(), Inconsistency> {
+        if !self.options.stored_boxes {
+            return Ok(());
+        }
+        for slot in self.slots() {
+            let agrees = self
+                .slot_box(slot)
+                .and_then(|b| self.grid.cover(&b).ok())
+                .is_some_and(|range| range == self.cells_of_live(slot as ObjectId));
+            if !agrees {
+                return Err(Inconsistency::StoredBox { slot });
+            }
+        }
+        Ok(())
     }
 
     /// With curve ids: every live slot names an id that names it back, and no id names a

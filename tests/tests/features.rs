@@ -112,6 +112,7 @@ fn serde_round_trips_every_value_type() {
         summaries: true,
         curve_ids: true,
         id_order: IdOrder::Sweep,
+        stored_boxes: false,
     };
     assert_eq!(json_round_trip(&options), options);
     assert_eq!(json_round_trip(&Options::PLAIN), Options::PLAIN);
@@ -252,6 +253,7 @@ fn snapshot_round_trip_answers_the_same_queries() {
             summaries: true,
             curve_ids: true,
             id_order: IdOrder::Morton,
+            stored_boxes: false,
         },
         Options {
             summaries: true,

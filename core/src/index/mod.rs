@@ -3,6 +3,7 @@
 //! curve-ordered ids in `id_map.rs`, the queries in [`crate::query`].
 
 mod id_map;
+mod stored_boxes;
 mod update;
 
 pub(crate) use id_map::{high, low, IdMap, NONE};
@@ -127,6 +128,7 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
                 got: parts.id_map.len(),
             });
         }
+        Self::check_box_room(&storage, options)?;
         let len = parts.live.iter().map(|x| x.count_ones() as usize).sum();
         Ok(Self {
             grid,

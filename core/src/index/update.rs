@@ -15,6 +15,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
         self.sweep_exact = false;
+        self.write_slot_box(slot as usize, b);
         if !self.options.curve_ids {
             self.occupy(slot, &range);
             self.keep_sweep_order(slot as usize);
@@ -68,6 +69,8 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             let was = Some((range.lo[axis], range.hi[axis]));
             self.update_axis(axis, slot as ObjectId, was, None);
         }
+        let zero = Aabb::new([0.0; D], [0.0; D]);
+        self.write_slot_box(slot, &zero);
         if self.options.curve_ids {
             self.ids_map_mut().release(slot, id as usize);
             self.free_id_floor = self.free_id_floor.min(id as usize);
@@ -81,6 +84,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let new = self.grid.cover(b)?;
         let slot = self.check_live(id)? as ObjectId;
         let old = self.cells_of_live(slot);
+        self.write_slot_box(slot as usize, b);
         for axis in 0..D {
             let was = (old.lo[axis], old.hi[axis]);
             let is = (new.lo[axis], new.hi[axis]);
@@ -192,6 +196,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
                     self.place(id as ObjectId, &range);
+                    self.write_slot_box(id, b);
                     order.push(&range, b);
                 }
             }
@@ -284,6 +289,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
         let n = self.ids_map_mut().gather_ids();
         self.clear_masks();
+        self.clear_boxes();
         self.place_mapped(boxes, n);
         Ok(())
     }
@@ -328,9 +334,12 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let mut order = SweepTracker::new();
         for slot in 0..n {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
-            if let Some(Ok(range)) = boxes.get(id).map(|b| grid.cover(b)) {
-                self.place(slot as ObjectId, &range);
-                order.push(&range, &boxes[id]);
+            if let Some(b) = boxes.get(id) {
+                if let Ok(range) = grid.cover(b) {
+                    self.place(slot as ObjectId, &range);
+                    self.write_slot_box(slot, b);
+                    order.push(&range, b);
+                }
             }
             self.map(slot, id);
         }
@@ -355,6 +364,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     pub fn clear(&mut self) {
         self.clear_masks();
         self.ids_map_mut().clear();
+        self.clear_boxes();
         self.free_id_floor = 0;
     }
 

@@ -2,7 +2,8 @@
 //! slices the box covers, ANDed over the axes; [`Candidates::exact`] adds the exact box
 //! test (the paper's `DET_TEST`).
 
-use super::Candidates;
+use super::{BoxSource, Candidates};
+use crate::index::{IdMap, ObjectId};
 use crate::kernel::Kernel;
 use crate::{Aabb, BinaryMasks, Error, Storage};
 
@@ -25,5 +26,133 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 got: dst.len(),
             })
         }
+    }
+}
+
+/// An index's stored boxes ([`Options::stored_boxes`](crate::Options::stored_boxes)), as a
+/// [`BoxSource`] for [`Candidates::exact`] and [`Pairs::exact`](super::Pairs::exact): the
+/// exact test then reads the boxes by slot, next to the candidate words, and tests a whole
+/// word's candidates at a time. Pass an index's boxes to that index's queries only (another
+/// index's slots name other objects).
+#[derive(Clone, Copy, Debug)]
+pub struct StoredBoxes<'i, const D: usize> {
+    /// `box_floats(D, W)` floats (see [`crate::storage`]).
+    floats: &'i [f32],
+    /// Object slots, `64 · W`.
+    cap: usize,
+    live: &'i [u64],
+    /// The id map, `None` when ids are slots.
+    ids: Option<IdMap<'i>>,
+}
+
+/// The 64 lower (or upper) faces of one word's slots on one axis.
+type Lanes<'a> = &'a [f32; 64];
+
+impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+    /// The boxes this index keeps, for `.exact(index.boxes()?)`; [`Error::NoStoredBoxes`]
+    /// without [`Options::stored_boxes`](crate::Options::stored_boxes).
+    pub fn boxes(&self) -> Result<StoredBoxes<'_, D>, Error> {
+        if !self.options.stored_boxes {
+            return Err(Error::NoStoredBoxes);
+        }
+        Ok(StoredBoxes {
+            floats: self.storage.boxes(),
+            cap: self.capacity(),
+            live: self.live_mask(),
+            ids: self.options.curve_ids.then(|| self.ids_map()),
+        })
+    }
+}
+
+impl<const D: usize> StoredBoxes<'_, D> {
+    /// The live slot of object `id`.
+    #[inline]
+    fn slot_of(&self, id: ObjectId) -> Option<usize> {
+        let slot = match &self.ids {
+            Some(map) => map.slot_of(id)?,
+            None => id as usize,
+        };
+        crate::index::bit(self.live, slot).then_some(slot)
+    }
+
+    /// The faces of word `word`'s 64 slots on `axis`, lower (`side = 0`) or upper (`1`);
+    /// `None` past the storage.
+    #[inline(always)]
+    fn lanes(&self, side: usize, axis: usize, word: usize) -> Option<Lanes<'_>> {
+        let start = (side * D + axis)
+            .checked_mul(self.cap)?
+            .checked_add(word.checked_mul(64)?)?;
+        self.floats
+            .get(start..start.checked_add(64)?)?
+            .try_into()
+            .ok()
+    }
+
+    /// The bits of `word` (candidate word `index`: slots `64 · index ..`) whose stored box
+    /// overlaps `query`. The faces are read as 64-lane arrays once per word, so the test
+    /// per candidate is `2·D` compares without a bounds check or a branch.
+    #[inline]
+    pub(crate) fn filter_word(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
+        if word == 0 {
+            return 0;
+        }
+        let mut lo: [Lanes<'_>; D] = [&NO_LANES; D];
+        let mut hi: [Lanes<'_>; D] = [&NO_LANES; D];
+        for axis in 0..D {
+            match (self.lanes(0, axis, index), self.lanes(1, axis, index)) {
+                (Some(l), Some(h)) => (lo[axis], hi[axis]) = (l, h),
+                _ => return 0,
+            }
+        }
+        let mut out = 0u64;
+        let mut bits = word;
+        while bits != 0 {
+            let bit = bits.trailing_zeros() as usize & 63;
+            let mut hit = true;
+            for axis in 0..D {
+                hit &= (lo[axis][bit] <= query.hi[axis]) & (hi[axis][bit] >= query.lo[axis]);
+            }
+            out |= u64::from(hit) << bit;
+            bits &= bits - 1;
+        }
+        out
+    }
+
+    /// The stored box of slot `slot`.
+    #[inline]
+    fn slot_box(&self, slot: usize) -> Option<Aabb<D>> {
+        let mut b = Aabb::new([0.0; D], [0.0; D]);
+        for axis in 0..D {
+            b.lo[axis] = self.lanes(0, axis, slot / 64)?[slot % 64];
+            b.hi[axis] = self.lanes(1, axis, slot / 64)?[slot % 64];
+        }
+        Some(b)
+    }
+
+    /// Whether slot `slot`'s stored box overlaps `query`.
+    #[inline]
+    pub(crate) fn slot_overlaps(&self, slot: usize, query: &Aabb<D>) -> bool {
+        self.filter_word(1u64 << (slot % 64), slot / 64, query) != 0
+    }
+}
+
+/// Lanes for an axis not yet read (never used: every axis is read before the test).
+static NO_LANES: [f32; 64] = [0.0; 64];
+
+impl<const D: usize> BoxSource<D> for StoredBoxes<'_, D> {
+    #[inline]
+    fn overlaps(&self, id: ObjectId, query: &Aabb<D>) -> bool {
+        self.slot_of(id)
+            .is_some_and(|slot| self.slot_overlaps(slot, query))
+    }
+
+    #[inline]
+    fn get(&self, id: ObjectId) -> Option<Aabb<D>> {
+        self.slot_box(self.slot_of(id)?)
+    }
+
+    #[inline(always)]
+    fn stored(&self) -> Option<StoredBoxes<'_, D>> {
+        Some(*self)
     }
 }

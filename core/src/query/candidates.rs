@@ -5,6 +5,7 @@
 
 use core::ops::ControlFlow;
 
+use super::boxes::StoredBoxes;
 use super::plan::{Any, CopyInto, Count, Visit};
 use crate::index::{set_bit, ObjectId};
 use crate::kernel::Kernel;
@@ -21,6 +22,14 @@ pub trait BoxSource<const D: usize> {
 
     /// Object `id`'s box, if the source has one.
     fn get(&self, id: ObjectId) -> Option<Aabb<D>>;
+
+    /// The boxes by slot, when the source is an index's own stored boxes
+    /// ([`BinaryMasks::boxes`]): the exact tests then run on whole candidate words. `None`
+    /// (the default) for boxes kept by id.
+    #[inline(always)]
+    fn stored(&self) -> Option<StoredBoxes<'_, D>> {
+        None
+    }
 }
 
 impl<const D: usize> BoxSource<D> for &[Aabb<D>] {
@@ -396,21 +405,64 @@ pub struct ExactCandidates<'i, const D: usize, S: Storage, K: Kernel, B> {
     boxes: B,
 }
 
+impl SmallWords {
+    /// These candidate words narrowed by the exact test against `boxes` (an index's
+    /// stored boxes), word by word.
+    #[inline(always)]
+    fn filtered<const D: usize>(&self, boxes: &StoredBoxes<'_, D>, query: &Aabb<D>) -> SmallWords {
+        let mut out = *self;
+        for (i, w) in out.words.iter_mut().enumerate().take(self.len) {
+            *w = boxes.filter_word(*w, i, query);
+        }
+        out
+    }
+}
+
 impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates<'i, D, S, K, B> {
+    /// The exact answer's words, when the index is small and the boxes are its stored
+    /// ones: the exact test done word by word, before anything is visited.
+    #[inline(always)]
+    fn stored_words(&self) -> Option<SmallWords> {
+        let small = self.candidates.small.as_ref()?;
+        Some(small.filtered(&self.boxes.stored()?, &self.query))
+    }
+
+    /// Whether slot `slot` (a candidate) is in the exact answer.
+    #[inline(always)]
+    fn keeps_slot(&self, slot: usize) -> bool {
+        match self.boxes.stored() {
+            Some(stored) => stored.slot_overlaps(slot, &self.query),
+            None => self
+                .boxes
+                .overlaps(self.candidates.index.id_at(slot), &self.query),
+        }
+    }
+
     /// The ids, in the order of [`Candidates::iter`].
     pub fn iter(&self) -> impl Iterator<Item = ObjectId> + '_ {
-        self.candidates
-            .iter()
-            .filter(move |&id| self.boxes.overlaps(id, &self.query))
+        let index = self.candidates.index;
+        let (ids, test) = match self.stored_words() {
+            Some(words) => (
+                CandidateIds::new(index, &self.candidates.range, Some(words)),
+                false,
+            ),
+            None => (self.candidates.iter(), true),
+        };
+        ids.filter(move |&id| !test || self.boxes.overlaps(id, &self.query))
     }
 
     /// Calls `visit` with every id until it returns `Break(b)`; returns that `Break(b)`,
     /// or `Continue(())` after the last one.
     #[inline]
     pub fn for_each<R>(&self, mut visit: impl FnMut(ObjectId) -> ControlFlow<R>) -> ControlFlow<R> {
-        self.candidates.for_each(|id| {
-            if self.boxes.overlaps(id, &self.query) {
-                visit(id)
+        let index = self.candidates.index;
+        if let Some(words) = self.stored_words() {
+            return visit_small(&words, 0, |slot| visit(index.id_at(slot)));
+        }
+        let small = self.candidates.small.as_ref();
+        visit_slots(index, &self.candidates.range, small, 0, |slot| {
+            if self.keeps_slot(slot) {
+                visit(index.id_at(slot))
             } else {
                 ControlFlow::Continue(())
             }
@@ -418,7 +470,11 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     }
 
     /// Number of objects whose box overlaps the query.
+    #[inline]
     pub fn count(&self) -> usize {
+        if let Some(words) = self.stored_words() {
+            return words.count();
+        }
         let mut n = 0usize;
         let _ = self.for_each(|_| -> ControlFlow<()> {
             n += 1;
@@ -429,6 +485,9 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
 
     /// Whether some object's box overlaps the query; stops at the first.
     pub fn any(&self) -> bool {
+        if let Some(words) = self.stored_words() {
+            return words.words.iter().any(|&w| w != 0);
+        }
         self.for_each(|_| ControlFlow::Break(())).is_break()
     }
 
@@ -437,6 +496,10 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     pub fn write_mask(&self, dst: &mut [u64]) -> Result<(), Error> {
         let index = self.candidates.index;
         index.check_out_len(dst)?;
+        if let Some(words) = self.stored_words() {
+            dst.iter_mut().zip(words.words()).for_each(|(d, &w)| *d = w);
+            return Ok(());
+        }
         dst.fill(0);
         let _ = visit_slots(
             index,
@@ -444,7 +507,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
             self.candidates.small.as_ref(),
             0,
             |slot| -> ControlFlow<()> {
-                if self.boxes.overlaps(index.id_at(slot), &self.query) {
+                if self.keeps_slot(slot) {
                     set_bit(dst, slot, true);
                 }
                 ControlFlow::Continue(())

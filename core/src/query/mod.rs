@@ -12,5 +12,6 @@ mod pairs;
 mod plan;
 
 pub use crate::ray::{RayMasks, RayScratch};
+pub use boxes::StoredBoxes;
 pub use candidates::{BoxSource, CandidateIds, Candidates, ExactCandidates};
 pub use pairs::{ExactPairs, Pairs};

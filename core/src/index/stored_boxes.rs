@@ -1,0 +1,95 @@
+//! The objects' boxes kept in the storage ([`Options::stored_boxes`](crate::Options)), as
+//! `f32` structure-of-arrays beside the masks: the lower faces of axis `a` for every slot,
+//! then the next axis, then the upper faces (see [`crate::storage`]). The updates keep them
+//! equal to the boxes the masks were set from; [`BinaryMasks::validate`] checks that.
+
+use super::{BinaryMasks, ObjectId};
+use crate::kernel::Kernel;
+use crate::storage::{box_floats, Storage, StorageMut};
+use crate::{Aabb, Error};
+
+impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+    /// Whether this index keeps its objects' boxes.
+    #[inline(always)]
+    pub fn keeps_boxes(&self) -> bool {
+        self.options.stored_boxes
+    }
+
+    /// `Ok` if the storage has room for the boxes the options ask for.
+    pub(crate) fn check_box_room(storage: &S, options: crate::Options) -> Result<(), Error> {
+        if !options.stored_boxes {
+            return Ok(());
+        }
+        let needed = box_floats(D, storage.words_per_mask());
+        let got = storage.boxes().len();
+        if got < needed {
+            return Err(Error::BoxFloats { needed, got });
+        }
+        Ok(())
+    }
+
+    /// The stored box of slot `slot`, if the index keeps boxes and the slot is in range
+    /// (its value is meaningful for live slots only).
+    #[inline]
+    pub(crate) fn slot_box(&self, slot: usize) -> Option<Aabb<D>> {
+        if !self.options.stored_boxes {
+            return None;
+        }
+        let floats = self.storage.boxes();
+        let cap = self.capacity();
+        let at = |side: usize, axis: usize| {
+            floats
+                .get((side * D + axis).saturating_mul(cap).saturating_add(slot))
+                .copied()
+        };
+        if slot >= cap {
+            return None;
+        }
+        let mut b = Aabb::new([0.0; D], [0.0; D]);
+        for axis in 0..D {
+            b.lo[axis] = at(0, axis)?;
+            b.hi[axis] = at(1, axis)?;
+        }
+        Some(b)
+    }
+
+    /// The stored box of object `id`, if the index keeps boxes and `id` is live.
+    pub fn stored_box(&self, id: ObjectId) -> Option<Aabb<D>> {
+        self.slot_box(self.slot_of(id)?)
+    }
+}
+
+impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
+    /// Writes `b` as slot `slot`'s stored box (nothing without stored boxes).
+    #[inline]
+    pub(crate) fn write_slot_box(&mut self, slot: usize, b: &Aabb<D>) {
+        if !self.options.stored_boxes {
+            return;
+        }
+        let cap = self.capacity();
+        let floats = self.storage.boxes_mut();
+        for axis in 0..D {
+            let lo = axis.saturating_mul(cap).saturating_add(slot);
+            let hi = (D + axis).saturating_mul(cap).saturating_add(slot);
+            if let Some(x) = floats.get_mut(lo) {
+                *x = b.lo[axis];
+            }
+            if let Some(x) = floats.get_mut(hi) {
+                *x = b.hi[axis];
+            }
+        }
+    }
+
+    /// Zeroes every stored box (nothing without stored boxes).
+    pub(crate) fn clear_boxes(&mut self) {
+        if !self.options.stored_boxes {
+            return;
+        }
+        let n = box_floats(D, self.words_per_mask());
+        self.storage
+            .boxes_mut()
+            .iter_mut()
+            .take(n)
+            .for_each(|x| *x = 0.0);
+    }
+}
