@@ -34,6 +34,15 @@ pub(crate) fn block(words: &[u64], i: usize, len: usize) -> &[u64] {
         .unwrap_or_default()
 }
 
+/// Block `i` of `floats` (stored boxes), in blocks of `len`; empty past the end.
+#[inline(always)]
+pub(crate) fn block_f32(floats: &[f32], i: usize, len: usize) -> &[f32] {
+    let start = i.saturating_mul(len);
+    floats
+        .get(start..start.saturating_add(len))
+        .unwrap_or_default()
+}
+
 /// Block `i` of `words`, mutably; empty if it lies past the end.
 #[inline(always)]
 pub(crate) fn block_mut(words: &mut [u64], i: usize, len: usize) -> &mut [u64] {

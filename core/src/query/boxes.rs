@@ -36,10 +36,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 /// index's slots name other objects).
 #[derive(Clone, Copy, Debug)]
 pub struct StoredBoxes<'i, const D: usize> {
-    /// `box_floats(D, W)` floats (see [`crate::storage`]).
-    floats: &'i [f32],
-    /// Object slots, `64 · W`.
-    cap: usize,
+    /// The lower and upper faces on each axis, one per object slot (`64 · W` each; empty
+    /// if the storage is short, which `open` rules out).
+    lo: [&'i [f32]; D],
+    hi: [&'i [f32]; D],
     live: &'i [u64],
     /// The id map, `None` when ids are slots.
     ids: Option<IdMap<'i>>,
@@ -55,9 +55,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.options.stored_boxes {
             return Err(Error::NoStoredBoxes);
         }
+        let (floats, cap) = (self.storage.boxes(), self.capacity());
+        let part = |k: usize| crate::storage::block_f32(floats, k, cap);
         Ok(StoredBoxes {
-            floats: self.storage.boxes(),
-            cap: self.capacity(),
+            lo: core::array::from_fn(part),
+            hi: core::array::from_fn(|axis| part(D + axis)),
             live: self.live_mask(),
             ids: self.options.curve_ids.then(|| self.ids_map()),
         })
@@ -79,11 +81,11 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// `None` past the storage.
     #[inline(always)]
     fn lanes(&self, side: usize, axis: usize, word: usize) -> Option<Lanes<'_>> {
-        let start = (side * D + axis)
-            .checked_mul(self.cap)?
-            .checked_add(word.checked_mul(64)?)?;
-        self.floats
-            .get(start..start.checked_add(64)?)?
+        let faces = if side == 0 { &self.lo } else { &self.hi };
+        let start = word.wrapping_mul(64);
+        faces
+            .get(axis)?
+            .get(start..start.wrapping_add(64))?
             .try_into()
             .ok()
     }
@@ -91,7 +93,7 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// The bits of `word` (candidate word `index`: slots `64 · index ..`) whose stored box
     /// overlaps `query`. The faces are read as 64-lane arrays once per word, so the test
     /// per candidate is `2·D` compares without a bounds check or a branch.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn filter_word(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
         if word == 0 {
             return 0;
@@ -123,8 +125,8 @@ impl<const D: usize> StoredBoxes<'_, D> {
     fn slot_box(&self, slot: usize) -> Option<Aabb<D>> {
         let mut b = Aabb::new([0.0; D], [0.0; D]);
         for axis in 0..D {
-            b.lo[axis] = self.lanes(0, axis, slot / 64)?[slot % 64];
-            b.hi[axis] = self.lanes(1, axis, slot / 64)?[slot % 64];
+            b.lo[axis] = *self.lo[axis].get(slot)?;
+            b.hi[axis] = *self.hi[axis].get(slot)?;
         }
         Some(b)
     }

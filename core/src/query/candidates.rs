@@ -141,8 +141,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     let first = self.low_mask_index(axis, lo);
                     let last = self.low_mask_index(axis, hi);
                     for (i, x) in words.iter_mut().enumerate().take(w) {
-                        let mut any = word(first, i);
-                        for m in first + 1..last + 1 {
+                        // The two ends unconditionally, then the slices between: a box
+                        // of about one slice covers one or two, and the loop below then
+                        // never runs, so its branch is always predicted.
+                        let mut any = word(first, i) | word(last, i);
+                        for m in first + 1..last {
                             any |= word(m, i);
                         }
                         *x &= any;

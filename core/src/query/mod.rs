@@ -9,6 +9,7 @@ mod candidates;
 mod cell;
 mod cells_of;
 mod pairs;
+mod pairs_small;
 mod plan;
 
 pub use crate::ray::{RayMasks, RayScratch};

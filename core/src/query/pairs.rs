@@ -31,6 +31,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         &self,
         visit: &mut dyn FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        if let Some(done) = self.small_pairs(None::<&&[Aabb<D>]>, &mut |a, b| visit(a, b)) {
+            return done;
+        }
         if self.sweep_axis.is_some() {
             let mut visit = |a, b| visit(a, b);
             return self.sweep_or_region_pairs(0..self.capacity(), None::<&&[Aabb<D>]>, &mut visit);
@@ -52,6 +55,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Number of candidate pairs, by popcount where slots are ids.
     fn count_pair_slots(&self) -> usize {
+        if let Some(n) = self.small_pair_count(None::<&&[Aabb<D>]>) {
+            return n;
+        }
         if self.options.curve_ids || self.sweep_axis.is_some() {
             // Through the ids, so a corrupt map counts exactly what `visit_pairs` visits.
             let mut n = 0;
@@ -149,6 +155,9 @@ impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactPairs<'_, D, S
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> ControlFlow<R> {
         let index = self.pairs.index;
+        if let Some(done) = index.small_pairs(Some(&self.boxes), &mut visit) {
+            return done;
+        }
         if index.sweep_axis.is_some() {
             return index.sweep_or_region_pairs(0..index.capacity(), Some(&self.boxes), &mut visit);
         }
@@ -167,6 +176,9 @@ impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactPairs<'_, D, S
 
     /// Number of overlapping pairs.
     pub fn count(&self) -> usize {
+        if let Some(n) = self.pairs.index.small_pair_count(Some(&self.boxes)) {
+            return n;
+        }
         let mut n = 0usize;
         let _ = self.for_each(|_, _| -> ControlFlow<()> {
             n += 1;
