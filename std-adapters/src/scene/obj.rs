@@ -180,29 +180,12 @@ fn vertex_ref(token: &str, line: usize) -> Result<i64, SceneError> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Position, Primitive, Triangle};
+    use super::super::tests::support::*;
+    use super::super::{Position, Triangle};
     use super::*;
 
     fn read(text: &str) -> Result<Scene, SceneError> {
         read_obj(text.as_bytes())
-    }
-
-    fn tri(scene: &Scene, i: usize) -> Triangle {
-        match scene.primitives[i] {
-            Primitive::Triangle(t) => t,
-            other => panic!("primitive {i} is {other:?}"),
-        }
-    }
-
-    #[track_caller]
-    fn parse_err(text: &str, want_line: usize) -> String {
-        match read(text) {
-            Err(SceneError::Parse { line, message }) => {
-                assert_eq!(line, want_line, "{message}");
-                message
-            }
-            other => panic!("expected a parse error, got {other:?}"),
-        }
     }
 
     #[track_caller]
@@ -224,7 +207,7 @@ mod tests {
         let s = read("v 0 0 0\nv 1 2 3\nv -1 0.5 1e1\nf 1 2 3\n").unwrap();
         assert_eq!(s.triangle_count(), 1);
         assert_eq!(
-            tri(&s, 0),
+            triangle(&s, 0),
             Triangle {
                 a: [0.0, 0.0, 0.0],
                 b: [1.0, 2.0, 3.0],
@@ -242,13 +225,13 @@ mod tests {
         let text = format!("{SQUARE}v 0.5 2 0\nf 1 2 3 4\nf 1 2 3 5 4\n");
         let s = read(&text).unwrap();
         assert_eq!(s.triangle_count(), 2 + 3);
-        assert_eq!(tri(&s, 0).a, [0.0, 0.0, 0.0]);
-        assert_eq!(tri(&s, 1).b, [1.0, 1.0, 0.0]);
-        assert_eq!(tri(&s, 1).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 0).a, [0.0, 0.0, 0.0]);
+        assert_eq!(triangle(&s, 1).b, [1.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 1).c, [0.0, 1.0, 0.0]);
         for i in 2..5 {
-            assert_eq!(tri(&s, i).a, [0.0, 0.0, 0.0]);
+            assert_eq!(triangle(&s, i).a, [0.0, 0.0, 0.0]);
         }
-        assert_eq!(tri(&s, 4).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 4).c, [0.0, 1.0, 0.0]);
     }
 
     #[test]
@@ -259,11 +242,11 @@ mod tests {
         let s = read(&text).unwrap();
         assert_eq!(s.triangle_count(), 1 + 2 + 1);
         assert_eq!(
-            tri(&s, 1),
-            tri(&read(&format!("{SQUARE}f 1 2 3")).unwrap(), 0)
+            triangle(&s, 1),
+            triangle(&read(&format!("{SQUARE}f 1 2 3")).unwrap(), 0)
         );
-        assert_eq!(tri(&s, 3).a, [5.0, 5.0, 5.0]);
-        assert_eq!(tri(&s, 3).b, [0.0, 0.0, 0.0]);
+        assert_eq!(triangle(&s, 3).a, [5.0, 5.0, 5.0]);
+        assert_eq!(triangle(&s, 3).b, [0.0, 0.0, 0.0]);
     }
 
     #[test]
@@ -274,7 +257,7 @@ mod tests {
                     p 1\r\nf 1 2 3 # trailing\r\n#f 1 2 3\r\n\tf\t1 2  3";
         let s = read(text).unwrap();
         assert_eq!(s.triangle_count(), 2);
-        assert_eq!(tri(&s, 1).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 1).c, [0.0, 1.0, 0.0]);
     }
 
     #[test]
@@ -287,15 +270,15 @@ mod tests {
 
     #[test]
     fn face_errors() {
-        let m = parse_err(&format!("{SQUARE}f 1 2\n"), 5);
+        let m = parse_message(read(&format!("{SQUARE}f 1 2\n")), 5);
         assert!(m.contains("at least 3"), "{m}");
-        parse_err(&format!("{SQUARE}f\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 x\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 /3\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 3/a\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 3/1/1/1\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 1.5\n"), 5);
-        parse_err(&format!("{SQUARE}f 1 2 99999999999999999999\n"), 5);
+        parse_message(read(&format!("{SQUARE}f\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 x\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 /3\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 3/a\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 3/1/1/1\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 1.5\n")), 5);
+        parse_message(read(&format!("{SQUARE}f 1 2 99999999999999999999\n")), 5);
         index_err(&format!("{SQUARE}f 1 2 5\n"), (5, 5, 4));
         index_err(&format!("{SQUARE}f 0 1 2\n"), (5, 0, 4));
         index_err(&format!("{SQUARE}f -1 -2 -5\n"), (5, -5, 4));
@@ -308,11 +291,11 @@ mod tests {
 
     #[test]
     fn vertex_errors() {
-        parse_err("v 1 2\n", 1);
-        parse_err("v\n", 1);
-        parse_err("v 0 0 0\nv 1 two 3\n", 2);
-        parse_err("v 1 2 3 x\n", 1);
-        parse_err("v 1 2 3 4 5 6 7 8\n", 1);
+        parse_message(read("v 1 2\n"), 1);
+        parse_message(read("v\n"), 1);
+        parse_message(read("v 0 0 0\nv 1 two 3\n"), 2);
+        parse_message(read("v 1 2 3 x\n"), 1);
+        parse_message(read("v 1 2 3 4 5 6 7 8\n"), 1);
         for bad in ["nan", "inf", "-inf", "NaN", "infinity", "1e39", "-1e40"] {
             match read(&format!("v 0 0 0\n\nv 1 {bad} 2\n")) {
                 Err(SceneError::NonFinite { line: 3 }) => {}
@@ -355,27 +338,12 @@ mod tests {
 
     #[test]
     fn garbage_never_panics() {
-        let mut state = 0x1234_5678_9abc_def0u64;
-        let alphabet = b"vf 0123456789-./#\n\r\tenaixyzp";
-        for round in 0..2000 {
-            let len = round % 200;
-            let bytes: Vec<u8> = (0..len)
-                .map(|_| {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    if state.is_multiple_of(16) {
-                        (state >> 32) as u8
-                    } else {
-                        alphabet[(state >> 40) as usize % alphabet.len()]
-                    }
-                })
-                .collect();
-            if let Ok(s) = read_obj(&bytes[..]) {
-                for b in s.aabbs() {
-                    assert!(b.check().is_ok());
-                }
-            }
-        }
+        super::super::tests::support::garbage_never_panics(
+            0x1234_5678_9abc_def0u64,
+            b"",
+            b"vf 0123456789-./#\n\r\tenaixyzp",
+            200,
+            |bytes| read_obj(bytes),
+        );
     }
 }

@@ -692,29 +692,12 @@ fn read_header<R: BufRead>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Primitive, Triangle};
+    use super::super::tests::support::*;
+    use super::super::Triangle;
     use super::*;
 
     fn read(text: &str) -> Result<Scene, SceneError> {
         read_ply(text.as_bytes())
-    }
-
-    fn tri(scene: &Scene, i: usize) -> Triangle {
-        match scene.primitives[i] {
-            Primitive::Triangle(t) => t,
-            other => panic!("primitive {i} is {other:?}"),
-        }
-    }
-
-    #[track_caller]
-    fn parse_err(text: &str, want_line: usize) -> String {
-        match read(text) {
-            Err(SceneError::Parse { line, message }) => {
-                assert_eq!(line, want_line, "{message}");
-                message
-            }
-            other => panic!("expected a parse error, got {other:?}"),
-        }
     }
 
     #[track_caller]
@@ -742,14 +725,14 @@ mod tests {
         let s = read(&text).unwrap();
         assert_eq!(s.triangle_count(), 3);
         assert_eq!(
-            tri(&s, 0),
+            triangle(&s, 0),
             Triangle {
                 a: [0.0; 3],
                 b: [1.0, 0.0, 0.0],
                 c: [1.0, 1.0, 0.0]
             }
         );
-        assert_eq!(tri(&s, 2).c, [0.0, 1.0, 0.0]);
+        assert_eq!(triangle(&s, 2).c, [0.0, 1.0, 0.0]);
         let b = s.bounds().unwrap();
         assert_eq!((b.lo, b.hi), ([0.0; 3], [1.0, 1.0, 0.0]));
     }
@@ -774,7 +757,7 @@ mod tests {
         let s = read(text).unwrap();
         assert_eq!(s.triangle_count(), 1);
         assert_eq!(
-            tri(&s, 0),
+            triangle(&s, 0),
             Triangle {
                 a: [-7.0, 2.5, 3.5],
                 b: [1.0, 0.0, 0.0],
@@ -806,70 +789,91 @@ mod tests {
 
     #[test]
     fn header_errors() {
-        parse_err("", 1);
-        parse_err("plyx\nformat ascii 1.0\n", 1);
-        parse_err("v 0 0 0\n", 1);
-        parse_err("ply\nformat ascii 1.0\nelement vertex 3\n", 3);
-        parse_err("ply\nformat ascii 1.0\nformat ascii 1.0\n", 3);
-        parse_err("ply\nformat ascii\nend_header\n", 2);
-        parse_err("ply\nformat utf8 1.0\nend_header\n", 2);
-        parse_err("ply\nelement vertex 1\nend_header\n", 2);
-        parse_err("ply\nformat ascii 1.0\nproperty float x\nend_header\n", 3);
-        parse_err("ply\nformat ascii 1.0\nelement vertex -1\nend_header\n", 3);
-        parse_err("ply\nformat ascii 1.0\nelement vertex\nend_header\n", 3);
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 99999999999999999999\nend_header\n",
+        parse_message(read(""), 1);
+        parse_message(read("plyx\nformat ascii 1.0\n"), 1);
+        parse_message(read("v 0 0 0\n"), 1);
+        parse_message(read("ply\nformat ascii 1.0\nelement vertex 3\n"), 3);
+        parse_message(read("ply\nformat ascii 1.0\nformat ascii 1.0\n"), 3);
+        parse_message(read("ply\nformat ascii\nend_header\n"), 2);
+        parse_message(read("ply\nformat utf8 1.0\nend_header\n"), 2);
+        parse_message(read("ply\nelement vertex 1\nend_header\n"), 2);
+        parse_message(
+            read("ply\nformat ascii 1.0\nproperty float x\nend_header\n"),
             3,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex -1\nend_header\n"),
+            3,
+        );
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex\nend_header\n"),
+            3,
+        );
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex 99999999999999999999\nend_header\n"),
+            3,
+        );
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n"),
             4,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float x\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float x\n"),
             5,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement a 1\nproperty list float int b\nend_header\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement a 1\nproperty list float int b\nend_header\n"),
             4,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement a 1\nproperty list int b\nend_header\n",
+        parse_message(
+            read("ply\nformat ascii 1.0\nelement a 1\nproperty list int b\nend_header\n"),
             4,
         );
-        parse_err("ply\nformat ascii 1.0\nend_header junk\n", 3);
-        parse_err("ply\nformat ascii 1.0\nelemnt vertex 1\n", 3);
-        let m = parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+        parse_message(read("ply\nformat ascii 1.0\nend_header junk\n"), 3);
+        parse_message(read("ply\nformat ascii 1.0\nelemnt vertex 1\n"), 3);
+        let m = parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
              end_header\n1 2\n",
+            ),
             3,
         );
         assert!(m.contains("'z'"), "{m}");
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
              property list uchar float z\nend_header\n1 2\n",
+            ),
             3,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
              property float z\nelement face 0\nproperty list uchar int vertex_list\n\
              end_header\n",
+            ),
             7,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
              property float z\nelement face 0\nproperty list uchar float vertex_indices\n\
              end_header\n",
+            ),
             7,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\n\
              end_header\n",
+            ),
             3,
         );
-        parse_err(
-            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
+        parse_message(
+            read(
+                "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
              property float z\nelement vertex 0\nend_header\n",
+            ),
             7,
         );
     }
@@ -893,37 +897,43 @@ mod tests {
     #[test]
     fn body_errors() {
         // truncated vertex and face data; the line is the last one read
-        let m = parse_err(&format!("{}0 0 0\n1 0 0\n", header("3", "1")), 12);
+        let m = parse_message(read(&format!("{}0 0 0\n1 0 0\n", header("3", "1"))), 12);
         assert!(m.contains("end of file"), "{m}");
-        parse_err(&format!("{}{VERTS}3 0 1\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}", header("4", "1")), 14);
+        parse_message(read(&format!("{}{VERTS}3 0 1\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}", header("4", "1"))), 14);
         // huge counts just run out of data
-        parse_err(
-            &format!("{}{VERTS}", header("18446744073709551615", "1")),
+        parse_message(
+            read(&format!("{}{VERTS}", header("18446744073709551615", "1"))),
             14,
         );
-        parse_err(
-            &format!("{}{VERTS}3 0 1 2\n", header("4", "4000000000")),
+        parse_message(
+            read(&format!("{}{VERTS}3 0 1 2\n", header("4", "4000000000"))),
             15,
         );
-        parse_err(&format!("{}{VERTS}255 0 1 2\n", header("4", "1")), 15);
+        parse_message(read(&format!("{}{VERTS}255 0 1 2\n", header("4", "1"))), 15);
         // bad numbers
-        parse_err(&format!("{}0 0 0\n1 x 0\n1 1 0\n", header("3", "0")), 12);
-        parse_err(&format!("{}{VERTS}3 0 1 2.0\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}3 0 1 a\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}x 0 1 2\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}256 0 1 2\n", header("4", "1")), 15);
-        parse_err(&format!("{}{VERTS}-3 0 1 2\n", header("4", "1")), 15);
-        parse_err(
-            &format!("{}{VERTS}3 0 1 2147483648\n", header("4", "1")),
+        parse_message(
+            read(&format!("{}0 0 0\n1 x 0\n1 1 0\n", header("3", "0"))),
+            12,
+        );
+        parse_message(read(&format!("{}{VERTS}3 0 1 2.0\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}3 0 1 a\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}x 0 1 2\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}256 0 1 2\n", header("4", "1"))), 15);
+        parse_message(read(&format!("{}{VERTS}-3 0 1 2\n", header("4", "1"))), 15);
+        parse_message(
+            read(&format!("{}{VERTS}3 0 1 2147483648\n", header("4", "1"))),
             15,
         );
         // short faces
-        let m = parse_err(&format!("{}{VERTS}2 0 1\n", header("4", "1")), 15);
+        let m = parse_message(read(&format!("{}{VERTS}2 0 1\n", header("4", "1"))), 15);
         assert!(m.contains("at least 3"), "{m}");
-        parse_err(&format!("{}{VERTS}0\n", header("4", "1")), 15);
+        parse_message(read(&format!("{}{VERTS}0\n", header("4", "1"))), 15);
         // trailing data
-        parse_err(&format!("{}{VERTS}3 0 1 2\n\n7\n", header("4", "1")), 17);
+        parse_message(
+            read(&format!("{}{VERTS}3 0 1 2\n\n7\n", header("4", "1"))),
+            17,
+        );
         // invalid UTF-8 in the body
         let mut bytes = format!("{}0 0 0\n", header("2", "0")).into_bytes();
         bytes.extend(b"1 \xc3\x28 0\n");
@@ -959,30 +969,12 @@ mod tests {
 
     #[test]
     fn garbage_never_panics() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let prefix = header("3", "2");
-        let alphabet = b"0123 -.\n\n\n3 1 2 e";
-        for round in 0..2000 {
-            let len = round % 120;
-            let mut bytes = prefix.as_bytes().to_vec();
-            if round % 3 == 0 {
-                bytes.truncate(round % prefix.len());
-            }
-            bytes.extend((0..len).map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                if state.is_multiple_of(32) {
-                    (state >> 24) as u8
-                } else {
-                    alphabet[(state >> 40) as usize % alphabet.len()]
-                }
-            }));
-            if let Ok(s) = read_ply(&bytes[..]) {
-                for b in s.aabbs() {
-                    assert!(b.check().is_ok());
-                }
-            }
-        }
+        super::super::tests::support::garbage_never_panics(
+            0x9e37_79b9_7f4a_7c15u64,
+            header("3", "2").as_bytes(),
+            b"0123 -.\n\n\n3 1 2 e",
+            120,
+            |bytes| read_ply(bytes),
+        );
     }
 }
