@@ -1,6 +1,7 @@
 //! Small scenes (issue 11): 64 to 4,096 boxes in the unit cube, box queries of the objects'
 //! size (about two exact hits each), all pairs, cell count, cell ids into a caller's
-//! buffer (iterator and visitor), and moving one object; slicemask in each option beside a
+//! buffer (iterator and visitor), and moving one object; slicemask in each option (with the
+//! caller's boxes, and with the boxes stored in the index, `Options::stored_boxes`) beside a
 //! brute-force loop over structure-of-arrays `f32` boxes, parry3d's `Bvh` and rstar.
 //!
 //! - `cargo bench -p slicemask-benches --bench small`: every size, 7 rounds; writes
@@ -23,7 +24,7 @@ use parry3d::math::Vector;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
 use rstar::primitives::{GeomWithData, Rectangle};
 use rstar::{RTree, AABB};
-use slicemask::storage::ArrayStorage;
+use slicemask::storage::{box_floats, ArrayStorage, BufferStorage};
 use slicemask::{Aabb, BinaryMasks, CellRange, Grid, Kernel, Layout, Options, StorageMut};
 use slicemask_benches::{record, scene};
 use slicemask_std::synthetic::{uniform_boxes, SplitMix64};
@@ -246,7 +247,8 @@ fn truth(c: &Case, soa: &Soa) -> Truth {
     }
 }
 
-/// Times every workload on one slicemask index (built from `c.boxes`, ids = indices).
+/// Times every workload on one slicemask index (built from `c.boxes`, ids = indices). The
+/// exact tests use the index's stored boxes when it keeps them, else the caller's slice.
 fn time_bm<S: StorageMut, K: Kernel>(
     name: &str,
     bm: &mut BinaryMasks<3, S, K>,
@@ -255,14 +257,27 @@ fn time_bm<S: StorageMut, K: Kernel>(
     rows: &mut [Row; 6],
 ) {
     let boxes = c.boxes.as_slice();
+    let stored = bm.keeps_boxes();
     // Check every answer first.
     let box_hits: usize = c
         .queries
         .iter()
-        .map(|q| bm.overlapping(q).unwrap().exact(boxes).count())
+        .map(|q| {
+            let cands = bm.overlapping(q).unwrap();
+            if stored {
+                cands.exact(bm.boxes().unwrap()).count()
+            } else {
+                cands.exact(boxes).count()
+            }
+        })
         .sum();
     assert_eq!(box_hits, want.box_hits, "{name}: box query");
-    assert_eq!(bm.pairs().exact(boxes).count(), want.pairs, "{name}: pairs");
+    let pairs = if stored {
+        bm.pairs().exact(bm.boxes().unwrap()).count()
+    } else {
+        bm.pairs().exact(boxes).count()
+    };
+    assert_eq!(pairs, want.pairs, "{name}: pairs");
     let cells: usize = c.cells.iter().map(|&x| bm.cell(x).unwrap().count()).sum();
     assert_eq!(cells, want.cell_count, "{name}: cell count");
     let mut buf = vec![0u32; c.p];
@@ -281,19 +296,34 @@ fn time_bm<S: StorageMut, K: Kernel>(
     assert_eq!(by_iter, want.cell_count, "{name}: cell ids (iter)");
 
     let nq = c.queries.len();
-    rows[0].times.push((
-        name.into(),
+    let box_time = if stored {
+        time(nq, || {
+            let mut n = 0;
+            if let Ok(own) = bm.boxes() {
+                for q in &c.queries {
+                    n += bm.overlapping(q).map_or(0, |x| x.exact(own).count());
+                }
+            }
+            n
+        })
+    } else {
         time(nq, || {
             let mut n = 0;
             for q in &c.queries {
                 n += bm.overlapping(q).map_or(0, |x| x.exact(boxes).count());
             }
             n
-        }),
-    ));
-    rows[1]
-        .times
-        .push((name.into(), time(1, || bm.pairs().exact(boxes).count())));
+        })
+    };
+    rows[0].times.push((name.into(), box_time));
+    let pairs_time = if stored {
+        time(1, || {
+            bm.boxes().map_or(0, |own| bm.pairs().exact(own).count())
+        })
+    } else {
+        time(1, || bm.pairs().exact(boxes).count())
+    };
+    rows[1].times.push((name.into(), pairs_time));
     let nc = c.cells.len();
     rows[2].times.push((
         name.into(),
@@ -501,6 +531,24 @@ fn slicemask_rows(c: &Case, want: &Truth, rows: &mut [Row; 6]) {
             .expect("fixed storage fits");
             bm.build(&c.boxes).unwrap();
             time_bm("fixed, prefix/suffix", &mut bm, c, want, rows);
+            let mut bm = BinaryMasks::with_options(
+                grid,
+                ArrayStorage::<3, $s, $w, 0, 0, $w>::new(),
+                Options::PLAIN.with_stored_boxes(true),
+            )
+            .expect("fixed storage fits");
+            bm.build(&c.boxes).unwrap();
+            time_bm("fixed, plain, stored boxes", &mut bm, c, want, rows);
+            let mut bm = BinaryMasks::with_options(
+                grid,
+                ArrayStorage::<3, $s, $w, 0, 0, $w>::new(),
+                Options::PLAIN
+                    .with_layout(Layout::PrefixSuffix)
+                    .with_stored_boxes(true),
+            )
+            .expect("fixed storage fits");
+            bm.build(&c.boxes).unwrap();
+            time_bm("fixed, prefix/suffix, stored boxes", &mut bm, c, want, rows);
         }};
     }
     match c.p {
@@ -528,6 +576,20 @@ fn slicemask_rows(c: &Case, want: &Truth, rows: &mut [Row; 6]) {
         let mut bm = g.as_inner().clone();
         time_bm(name, &mut bm, c, want, rows);
     }
+    // A caller's buffers (W known only at run time) with stored boxes and the dispatched
+    // kernel: the growable index does not offer stored boxes yet.
+    let o = Options::PLAIN.with_stored_boxes(true);
+    let shape = o.shape(&grid, c.p);
+    let mut words = vec![0u64; shape.words()];
+    let mut floats = vec![0f32; box_floats(3, shape.words_per_mask)];
+    let storage = BufferStorage::with_shape(&mut words, shape)
+        .expect("buffer fits")
+        .with_boxes(&mut floats);
+    let mut bm = BinaryMasks::with_options(grid, storage, o)
+        .expect("buffer fits")
+        .with_kernel(slicemask_std::DefaultKernel::default());
+    bm.build(&c.boxes).unwrap();
+    time_bm("buffer, plain, stored boxes", &mut bm, c, want, rows);
 }
 
 fn header() -> String {
@@ -552,7 +614,10 @@ fn table(rows: &[Row]) -> String {
          1,000 random cells, 256 objects moved there and back. ns per operation (minimum of \
          7 rounds); in brackets the brute-force time divided by this one (above 1: faster \
          than brute force). `fixed` is the no_std core over `ArrayStorage` (scalar kernel, \
-         W a constant); `growable` is slicemask-std's index with the dispatched SIMD kernel. \
+         W a constant); `growable` is slicemask-std's index with the dispatched SIMD kernel; \
+         `buffer` is the core over a caller's buffers (W known at run time) with the \
+         dispatched kernel. `stored boxes`: the exact tests read the boxes the index keeps \
+         (`.exact(index.boxes()?)`), the others the caller's `&[Aabb]`. \
          Every answer was checked equal to brute force before timing. Generated by \
          `cargo bench -p slicemask-benches --bench small`.\n",
         header()
@@ -663,6 +728,25 @@ fn criterion_group_small(c: &mut Criterion) {
     });
     group.bench_function("pairs exact p=64", |b| {
         b.iter(|| bm.pairs().exact(boxes).count())
+    });
+    let mut stored = BinaryMasks::with_options(
+        case.grid,
+        ArrayStorage::<3, 32, 1, 0, 0, 1>::new(),
+        Options::PLAIN.with_stored_boxes(true),
+    )
+    .expect("fixed storage");
+    stored.build(&case.boxes).unwrap();
+    let own = stored.boxes().expect("stored boxes");
+    group.bench_function("box query exact, stored boxes p=64", |b| {
+        b.iter(|| {
+            case.queries
+                .iter()
+                .map(|q| stored.overlapping(q).map_or(0, |x| x.exact(own).count()))
+                .sum::<usize>()
+        })
+    });
+    group.bench_function("pairs exact, stored boxes p=64", |b| {
+        b.iter(|| stored.pairs().exact(own).count())
     });
     group.finish();
 }

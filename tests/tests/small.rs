@@ -1,23 +1,39 @@
 //! Small indexes (issue 11): the fast path (`W <= 4`, words straight from the slice range)
 //! against brute force for `W = 1..=5`, so the switch-over to the general path at `W = 5`
-//! is covered, over fixed arrays (`W` a constant) in every layout and option, through
-//! random updates; and bad boxes are typed errors that change nothing.
+//! is covered, over fixed arrays (`W` a constant) in every layout and option (curve ids and
+//! stored boxes included), through random updates; stored boxes equal the boxes given and
+//! give the same exact answers as the caller's; `validate()` catches a corrupted stored
+//! box; and bad boxes are typed errors that change nothing.
 
 use std::collections::BTreeSet;
 use std::ops::ControlFlow;
 
 use proptest::prelude::*;
-use slicemask::storage::ArrayStorage;
-use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Layout, ObjectId, Options, Storage};
+use slicemask::storage::{box_floats, ArrayStorage, BufferStorage};
+use slicemask::{
+    Aabb, BinaryMasks, CellRange, Error, Grid, Inconsistency, Layout, ObjectId, Options, Storage,
+    StorageMut,
+};
 
-const OPTIONS: [Options; 4] = [
+const BASE_OPTIONS: [Options; 6] = [
     Options::PLAIN,
     Options::PLAIN.with_layout(Layout::PrefixSuffix),
     Options::PLAIN.with_summaries(true),
     Options::PLAIN
         .with_layout(Layout::PrefixSuffix)
         .with_summaries(true),
+    Options::PLAIN.with_curve_ids(true),
+    Options::PLAIN
+        .with_layout(Layout::PrefixSuffix)
+        .with_summaries(true)
+        .with_curve_ids(true),
 ];
+
+/// Every base option, without and with stored boxes.
+fn options(which: usize) -> Options {
+    let base = BASE_OPTIONS[which % BASE_OPTIONS.len()];
+    base.with_stored_boxes(which >= BASE_OPTIONS.len())
+}
 
 fn grid() -> Grid<3> {
     Grid::new(Aabb::new([0.0; 3], [1.0; 3]), [5, 4, 6]).unwrap()
@@ -59,11 +75,7 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
         assert_eq!(visited, want);
         let mut mask = vec![0u64; bm.words_per_mask()];
         c.write_mask(&mut mask).unwrap();
-        let from_mask: BTreeSet<ObjectId> = (0..64 * mask.len())
-            .filter(|&i| mask[i / 64] >> (i % 64) & 1 == 1)
-            .map(|i| i as ObjectId)
-            .collect();
-        assert_eq!(from_mask, want);
+        assert_eq!(ids_of_mask(bm, &mask), want);
     }
     let boxes: Vec<Aabb<3>> = model
         .iter()
@@ -79,10 +91,31 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
             .copied()
             .filter(|&id| boxes[id as usize].intersects(q))
             .collect();
-        assert_eq!(
-            c.exact(boxes.as_slice()).iter().collect::<BTreeSet<_>>(),
-            exact
-        );
+        let by_caller = c.clone().exact(boxes.as_slice());
+        assert_eq!(by_caller.iter().collect::<BTreeSet<_>>(), exact);
+        assert_eq!(by_caller.count(), exact.len());
+        if bm.keeps_boxes() {
+            // The stored boxes: every way of consuming the exact answer agrees.
+            let own = c.clone().exact(bm.boxes().unwrap());
+            assert_eq!(
+                own.iter().collect::<BTreeSet<_>>(),
+                exact,
+                "stored, box {q:?}"
+            );
+            assert_eq!(own.count(), exact.len());
+            assert_eq!(own.any(), !exact.is_empty());
+            let mut visited = BTreeSet::new();
+            let _ = own.for_each(|id| {
+                visited.insert(id);
+                ControlFlow::<()>::Continue(())
+            });
+            assert_eq!(visited, exact);
+            let mut mask = vec![0u64; bm.words_per_mask()];
+            own.write_mask(&mut mask).unwrap();
+            assert_eq!(ids_of_mask(bm, &mask), exact);
+        } else {
+            assert_eq!(bm.boxes().err(), Some(Error::NoStoredBoxes));
+        }
     }
     let mut want = BTreeSet::new();
     for (a, ba) in model.iter().enumerate() {
@@ -101,7 +134,56 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
     });
     assert_eq!(got, want, "pairs");
     assert_eq!(bm.pairs().count(), want.len(), "pair count");
+    let mut want_exact = BTreeSet::new();
+    for &(a, b) in &want {
+        if boxes[a as usize].intersects(&boxes[b as usize]) {
+            want_exact.insert((a, b));
+        }
+    }
+    let collect = |f: &dyn Fn(&mut dyn FnMut(ObjectId, ObjectId))| {
+        let mut got = BTreeSet::new();
+        f(&mut |a, b| {
+            assert!(got.insert((a, b)), "pair ({a}, {b}) visited twice");
+        });
+        got
+    };
+    let by_caller = collect(&|v| {
+        let _ = bm.pairs().exact(boxes.as_slice()).for_each(|a, b| {
+            v(a, b);
+            ControlFlow::<()>::Continue(())
+        });
+    });
+    assert_eq!(by_caller, want_exact, "exact pairs, caller's boxes");
+    assert_eq!(bm.pairs().exact(boxes.as_slice()).count(), want_exact.len());
+    if bm.keeps_boxes() {
+        let own = collect(&|v| {
+            let _ = bm.pairs().exact(bm.boxes().unwrap()).for_each(|a, b| {
+                v(a, b);
+                ControlFlow::<()>::Continue(())
+            });
+        });
+        assert_eq!(own, want_exact, "exact pairs, stored boxes");
+        assert_eq!(
+            bm.pairs().exact(bm.boxes().unwrap()).count(),
+            want_exact.len()
+        );
+        for (id, b) in model.iter().enumerate() {
+            assert_eq!(bm.stored_box(id as ObjectId), *b, "stored box of {id}");
+        }
+        let report = bm.memory_report();
+        assert_eq!(report.bm_box_bytes, 2 * 3 * bm.capacity() * 4);
+    } else {
+        assert_eq!(bm.memory_report().bm_box_bytes, 0);
+    }
     bm.validate().unwrap();
+}
+
+/// The ids of the slots set in `mask`.
+fn ids_of_mask<S: Storage>(bm: &BinaryMasks<3, S>, mask: &[u64]) -> BTreeSet<ObjectId> {
+    (0..64 * mask.len())
+        .filter(|&i| mask[i / 64] >> (i % 64) & 1 == 1)
+        .map(|i| bm.id_of_slot(i).expect("a set bit is a live slot"))
+        .collect()
 }
 
 #[derive(Clone, Debug)]
@@ -132,9 +214,12 @@ fn ops() -> impl Strategy<Value = Vec<Op>> {
 
 /// Runs `ops` on a fixed-array index of `W` words (its first `64·(W-1)` slots filled
 /// first, so the objects land in the last word) and checks it after every step.
-fn run<const W: usize, const SW: usize>(options: Options, ops: &[Op], queries: &[Aabb<3>]) {
+/// The storage has room for summaries, the id map and boxes whatever the options; the
+/// options decide what is kept.
+fn run<const W: usize>(options: Options, ops: &[Op], queries: &[Aabb<3>]) {
     let mut bm =
-        BinaryMasks::with_options(grid(), ArrayStorage::<3, 12, W, SW>::new(), options).unwrap();
+        BinaryMasks::with_options(grid(), ArrayStorage::<3, 12, W, 1, W, W>::new(), options)
+            .unwrap();
     let filler = Aabb::new([0.9; 3], [1.0; 3]);
     let mut model: Model = Vec::new();
     for _ in 0..64 * (W - 1) {
@@ -172,6 +257,7 @@ fn run<const W: usize, const SW: usize>(options: Options, ops: &[Op], queries: &
     check(&bm, &model, queries);
     // A NaN or inverted box is a typed error, and nothing changes.
     let before: Vec<u64> = [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat();
+    let boxes_before = bm.as_storage().boxes().to_vec();
     let nan = Aabb::new([0.1, f32::NAN, 0.1], [0.2; 3]);
     let inverted = Aabb::new([0.5, 0.1, 0.1], [0.4, 0.2, 0.2]);
     assert_eq!(bm.insert(&nan), Err(Error::NonFinite { axis: 1 }));
@@ -180,31 +266,121 @@ fn run<const W: usize, const SW: usize>(options: Options, ops: &[Op], queries: &
     assert!(bm.overlapping(&inverted).is_err());
     let after: Vec<u64> = [bm.live_mask(), bm.mask_words(), bm.summary_words()].concat();
     assert_eq!(before, after, "a rejected call changed the index");
+    assert_eq!(
+        boxes_before,
+        bm.as_storage().boxes(),
+        "a rejected call changed the stored boxes"
+    );
     check(&bm, &model, queries);
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(10))]
+    #![proptest_config(ProptestConfig::with_cases(12))]
 
     #[test]
     fn fast_path_equals_brute_force_for_w_1_to_5(
         ops in ops(),
         queries in prop::collection::vec(boxes(), 4),
-        which in 0usize..OPTIONS.len(),
+        which in 0usize..2 * BASE_OPTIONS.len(),
     ) {
-        let options = OPTIONS[which];
-        if options.summaries {
-            run::<1, 1>(options, &ops, &queries);
-            run::<2, 1>(options, &ops, &queries);
-            run::<3, 1>(options, &ops, &queries);
-            run::<4, 1>(options, &ops, &queries);
-            run::<5, 1>(options, &ops, &queries);
-        } else {
-            run::<1, 0>(options, &ops, &queries);
-            run::<2, 0>(options, &ops, &queries);
-            run::<3, 0>(options, &ops, &queries);
-            run::<4, 0>(options, &ops, &queries);
-            run::<5, 0>(options, &ops, &queries);
-        }
+        let options = options(which);
+        run::<1>(options, &ops, &queries);
+        run::<2>(options, &ops, &queries);
+        run::<3>(options, &ops, &queries);
+        run::<4>(options, &ops, &queries);
+        run::<5>(options, &ops, &queries);
     }
+}
+
+/// Curve ids move slots under `reorder`; the stored boxes move with them.
+#[test]
+fn stored_boxes_follow_reorder() {
+    let options = Options::PLAIN.with_curve_ids(true).with_stored_boxes(true);
+    let mut bm =
+        BinaryMasks::with_options(grid(), ArrayStorage::<3, 12, 2, 0, 2, 2>::new(), options)
+            .unwrap();
+    let boxes: Vec<Aabb<3>> = (0..70)
+        .map(|i| {
+            let t = (i as f32 * 0.37) % 0.9;
+            let u = (i as f32 * 0.61) % 0.9;
+            Aabb::new([t, u, 1.0 - t - 0.05], [t + 0.05, u + 0.08, 1.0 - t])
+        })
+        .collect();
+    for b in &boxes {
+        bm.insert(b).unwrap();
+    }
+    bm.reorder(&boxes).unwrap();
+    bm.validate().unwrap();
+    for (id, b) in boxes.iter().enumerate() {
+        assert_eq!(bm.stored_box(id as ObjectId), Some(*b));
+    }
+    let model: Model = boxes.iter().copied().map(Some).collect();
+    check(&bm, &model, &boxes[..4]);
+}
+
+/// A stored box changed behind the index's back is found by `validate()`, naming its slot.
+#[test]
+fn validate_catches_a_corrupted_stored_box() {
+    let options = Options::PLAIN.with_stored_boxes(true);
+    let mut storage = ArrayStorage::<3, 12, 1, 0, 0, 1>::new();
+    let boxes = [
+        Aabb::new([0.1; 3], [0.2; 3]),
+        Aabb::new([0.5; 3], [0.7; 3]),
+        Aabb::new([0.3, 0.6, 0.1], [0.35, 0.9, 0.15]),
+    ];
+    {
+        let mut bm = BinaryMasks::with_options(grid(), &mut storage, options).unwrap();
+        bm.build(&boxes).unwrap();
+        bm.validate().unwrap();
+    }
+    // Slot 1's upper face on axis 2 (floats (D + 2) · 64 + 1) moved to another slice.
+    let at = (3 + 2) * 64 + 1;
+    storage.boxes_mut()[at] = 0.95;
+    let bm = BinaryMasks::open(grid(), &storage, options).unwrap();
+    assert_eq!(bm.validate(), Err(Inconsistency::StoredBox { slot: 1 }));
+    // A NaN there is caught too.
+    storage.boxes_mut()[at] = f32::NAN;
+    let bm = BinaryMasks::open(grid(), &storage, options).unwrap();
+    assert_eq!(bm.validate(), Err(Inconsistency::StoredBox { slot: 1 }));
+    // Put back, the index is sound again.
+    storage.boxes_mut()[at] = 0.7;
+    let bm = BinaryMasks::open(grid(), &storage, options).unwrap();
+    bm.validate().unwrap();
+}
+
+/// Stored boxes need room: a storage without it is a typed error when the index is made.
+#[test]
+fn stored_boxes_need_room_in_the_storage() {
+    let options = Options::PLAIN.with_stored_boxes(true);
+    let no_room = BinaryMasks::with_options(grid(), ArrayStorage::<3, 12, 1>::new(), options);
+    assert_eq!(
+        no_room.err(),
+        Some(Error::BoxFloats {
+            needed: box_floats(3, 1),
+            got: 0
+        })
+    );
+    let shape = options.shape(&grid(), 64);
+    let mut words = vec![0u64; shape.words()];
+    let mut short = vec![0f32; box_floats(3, 1) - 1];
+    let storage = BufferStorage::with_shape(&mut words, shape)
+        .unwrap()
+        .with_boxes(&mut short);
+    assert_eq!(
+        BinaryMasks::with_options(grid(), storage, options).err(),
+        Some(Error::BoxFloats {
+            needed: box_floats(3, 1),
+            got: box_floats(3, 1) - 1
+        })
+    );
+    let mut floats = vec![0f32; box_floats(3, 1)];
+    let storage = BufferStorage::with_shape(&mut words, shape)
+        .unwrap()
+        .with_boxes(&mut floats);
+    let mut bm = BinaryMasks::with_options(grid(), storage, options).unwrap();
+    let b = Aabb::new([0.2; 3], [0.4; 3]);
+    let id = bm.insert(&b).unwrap();
+    assert_eq!(bm.stored_box(id), Some(b));
+    bm.remove(id).unwrap();
+    assert_eq!(bm.stored_box(id), None);
 }

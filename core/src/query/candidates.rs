@@ -201,7 +201,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 /// every axis (the AND of the slice masks). A small index (`W <= 4`) computes its few
 /// candidate words when the query is made, so every way of consuming them is a loop over
 /// at most four words; a larger one reads the masks once, when it is consumed.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Candidates<'i, const D: usize, S: Storage, K: Kernel> {
     pub(super) index: &'i BinaryMasks<D, S, K>,
     /// The slices of the query on every axis (all in the grid).
@@ -211,6 +211,15 @@ pub struct Candidates<'i, const D: usize, S: Storage, K: Kernel> {
     /// The candidate words, for a small index.
     pub(super) small: Option<SmallWords>,
 }
+
+// By hand: a derive would ask `S: Clone`, and only a reference to the index is held.
+impl<const D: usize, S: Storage, K: Kernel> Clone for Candidates<'_, D, S, K> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<const D: usize, S: Storage, K: Kernel> Copy for Candidates<'_, D, S, K> {}
 
 impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// The candidates of box `query`, whose slices `range` are in the grid.
