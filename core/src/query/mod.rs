@@ -9,8 +9,10 @@ mod candidates;
 mod cell;
 mod cells_of;
 mod pairs;
+mod pairs_small;
 mod plan;
 
 pub use crate::ray::{RayMasks, RayScratch};
+pub use boxes::StoredBoxes;
 pub use candidates::{BoxSource, CandidateIds, Candidates, ExactCandidates};
 pub use pairs::{ExactPairs, Pairs};
