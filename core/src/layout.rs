@@ -34,6 +34,11 @@ pub enum IdOrder {
     /// to the boxes' mean width (the order of sort-and-sweep). Self pairs then read only a
     /// contiguous run of words per object (see [`crate::query::broad_phase`]).
     Sweep,
+    /// Tiled sweep order: by column (tiles about one widest box wide on every axis but
+    /// the sweep axis), then by the lower face on the sweep axis. Exact self pairs then
+    /// read `O(1)` boxes per object (see [`crate::query::broad_phase`]); cell and box
+    /// queries find near objects in few words, as with Morton order.
+    Tiled,
 }
 
 /// Construction options of a [`BinaryMasks`](crate::BinaryMasks) index.

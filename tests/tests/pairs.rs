@@ -26,6 +26,7 @@ fn all_options() -> Vec<Options> {
             out.push(base);
             out.push(base.with_id_order(IdOrder::Morton));
             out.push(base.with_id_order(IdOrder::Sweep));
+            out.push(base.with_id_order(IdOrder::Tiled));
         }
     }
     out

@@ -43,6 +43,9 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// Whether the slots are also sorted by the exact lower face on the sweep axis of the
     /// boxes they were built from (cleared by any move or insert).
     pub(crate) sweep_exact: bool,
+    /// The tiling the slots follow, if `build` or `reorder` left them in tiled order
+    /// (cleared by any insert, move or removal).
+    pub(crate) tiling: Option<crate::query::tiled::Tiling<D>>,
     pub(crate) storage: S,
     pub(crate) kernel: K,
 }
@@ -136,6 +139,7 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             free_id_floor: 0,
             sweep_axis: None,
             sweep_exact: false,
+            tiling: None,
             storage,
             kernel: Scalar,
         })
@@ -153,6 +157,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             free_id_floor: self.free_id_floor,
             sweep_axis: self.sweep_axis,
             sweep_exact: self.sweep_exact,
+            tiling: self.tiling,
             storage: self.storage,
             kernel,
         }

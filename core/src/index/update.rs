@@ -6,6 +6,7 @@ use crate::curve::morton_key;
 use crate::kernel::Kernel;
 use crate::layout::{IdOrder, Layout};
 use crate::query::broad_phase::{coordinate_key, SweepTracker};
+use crate::query::tiled::{TileCheck, Tiling};
 use crate::storage::{block_mut, StorageMut};
 use crate::{Aabb, CellRange, Error};
 
@@ -15,6 +16,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
         self.sweep_exact = false;
+        self.tiling = None;
         if !self.options.curve_ids {
             self.occupy(slot, &range);
             self.keep_sweep_order(slot as usize);
@@ -64,6 +66,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let slot = self.check_live(id)?;
         let range = self.cells_of_live(slot as ObjectId);
         set_bit(self.storage.parts_mut().live, slot, false);
+        self.tiling = None;
         for axis in 0..D {
             let was = Some((range.lo[axis], range.hi[axis]));
             self.update_axis(axis, slot as ObjectId, was, None);
@@ -89,6 +92,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             }
         }
         self.sweep_exact = false;
+        self.tiling = None;
         if let Some(axis) = self.sweep_axis {
             if old.lo.get(axis) != new.lo.get(axis) {
                 self.keep_sweep_order(slot as usize);
@@ -198,6 +202,12 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             self.finish_placing();
             self.sweep_axis = order.sorted_axis();
             self.sweep_exact = order.exactly_sorted(self.sweep_axis);
+            // Boxes the caller gave in tiled order keep the tiled sweep's fast path.
+            let tiling = Tiling::new(&self.grid, order.best_axis(), order.widest())
+                .and_then(|t| t.measured(boxes.iter()));
+            let mut check = TileCheck::new(tiling);
+            boxes.iter().for_each(|b| check.push(b));
+            self.tiling = check.result();
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -292,18 +302,24 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// valid): sorts them along the curve, then gives them slots `0..n`.
     fn place_mapped(&mut self, boxes: &[Aabb<D>], n: usize) {
         let grid = self.grid;
+        let mut tiling = None;
         let sweep_axis = match self.options.id_order {
             IdOrder::Morton => None,
-            IdOrder::Sweep => {
+            IdOrder::Sweep | IdOrder::Tiled => {
                 let mut spread = SweepTracker::new();
                 let map = self.storage.parts().id_map;
-                for &w in map.get(..n).unwrap_or(map) {
-                    let Some(b) = boxes.get(low(w) as usize) else {
-                        continue;
-                    };
+                let placed = || {
+                    let map = map.get(..n).unwrap_or(map);
+                    map.iter().filter_map(|&w| boxes.get(low(w) as usize))
+                };
+                for b in placed() {
                     if let Ok(range) = grid.cover(b) {
                         spread.push(&range, b);
                     }
+                }
+                if self.options.id_order == IdOrder::Tiled {
+                    tiling = Tiling::new(&grid, spread.best_axis(), spread.widest())
+                        .and_then(|t| t.measured(placed()));
                 }
                 Some(spread.best_axis())
             }
@@ -311,26 +327,37 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let map = self.storage.parts_mut().id_map;
         let n = n.min(map.len());
         let (placed, free) = map.split_at_mut(n);
-        // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis)
-        // above the id, so one u64 sort orders by curve position, ties by id. An id
-        // without a box (not so for any caller) sorts last and is placed nowhere.
+        // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis, or
+        // the tiled column) above the id, so one u64 sort orders by curve position, ties
+        // by id. An id without a box (not so for any caller) sorts last and is placed
+        // nowhere.
         for w in placed.iter_mut() {
             let id = low(*w) as usize;
-            let key = boxes.get(id).map_or(u32::MAX, |b| match sweep_axis {
-                Some(axis) => b.lo.get(axis).map_or(u32::MAX, |&x| coordinate_key(x)),
-                None => morton_key(grid.domain(), b),
-            });
+            let key = boxes
+                .get(id)
+                .map_or(u32::MAX, |b| match (&tiling, sweep_axis) {
+                    (Some(t), _) => u32::try_from(t.column(b)).unwrap_or(u32::MAX),
+                    (None, Some(axis)) => b.lo.get(axis).map_or(u32::MAX, |&x| coordinate_key(x)),
+                    (None, None) => morton_key(grid.domain(), b),
+                });
             *w = (u64::from(key) << 32) | id as u64;
         }
         crate::sort::heapsort(placed);
+        if let Some(t) = &tiling {
+            sort_columns_by_face(placed, boxes, t);
+        }
         placed.iter_mut().for_each(|w| *w |= !0xffff_ffff); // no id has a slot yet
         free.fill(!0); // free slots, free ids
         let mut order = SweepTracker::new();
+        let mut check = TileCheck::new(tiling);
         for slot in 0..n {
             let id = self.ids_map().id_at(slot).unwrap_or(NONE) as usize;
-            if let Some(Ok(range)) = boxes.get(id).map(|b| grid.cover(b)) {
-                self.place(slot as ObjectId, &range);
-                order.push(&range, &boxes[id]);
+            if let Some(b) = boxes.get(id) {
+                if let Ok(range) = grid.cover(b) {
+                    self.place(slot as ObjectId, &range);
+                    order.push(&range, b);
+                    check.push(b);
+                }
             }
             self.map(slot, id);
         }
@@ -338,6 +365,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         self.finish_placing();
         self.sweep_axis = order.sorted_axis();
         self.sweep_exact = order.exactly_sorted(self.sweep_axis);
+        self.tiling = check.result();
     }
 
     /// The id map over the capacity's slots, mutably (empty without curve ids).
@@ -376,6 +404,31 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
         self.sweep_axis = Some(0);
         self.sweep_exact = true;
+        self.tiling = None;
+    }
+}
+
+/// Within each run of equal keys (one tiled column) of the sorted map words `placed`,
+/// orders the ids by their boxes' lower face on the sweep axis (ties by id).
+fn sort_columns_by_face<const D: usize>(placed: &mut [u64], boxes: &[Aabb<D>], t: &Tiling<D>) {
+    let mut rest = placed;
+    while let Some(&first) = rest.first() {
+        let column = first >> 32;
+        let len = rest
+            .iter()
+            .take_while(|&&w| w >> 32 == column)
+            .count()
+            .max(1);
+        let (run, tail) = rest.split_at_mut(len.min(rest.len()));
+        for w in run.iter_mut() {
+            let id = low(*w);
+            let face = boxes
+                .get(id as usize)
+                .map_or(u32::MAX, |b| coordinate_key(t.sweep_face(b)));
+            *w = (u64::from(face) << 32) | u64::from(id);
+        }
+        crate::sort::heapsort(run);
+        rest = tail;
     }
 }
 

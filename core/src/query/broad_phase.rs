@@ -53,6 +53,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.sweep_axis
     }
 
+    /// Whether the slots are in tiled order (see [`IdOrder::Tiled`](crate::IdOrder::Tiled)
+    /// and [`crate::query::broad_phase`]): exact self pairs then take the tiled sweep,
+    /// `O(p + pairs)`. Set by `build` (ids in `IdOrder::Tiled`, or plain ids with boxes
+    /// given in tiled order) and `reorder`; cleared by any insert, move or removal.
+    pub fn is_tiled(&self) -> bool {
+        self.tiling().is_some()
+    }
+
     /// The pairs whose lower slot lies in `slots`: with `boxes`, those whose boxes
     /// overlap exactly; without, every candidate pair. Sweep when the order allows it,
     /// else one region query per object.
@@ -63,6 +71,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> ControlFlow<R> {
         let slots = slots.start.min(self.capacity())..slots.end.min(self.capacity());
+        if let (Some(boxes), Some(_)) = (boxes, self.tiling()) {
+            if let Some(flow) = self.tiled_pairs(slots.clone(), boxes, visit) {
+                return flow;
+            }
+        }
         match self.sweep_axis.filter(|&axis| axis < D) {
             Some(axis) => self.sweep_pairs(axis, slots, boxes, visit),
             None => self.region_pairs(slots, boxes, visit),
@@ -317,6 +330,7 @@ pub(crate) struct SweepTracker<const D: usize> {
     lowest: [u32; D],
     highest: [u32; D],
     width_sum: [u64; D],
+    widest: [f32; D],
     count: u64,
 }
 
@@ -330,6 +344,7 @@ impl<const D: usize> SweepTracker<D> {
             lowest: [u32::MAX; D],
             highest: [0; D],
             width_sum: [0; D],
+            widest: [0.0; D],
             count: 0,
         }
     }
@@ -348,6 +363,7 @@ impl<const D: usize> SweepTracker<D> {
             self.highest[axis] = self.highest[axis].max(lo);
             let width = u64::from(range.hi[axis].saturating_sub(lo)) + 1;
             self.width_sum[axis] = self.width_sum[axis].saturating_add(width);
+            self.widest[axis] = self.widest[axis].max(b.hi[axis] - b.lo[axis]);
         }
         self.previous = Some(range.lo);
         self.previous_face = Some(b.lo);
@@ -381,6 +397,11 @@ impl<const D: usize> SweepTracker<D> {
                 best
             }
         })
+    }
+
+    /// The widest box seen, per axis.
+    pub(crate) fn widest(&self) -> [f32; D] {
+        self.widest
     }
 
     /// Whether the slots seen are sorted by the boxes' exact lower faces on `axis`.

@@ -10,6 +10,7 @@ mod cell;
 mod cells_of;
 mod pairs;
 mod plan;
+pub(crate) mod tiled;
 
 pub use crate::ray::{RayMasks, RayScratch};
 pub use candidates::{BoxSource, CandidateIds, Candidates, ExactCandidates};

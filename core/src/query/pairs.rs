@@ -146,7 +146,7 @@ impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactPairs<'_, D, S
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> ControlFlow<R> {
         let index = self.pairs.index;
-        if index.sweep_axis.is_some() {
+        if index.sweep_axis.is_some() || index.tiling.is_some() {
             return index.sweep_or_region_pairs(0..index.capacity(), Some(&self.boxes), &mut visit);
         }
         self.pairs.for_each(|a, b| {
