@@ -27,7 +27,7 @@ use slicemask_benches::harness::{self, RunMode};
 use slicemask_benches::peers;
 use slicemask_benches::record;
 use slicemask_benches::scene::{self, Scene};
-use slicemask_std::broad_phase::{parallel_pairs, BroadPhase};
+use slicemask_std::broad_phase::{parallel_pairs, tiled_order, BroadPhase};
 use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
 use slicemask_std::GrowableMasks;
 
@@ -104,13 +104,25 @@ fn pair_grid<const D: usize>(boxes: &[Aabb<D>], cap: usize) -> Grid<D> {
     Grid::new(domain, slices).expect("valid domain and slices")
 }
 
-/// The options the broad phase runs with: sweep-ordered ids.
+/// The options the broad phase runs with: tiled ids.
+const TILED: Options = Options::PLAIN.with_id_order(IdOrder::Tiled);
+/// The previous algorithm's options: ids sorted along one axis.
 const SWEEP: Options = Options::PLAIN.with_id_order(IdOrder::Sweep);
 
 fn bm_build<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
+    let mut ix = GrowableMasks::with_options(grid, boxes.len(), TILED).expect("index");
+    ix.build(boxes).expect("boxes fit");
+    assert!(ix.is_tiled(), "tiled order gives the fast path");
+    ix
+}
+
+fn bm_build_sweep<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
     let mut ix = GrowableMasks::with_options(grid, boxes.len(), SWEEP).expect("index");
     ix.build(boxes).expect("boxes fit");
-    assert!(ix.sweep_axis().is_some(), "sweep order gives the fast path");
+    assert!(
+        ix.sweep_axis().is_some(),
+        "sweep order gives the sweep path"
+    );
     ix
 }
 
@@ -121,10 +133,9 @@ fn bm_pairs<const D: usize>(ix: &GrowableMasks<D>, boxes: &[Aabb<D>], sink: &mut
     });
 }
 
-/// The caller's side of a sweep with plain ids: the boxes sorted by their lower face on
-/// the axis of largest spread (in box widths), the permutation back to the caller's ids,
-/// and a plain index over the sorted boxes (so slots, ids and box order agree and every
-/// box read is sequential).
+/// The caller's side of the tiled sweep with plain ids: the boxes in tiled order
+/// ([`tiled_order`]), the permutation back to the caller's ids, and a plain index over the
+/// sorted boxes (so slots, ids and box order agree and every box read is sequential).
 struct Presorted<const D: usize> {
     index: GrowableMasks<D>,
     boxes: Vec<Aabb<D>>,
@@ -133,27 +144,12 @@ struct Presorted<const D: usize> {
 
 impl<const D: usize> Presorted<D> {
     fn new(grid: Grid<D>, boxes: &[Aabb<D>]) -> Self {
-        let spread = |a: usize| {
-            let (lo, hi) = boxes.iter().fold((f32::MAX, f32::MIN), |(l, h), b| {
-                (l.min(b.lo[a]), h.max(b.lo[a]))
-            });
-            let width: f64 = boxes.iter().map(|b| f64::from(b.hi[a] - b.lo[a])).sum();
-            f64::from(hi - lo) * boxes.len() as f64 / width.max(1e-30)
-        };
-        let axis = (0..D).fold(0, |best, a| if spread(a) > spread(best) { a } else { best });
-        let mut ids: Vec<u32> = (0..boxes.len() as u32).collect();
-        ids.sort_unstable_by(|&x, &y| {
-            boxes[x as usize].lo[axis].total_cmp(&boxes[y as usize].lo[axis])
-        });
+        let ids = tiled_order(grid, boxes).expect("tiled order");
         let sorted: Vec<Aabb<D>> = ids.iter().map(|&i| boxes[i as usize]).collect();
         let mut index =
             GrowableMasks::with_options(grid, boxes.len(), Options::PLAIN).expect("index");
         index.build(&sorted).expect("boxes fit");
-        assert_eq!(
-            index.sweep_axis(),
-            Some(axis),
-            "sorted input gives the fast path"
-        );
+        assert!(index.is_tiled(), "boxes in tiled order give the fast path");
         Self {
             index,
             boxes: sorted,
@@ -219,6 +215,10 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         truth,
         "{label}: presorted pairs disagree"
     );
+    let old = bm_build_sweep(grid, boxes);
+    let mut old_sink = PairSink::collecting();
+    bm_pairs(&old, boxes, &mut old_sink);
+    assert_eq!(sorted(&old_sink), truth, "{label}: sweep pairs disagree");
     let n = truth.len();
     let target = if label.starts_with("uniform") {
         2.0
@@ -230,17 +230,6 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         pre.pairs(&mut s);
         black_box(s.count);
     });
-    rows.push(Row {
-        scenario: format!("{label}: pairs, structure prebuilt, boxes presorted by the caller"),
-        p,
-        pairs: n,
-        ours_name: "slicemask sweep, plain ids".into(),
-        ours: presorted,
-        peer_name: "parry3d Bvh".into(),
-        peer: f64::NAN,
-        target: Some(target),
-    });
-    let presorted_row = rows.len() - 1;
     let ours = measure(c, &format!("slicemask/{label}"), || {
         let mut s = PairSink::counting();
         bm_pairs(&ix, boxes, &mut s);
@@ -251,33 +240,58 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         parry.pairs(boxes, &mut s);
         black_box(s.count);
     });
+    let sweep = measure(c, &format!("slicemask-sweep/{label}"), || {
+        let mut s = PairSink::counting();
+        bm_pairs(&old, boxes, &mut s);
+        black_box(s.count);
+    });
     let parallel = measure(c, &format!("slicemask-parallel/{label}"), || {
         black_box(parallel_pairs(ix.as_inner(), boxes).len());
     });
-    rows[presorted_row].peer = peer;
-    rows.push(Row {
-        scenario: format!("{label}: pairs, structure prebuilt, sweep-ordered ids (id map)"),
+    let row = |scenario: String, ours_name: &str, ours: f64, peer_name: &str, target| Row {
+        scenario,
         p,
         pairs: n,
-        ours_name: "slicemask sweep, IdOrder::Sweep".into(),
+        ours_name: ours_name.into(),
         ours,
-        peer_name: "parry3d Bvh".into(),
+        peer_name: peer_name.into(),
         peer,
-        target: Some(target),
-    });
-    rows.push(Row {
-        scenario: format!("{label}: pairs, parallel ({} threads)", rayon_threads()),
-        p,
-        pairs: n,
-        ours_name: "slicemask sweep, rayon".into(),
-        ours: parallel,
-        peer_name: "parry3d Bvh (1 thread)".into(),
-        peer,
-        target: None,
-    });
+        target,
+    };
+    rows.push(row(
+        format!("{label}: pairs, structure prebuilt, boxes given in tiled order"),
+        "slicemask tiled sweep, plain ids",
+        presorted,
+        "parry3d Bvh",
+        Some(target),
+    ));
+    rows.push(row(
+        format!("{label}: pairs, structure prebuilt, tiled ids (id map)"),
+        "slicemask tiled sweep, IdOrder::Tiled",
+        ours,
+        "parry3d Bvh",
+        Some(target),
+    ));
+    rows.push(row(
+        format!(
+            "{label}: pairs, parallel ({} threads), tiled ids",
+            rayon_threads()
+        ),
+        "slicemask tiled sweep, rayon",
+        parallel,
+        "parry3d Bvh (1 thread)",
+        None,
+    ));
+    rows.push(row(
+        format!("{label}: pairs, previous algorithm: one global sweep (IdOrder::Sweep)"),
+        "slicemask sweep (previous)",
+        sweep,
+        "parry3d Bvh",
+        None,
+    ));
     if p <= 10_000 && build {
-        // The previous algorithm, for the record: Morton ids with summaries, one region
-        // query per object over the slots above it.
+        // The algorithm before the sweep, for the record: Morton ids with summaries, one
+        // region query per object over the slots above it.
         let morton = Options::PLAIN
             .with_summaries(true)
             .with_id_order(IdOrder::Morton);
@@ -291,24 +305,21 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
             bm_pairs(&old, boxes, &mut s);
             black_box(s.count);
         });
-        rows.push(Row {
-            scenario: format!("{label}: pairs, Morton ids + summaries, region query per object"),
-            p,
-            pairs: n,
-            ours_name: "slicemask Morton (previous)".into(),
-            ours: region,
-            peer_name: "parry3d Bvh".into(),
-            peer,
-            target: None,
-        });
+        rows.push(row(
+            format!("{label}: pairs, Morton ids + summaries, region query per object"),
+            "slicemask Morton (before the sweep)",
+            region,
+            "parry3d Bvh",
+            None,
+        ));
     }
     if !build {
         return;
     }
     let ours = measure(c, &format!("slicemask-build/{label}"), || {
-        let pre = Presorted::new(grid, boxes);
+        let ix = bm_build(grid, boxes);
         let mut s = PairSink::counting();
-        pre.pairs(&mut s);
+        bm_pairs(&ix, boxes, &mut s);
         black_box(s.count);
     });
     let peer = measure(c, &format!("parry-build/{label}"), || {
@@ -319,10 +330,10 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         black_box(s.count);
     });
     rows.push(Row {
-        scenario: format!("{label}: build (sort included) + pairs"),
+        scenario: format!("{label}: build (tiled sort included) + pairs"),
         p,
         pairs: n,
-        ours_name: "slicemask sweep, plain ids".into(),
+        ours_name: "slicemask tiled sweep, IdOrder::Tiled".into(),
         ours,
         peer_name: "parry3d Bvh".into(),
         peer,
@@ -337,7 +348,8 @@ fn rayon_threads() -> usize {
 /// 2D: pairs against broccoli (its tree prebuilt, as its crate keeps one).
 fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>) {
     let boxes = &sc.boxes;
-    let ix = bm_build(pair_grid(boxes, 1024), boxes);
+    let grid = pair_grid(boxes, 1024);
+    let ix = bm_build(grid, boxes);
     let mut broc = peers::broccoli();
     drop(broc.build(sc));
     let (mut ours_sink, mut peer_sink) = (PairSink::collecting(), PairSink::collecting());
@@ -349,7 +361,7 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
         truth,
         "{label}: slicemask and broccoli disagree"
     );
-    let pre = Presorted::new(pair_grid(boxes, 1024), boxes);
+    let pre = Presorted::new(grid, boxes);
     let mut pre_sink = PairSink::collecting();
     pre.pairs(&mut pre_sink);
     assert_eq!(
@@ -357,6 +369,10 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
         truth,
         "{label}: presorted pairs disagree"
     );
+    let old = bm_build_sweep(grid, boxes);
+    let mut old_sink = PairSink::collecting();
+    bm_pairs(&old, boxes, &mut old_sink);
+    assert_eq!(sorted(&old_sink), truth, "{label}: sweep pairs disagree");
     let ours = measure(c, &format!("slicemask/{label}"), || {
         let mut s = PairSink::counting();
         bm_pairs(&ix, boxes, &mut s);
@@ -367,31 +383,47 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
         pre.pairs(&mut s);
         black_box(s.count);
     });
+    let sweep = measure(c, &format!("slicemask-sweep/{label}"), || {
+        let mut s = PairSink::counting();
+        bm_pairs(&old, boxes, &mut s);
+        black_box(s.count);
+    });
     let peer = measure(c, &format!("broccoli/{label}"), || {
         let mut s = PairSink::counting();
         broc.pairs(boxes, &mut s);
         black_box(s.count);
     });
-    rows.push(Row {
-        scenario: format!("{label}: pairs, boxes presorted by the caller"),
-        p: boxes.len(),
-        pairs: truth.len(),
-        ours_name: "slicemask sweep, plain ids".into(),
-        ours: presorted,
-        peer_name: "broccoli find_colliding_pairs".into(),
-        peer,
-        target: Some(2.0),
-    });
-    rows.push(Row {
-        scenario: format!("{label}: pairs, sweep-ordered ids (id map)"),
-        p: boxes.len(),
-        pairs: truth.len(),
-        ours_name: "slicemask sweep, IdOrder::Sweep".into(),
-        ours,
-        peer_name: "broccoli find_colliding_pairs".into(),
-        peer,
-        target: Some(2.0),
-    });
+    for (scenario, ours_name, ours, target) in [
+        (
+            "boxes given in tiled order",
+            "slicemask tiled sweep, plain ids",
+            presorted,
+            Some(2.0),
+        ),
+        (
+            "tiled ids (id map)",
+            "slicemask tiled sweep, IdOrder::Tiled",
+            ours,
+            Some(2.0),
+        ),
+        (
+            "previous algorithm: one global sweep",
+            "slicemask sweep (previous)",
+            sweep,
+            None,
+        ),
+    ] {
+        rows.push(Row {
+            scenario: format!("{label}: pairs, {scenario}"),
+            p: boxes.len(),
+            pairs: truth.len(),
+            ours_name: ours_name.into(),
+            ours,
+            peer_name: "broccoli find_colliding_pairs".into(),
+            peer,
+            target,
+        });
+    }
 }
 
 /// The per-frame loop: 10% of the objects move by up to half a box width, then the pair
@@ -425,7 +457,7 @@ fn compare_frames(c: &mut Criterion, p: usize, rows: &mut Vec<Row>) {
     let back: Vec<(ObjectId, Aabb<3>)> = ids.iter().map(|&i| (i, boxes[i as usize])).collect();
     let options = Options::PLAIN
         .with_summaries(true)
-        .with_id_order(IdOrder::Sweep);
+        .with_id_order(IdOrder::Tiled);
     // The unit domain: moved boxes stay in it (partly outside is clamped).
     let slices = pair_grid(&boxes, 256).slices().map(|m| m as usize);
     let grid = Grid::new(unit_domain(), slices).expect("grid");

@@ -52,6 +52,22 @@ where
     parts.concat()
 }
 
+/// The tiled order of `boxes` over `grid` (see [`IdOrder::Tiled`](slicemask::IdOrder)):
+/// `order[slot]` is the box that slot `slot` holds. Building a plain index (no id map) from
+/// `order.iter().map(|&i| boxes[i])` gives slots, ids and box order that agree, so the
+/// tiled sweep reads the boxes in sequence.
+pub fn tiled_order<const D: usize>(
+    grid: Grid<D>,
+    boxes: &[Aabb<D>],
+) -> Result<Vec<ObjectId>, Error> {
+    let options = Options::PLAIN.with_id_order(slicemask::IdOrder::Tiled);
+    let mut index = GrowableMasks::with_options(grid, boxes.len(), options)?;
+    index.build(boxes)?;
+    Ok((0..boxes.len())
+        .filter_map(|slot| index.id_of_slot(slot))
+        .collect())
+}
+
 /// What changed in one frame: pairs `(a, b)`, `a < b`, each listed once.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PairEvents {

@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 
 use proptest::prelude::*;
 use slicemask::{Aabb, Grid, IdOrder, Layout, ObjectId, Options};
-use slicemask_std::broad_phase::{parallel_pairs, BroadPhase};
+use slicemask_std::broad_phase::{parallel_pairs, tiled_order, BroadPhase};
 use slicemask_std::GrowableMasks;
 use slicemask_tests::box_in_unit;
 
@@ -107,6 +107,9 @@ fn check_scene<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], extra_capa
                 "sweep order must give the fast path"
             );
         }
+        if options.curve_ids && options.id_order == IdOrder::Tiled && !boxes.is_empty() {
+            assert!(ix.is_tiled(), "tiled order must give the tiled sweep");
+        }
         assert_eq!(
             index_pairs(&ix, Some(boxes)),
             exact,
@@ -145,6 +148,34 @@ fn check_scene<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], extra_capa
     }
 }
 
+/// Plain ids over boxes given in tiled order: the index sees the order itself, and the
+/// tiled sweep's pairs, mapped back through the order, are the exact pairs.
+fn check_presorted_tiled<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>]) {
+    let grid = Grid::new(unit(), slices).expect("grid");
+    let order = tiled_order(grid, boxes).expect("order");
+    let mut seen = vec![false; boxes.len()];
+    order.iter().for_each(|&i| seen[i as usize] = true);
+    assert!(seen.iter().all(|&s| s), "the order is a permutation");
+    let sorted: Vec<Aabb<D>> = order.iter().map(|&i| boxes[i as usize]).collect();
+    for layout in [Layout::Slices, Layout::PrefixSuffix] {
+        let options = Options::PLAIN.with_layout(layout);
+        let mut ix = GrowableMasks::with_options(grid, boxes.len(), options).expect("ix");
+        ix.build(&sorted).expect("build");
+        assert!(
+            ix.is_tiled() || boxes.is_empty(),
+            "plain ids in tiled order"
+        );
+        let mapped: PairSet = index_pairs(&ix, Some(&sorted))
+            .into_iter()
+            .map(|(a, b)| {
+                let (a, b) = (order[a as usize], order[b as usize]);
+                (a.min(b), a.max(b))
+            })
+            .collect();
+        assert_eq!(mapped, exact_pairs(boxes), "presorted tiled, {layout:?}");
+    }
+}
+
 /// Boxes sorted by their lower x face: the plain ids are then in sweep order.
 fn sorted_by_x<const D: usize>(boxes: &[Aabb<D>]) -> Vec<Aabb<D>> {
     let mut out = boxes.to_vec();
@@ -164,6 +195,23 @@ proptest! {
     ) {
         let boxes = if sort { sorted_by_x(&boxes) } else { boxes };
         check_scene([m as usize, 8, 3], &boxes, extra);
+        check_presorted_tiled([m as usize, 8, 3], &boxes);
+    }
+
+    #[test]
+    fn one_d_pairs_equal_brute_force(
+        m in 1u32..12,
+        boxes in proptest::collection::vec(box_in_unit::<1>(8), 0..100),
+    ) {
+        check_scene([m as usize], &boxes, 0);
+        check_presorted_tiled([m as usize], &boxes);
+    }
+
+    #[test]
+    fn four_d_pairs_equal_brute_force(
+        boxes in proptest::collection::vec(box_in_unit::<4>(8), 0..80),
+    ) {
+        check_scene([3, 4, 2, 5], &boxes, 0);
     }
 
     #[test]
@@ -174,6 +222,7 @@ proptest! {
     ) {
         let boxes = if sort { sorted_by_x(&boxes) } else { boxes };
         check_scene([m as usize, 5], &boxes, 0);
+        check_presorted_tiled([m as usize, 5], &boxes);
     }
 
     /// Moves and inserts after a sweep-ordered build: the order is kept or dropped, and the
@@ -184,9 +233,11 @@ proptest! {
         moves in proptest::collection::vec((any::<prop::sample::Index>(), box_in_unit::<3>(8)), 0..30),
         inserts in proptest::collection::vec(box_in_unit::<3>(8), 0..10),
         layout in prop_oneof![Just(Layout::Slices), Just(Layout::PrefixSuffix)],
+        tiled in any::<bool>(),
     ) {
         let grid = Grid::uniform(unit::<3>(), 6).expect("grid");
-        let options = Options::PLAIN.with_layout(layout).with_id_order(IdOrder::Sweep);
+        let order = if tiled { IdOrder::Tiled } else { IdOrder::Sweep };
+        let options = Options::PLAIN.with_layout(layout).with_id_order(order);
         let mut ix = GrowableMasks::with_options(grid, 64, options).expect("ix");
         let mut boxes = boxes;
         ix.build(&boxes).expect("build");
@@ -194,6 +245,7 @@ proptest! {
             let id = which.index(boxes.len());
             ix.move_to(id as ObjectId, to).expect("move");
             boxes[id] = *to;
+            prop_assert!(!ix.is_tiled(), "a move ends the tiled order");
             prop_assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
         }
         for b in &inserts {
@@ -203,8 +255,15 @@ proptest! {
         }
         prop_assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
         prop_assert_eq!(index_pairs(&ix, None), candidate_pairs(&grid, &boxes));
+        if !inserts.is_empty() {
+            prop_assert!(!ix.is_tiled(), "an insert ends the tiled order");
+        }
         ix.reorder(&boxes).expect("reorder");
-        prop_assert!(ix.sweep_axis().is_some());
+        if tiled {
+            prop_assert!(ix.is_tiled(), "reorder restores the tiled order");
+        } else {
+            prop_assert!(ix.sweep_axis().is_some());
+        }
         prop_assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
     }
 
@@ -273,6 +332,71 @@ fn many_words_sorted_and_not() {
     check_scene([10, 10, 10], &boxes, 0);
     check_scene([10, 10, 10], &sorted_by_x(&boxes), 300);
     check_scene([1, 1, 1], &boxes, 0);
+}
+
+#[test]
+fn removal_ends_the_tiled_order_and_pairs_stay_right() {
+    let boxes: Vec<Aabb<3>> = (0..90)
+        .map(|i| {
+            let t = (i % 9) as f32 / 10.0;
+            let u = (i / 9) as f32 / 10.0;
+            Aabb::new([t, u, 0.1], [t + 0.15, u + 0.12, 0.3])
+        })
+        .collect();
+    let grid = Grid::uniform(unit::<3>(), 8).expect("grid");
+    let options = Options::PLAIN.with_id_order(IdOrder::Tiled);
+    let mut ix = GrowableMasks::with_options(grid, 90, options).expect("ix");
+    ix.build(&boxes).expect("build");
+    assert!(ix.is_tiled());
+    ix.remove(17).expect("remove");
+    assert!(!ix.is_tiled(), "a freed slot ends the tiled order");
+    let want: PairSet = exact_pairs(&boxes)
+        .into_iter()
+        .filter(|&(a, b)| a != 17 && b != 17)
+        .collect();
+    assert_eq!(index_pairs(&ix, Some(&boxes)), want);
+}
+
+#[test]
+fn boxes_not_in_the_index_order_fall_back() {
+    // Built tiled from `boxes`, asked with the boxes in another order: the order check
+    // fails and the region query per object answers. Whatever it finds is reported once
+    // and overlaps under the boxes given; with the index's own boxes it is exact again.
+    let boxes: Vec<Aabb<2>> = (0..60)
+        .map(|i| {
+            let t = (i as f32 * 0.618).fract() * 0.9;
+            let u = (i as f32 * 0.377).fract() * 0.9;
+            Aabb::new([t, u], [t + 0.1, u + 0.1])
+        })
+        .collect();
+    let grid = Grid::uniform(unit::<2>(), 6).expect("grid");
+    let options = Options::PLAIN.with_id_order(IdOrder::Tiled);
+    let mut ix = GrowableMasks::with_options(grid, 60, options).expect("ix");
+    ix.build(&boxes).expect("build");
+    assert!(ix.is_tiled());
+    let reversed: Vec<Aabb<2>> = boxes.iter().rev().copied().collect();
+    let got = index_pairs(&ix, Some(&reversed));
+    assert!(got.is_subset(&exact_pairs(&reversed)));
+    assert!(!got.is_empty(), "the fallback found pairs");
+    assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
+}
+
+#[test]
+fn one_wide_box_among_small_ones() {
+    // The widest box sets the tile width: tiles get coarse, pairs stay right.
+    let mut boxes: Vec<Aabb<3>> = (0..200)
+        .map(|i| {
+            let c = [
+                (i % 7) as f32 / 7.0,
+                (i / 7 % 6) as f32 / 6.0,
+                (i % 5) as f32 / 5.0,
+            ];
+            Aabb::new(c, c.map(|x| x + 0.05))
+        })
+        .collect();
+    boxes.push(Aabb::new([0.0, 0.4, 0.0], [1.0, 0.45, 0.9]));
+    check_scene([9, 9, 9], &boxes, 0);
+    check_presorted_tiled([9, 9, 9], &boxes);
 }
 
 #[test]

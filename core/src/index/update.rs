@@ -203,7 +203,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             self.sweep_axis = order.sorted_axis();
             self.sweep_exact = order.exactly_sorted(self.sweep_axis);
             // Boxes the caller gave in tiled order keep the tiled sweep's fast path.
-            let tiling = Tiling::new(&self.grid, order.best_axis(), order.widest())
+            let tiling = Tiling::new(&self.grid, order.best_axis(), order.widest(), order.count())
                 .and_then(|t| t.measured(boxes.iter()));
             let mut check = TileCheck::new(tiling);
             boxes.iter().for_each(|b| check.push(b));
@@ -318,8 +318,9 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                     }
                 }
                 if self.options.id_order == IdOrder::Tiled {
-                    tiling = Tiling::new(&grid, spread.best_axis(), spread.widest())
-                        .and_then(|t| t.measured(placed()));
+                    tiling =
+                        Tiling::new(&grid, spread.best_axis(), spread.widest(), spread.count())
+                            .and_then(|t| t.measured(placed()));
                 }
                 Some(spread.best_axis())
             }

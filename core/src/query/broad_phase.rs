@@ -404,6 +404,11 @@ impl<const D: usize> SweepTracker<D> {
         self.widest
     }
 
+    /// How many boxes were seen.
+    pub(crate) fn count(&self) -> u64 {
+        self.count
+    }
+
     /// Whether the slots seen are sorted by the boxes' exact lower faces on `axis`.
     pub(crate) fn exactly_sorted(&self, axis: Option<usize>) -> bool {
         axis.and_then(|a| self.exactly.get(a))

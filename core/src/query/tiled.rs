@@ -67,16 +67,18 @@ pub(crate) struct Tiling<const D: usize> {
 }
 
 impl<const D: usize> Tiling<D> {
-    /// The tiling for boxes whose widest extent per axis is `widest`, swept along `sweep`:
-    /// on the other axes tiles at least `widest` wide, on the sweep axis eight cells per
-    /// widest box (the cursor's resolution). `None` when no useful tiling exists.
-    pub(crate) fn new(grid: &Grid<D>, sweep: usize, widest: [f32; D]) -> Option<Self> {
+    /// The tiling for `count` boxes whose widest extent per axis is `widest`, swept along
+    /// `sweep`: on the other axes tiles at least `widest` wide (no more tiles per axis than
+    /// boxes, and column numbers below `u32::MAX`), on the sweep axis eight cells per
+    /// widest box (the cursor's resolution). `None` when no tiling exists.
+    pub(crate) fn new(grid: &Grid<D>, sweep: usize, widest: [f32; D], count: u64) -> Option<Self> {
         let domain = grid.domain();
         let mut origin = [0.0f32; D];
-        let mut scale = [0.0f32; D];
+        let mut extents = [0.0f64; D];
         let mut cells = [1u32; D];
-        let mut stride = [0u64; D];
-        let mut next = 1u64;
+        let most = u32::try_from(count)
+            .unwrap_or(MAX_TILES)
+            .clamp(1, MAX_TILES);
         for axis in 0..D {
             let (lo, hi) = (*domain.lo.get(axis)?, *domain.hi.get(axis)?);
             let extent = f64::from(hi) - f64::from(lo);
@@ -84,21 +86,42 @@ impl<const D: usize> Tiling<D> {
             if extent <= 0.0 || !extent.is_finite() || !width.is_finite() || width < 0.0 {
                 return None;
             }
-            let per_box = if axis == sweep { 8.0 } else { 1.0 };
-            // A hair fewer cells than fit, so rounding never makes a box cover three.
+            let (per_box, most) = if axis == sweep {
+                (8.0, MAX_TILES)
+            } else {
+                (1.0, most)
+            };
+            // A hair fewer cells than fit, so rounding never makes a box cover three;
             // `as` truncates (the floor of a positive number) and saturates.
             let fit = extent / width.max(extent * 1e-7) * per_box * (1.0 - 1e-6);
-            let n = (fit as u32).clamp(1, MAX_TILES);
+            *cells.get_mut(axis)? = (fit as u32).clamp(1, most);
             *origin.get_mut(axis)? = lo;
-            *scale.get_mut(axis)? = (f64::from(n) / extent) as f32;
-            *cells.get_mut(axis)? = n;
+            *extents.get_mut(axis)? = extent;
+        }
+        // Column numbers must fit the 32-bit sort key: halve the finest axis until they do.
+        let columns = |cells: &[u32; D]| {
+            (0..D)
+                .filter(|&a| a != sweep)
+                .map(|a| u64::from(cells.get(a).copied().unwrap_or(1)))
+                .fold(1u64, |n, c| n.saturating_mul(c))
+        };
+        while columns(&cells) >= u64::from(u32::MAX) {
+            let finest = (0..D)
+                .filter(|&a| a != sweep)
+                .max_by_key(|&a| cells.get(a).copied().unwrap_or(0))?;
+            let c = cells.get_mut(finest)?;
+            *c = (*c / 2).max(1);
+        }
+        let mut scale = [0.0f32; D];
+        let mut stride = [0u64; D];
+        let mut next = 1u64;
+        for axis in 0..D {
+            let n = *cells.get(axis)?;
+            *scale.get_mut(axis)? = (f64::from(n) / *extents.get(axis)?) as f32;
             if axis != sweep {
                 *stride.get_mut(axis)? = next;
-                next = next.checked_mul(u64::from(n))?;
+                next = next.saturating_mul(u64::from(n));
             }
-        }
-        if next > u64::from(u32::MAX) {
-            return None;
         }
         Some(Self {
             sweep,
