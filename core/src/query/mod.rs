@@ -11,6 +11,7 @@ mod cells_of;
 mod pairs;
 mod pairs_small;
 mod plan;
+pub(crate) mod tiled;
 
 pub use crate::ray::{RayMasks, RayScratch};
 pub use boxes::StoredBoxes;
