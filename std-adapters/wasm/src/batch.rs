@@ -1,0 +1,448 @@
+//! The batch layer: flat `f32` / `u32` arrays in, flat arrays out, every input checked
+//! before anything changes. Plain Rust (no wasm-bindgen types), so it is tested natively;
+//! `lib.rs` only wraps it for JS.
+//!
+//! A box of dimension `D` is `2·D` numbers: the `D` low corners, then the `D` high ones
+//! (`[x0, y0, x1, y1]` in 2D). Many boxes are these runs back to back.
+
+use std::fmt;
+use std::ops::ControlFlow;
+
+use slicemask::config::Workload;
+use slicemask::{Aabb, Error, Grid, ObjectId, Options};
+use slicemask_std::broad_phase::{BroadPhase, PairEvents};
+use slicemask_std::GrowableMasks;
+
+/// Why a batch call failed: the core's message, with the box, id or argument it is about.
+/// The index is unchanged after every failure.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Failure(pub String);
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Failure {}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure(e.to_string())
+    }
+}
+
+/// Result of a batch call.
+pub type Outcome<T> = Result<T, Failure>;
+
+fn fail<T>(message: String) -> Outcome<T> {
+    Err(Failure(message))
+}
+
+/// The boxes in `flat` (`2·D` numbers each), each checked (finite, `lo <= hi`); `what`
+/// names the argument in messages.
+pub fn boxes_from<const D: usize>(flat: &[f32], what: &str) -> Outcome<Vec<Aabb<D>>> {
+    if flat.len() % (2 * D) != 0 {
+        return fail(format!(
+            "{what}: {} numbers is not a whole number of {D}D boxes ({} numbers each)",
+            flat.len(),
+            2 * D
+        ));
+    }
+    flat.chunks_exact(2 * D)
+        .enumerate()
+        .map(|(i, run)| {
+            let (lo, hi) = run.split_at(D);
+            let mut b = Aabb::new([0.0; D], [0.0; D]);
+            b.lo.copy_from_slice(lo);
+            b.hi.copy_from_slice(hi);
+            b.check()
+                .map_err(|e| Failure(format!("{what}: box {i}: {e}")))?;
+            Ok(b)
+        })
+        .collect()
+}
+
+/// The one box in `flat`.
+fn one_box<const D: usize>(flat: &[f32], what: &str) -> Outcome<Aabb<D>> {
+    if flat.len() != 2 * D {
+        return fail(format!(
+            "{what}: a {D}D box is {} numbers, got {}",
+            2 * D,
+            flat.len()
+        ));
+    }
+    Ok(boxes_from::<D>(flat, what)?.remove(0))
+}
+
+/// The grid over `domain` (`2·D` numbers) with `slices` per axis (`D` counts).
+pub fn grid_from<const D: usize>(domain: &[f32], slices: &[u32]) -> Outcome<Grid<D>> {
+    if domain.len() != 2 * D {
+        return fail(format!(
+            "domain: a {D}D box is {} numbers, got {}",
+            2 * D,
+            domain.len()
+        ));
+    }
+    if slices.len() != D {
+        return fail(format!(
+            "slices: one count per axis ({D}), got {}",
+            slices.len()
+        ));
+    }
+    let mut lo = [0.0; D];
+    let mut hi = [0.0; D];
+    lo.copy_from_slice(&domain[..D]);
+    hi.copy_from_slice(&domain[D..]);
+    let domain = Aabb::new(lo, hi);
+    domain
+        .check()
+        .map_err(|e| Failure(format!("domain: {e}")))?;
+    let mut counts = [0usize; D];
+    for (c, &s) in counts.iter_mut().zip(slices) {
+        *c = s as usize;
+    }
+    Ok(Grid::new(domain, counts)?)
+}
+
+/// The workload named by `name` (`"boxes"`, `"pairs"`, `"cells"`).
+pub fn workload_named(name: &str) -> Outcome<Workload> {
+    match name {
+        "boxes" => Ok(Workload::BOXES),
+        "pairs" => Ok(Workload::PAIRS),
+        "cells" => Ok(Workload::CELLS),
+        other => fail(format!(
+            "workload: unknown \"{other}\" (known: boxes, pairs, cells)"
+        )),
+    }
+}
+
+fn flat_pairs(pairs: &[(ObjectId, ObjectId)]) -> Vec<u32> {
+    pairs.iter().flat_map(|&(a, b)| [a, b]).collect()
+}
+
+/// Every live object's mask range agrees with its stored box, and the core's own check.
+fn check_agrees<const D: usize>(index: &GrowableMasks<D>, boxes: &[Aabb<D>]) -> Outcome<()> {
+    index
+        .validate()
+        .map_err(|e| Failure(format!("inconsistent index: {e}")))?;
+    for id in index.ids() {
+        let Some(b) = boxes.get(id as usize) else {
+            return fail(format!("inconsistent index: live object {id} has no box"));
+        };
+        if index.cells_of(id)? != index.grid().cover(b)? {
+            return fail(format!(
+                "inconsistent index: object {id}'s masks do not match its box"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A growable index and the box of every object, by id.
+#[derive(Clone, Debug)]
+pub struct Masks<const D: usize> {
+    index: GrowableMasks<D>,
+    boxes: Vec<Aabb<D>>,
+    /// What [`Masks::auto`] chose, printable.
+    config: Option<String>,
+}
+
+impl<const D: usize> Masks<D> {
+    /// An empty index over `grid`.
+    pub fn new(grid: Grid<D>, options: Options) -> Outcome<Self> {
+        Ok(Self {
+            index: GrowableMasks::with_options(grid, 64, options)?,
+            boxes: Vec::new(),
+            config: None,
+        })
+    }
+
+    /// An index over `flat` boxes (ids `0..n`) configured by the core's chooser.
+    pub fn auto(flat: &[f32], workload: &Workload) -> Outcome<Self> {
+        let boxes = boxes_from::<D>(flat, "boxes")?;
+        let (index, config) = GrowableMasks::auto_with(&boxes, workload)?;
+        Ok(Self {
+            index,
+            boxes,
+            config: Some(config.to_string()),
+        })
+    }
+
+    /// The configuration the chooser picked, for an automatic index.
+    pub fn config(&self) -> Option<&str> {
+        self.config.as_deref()
+    }
+
+    /// The index.
+    pub fn index(&self) -> &GrowableMasks<D> {
+        &self.index
+    }
+
+    /// Adds every box; returns their ids (the lowest free ones, in order).
+    pub fn insert(&mut self, flat: &[f32]) -> Outcome<Vec<u32>> {
+        let boxes = boxes_from::<D>(flat, "boxes")?;
+        // Ids fill the lowest free slots, so `len + n` slots always suffice.
+        self.index
+            .reserve(self.index.len().saturating_add(boxes.len()))?;
+        let mut ids = Vec::with_capacity(boxes.len());
+        for b in &boxes {
+            // Checked above and room reserved: this cannot fail half-way.
+            let id = self.index.insert(b)?;
+            let slot = id as usize;
+            if self.boxes.len() <= slot {
+                self.boxes.resize(slot + 1, *b);
+            }
+            self.boxes[slot] = *b;
+            ids.push(id);
+        }
+        Ok(ids)
+    }
+
+    /// Gives object `ids[i]` box `i` of `flat` (a later entry for the same id wins).
+    pub fn move_to(&mut self, ids: &[u32], flat: &[f32]) -> Outcome<()> {
+        let boxes = boxes_from::<D>(flat, "boxes")?;
+        if boxes.len() != ids.len() {
+            return fail(format!("move: {} ids but {} boxes", ids.len(), boxes.len()));
+        }
+        self.check_live(ids, "move")?;
+        for (&id, b) in ids.iter().zip(&boxes) {
+            self.index.move_to(id, b)?;
+            self.boxes[id as usize] = *b;
+        }
+        Ok(())
+    }
+
+    /// Removes every object in `ids` (each once).
+    pub fn remove(&mut self, ids: &[u32]) -> Outcome<()> {
+        self.check_live(ids, "remove")?;
+        let mut sorted = ids.to_vec();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return fail(format!("remove: id {} is given twice", w[0]));
+        }
+        for &id in ids {
+            self.index.remove(id)?;
+        }
+        Ok(())
+    }
+
+    fn check_live(&self, ids: &[u32], what: &str) -> Outcome<()> {
+        match ids.iter().position(|&id| !self.index.contains(id)) {
+            Some(i) => fail(format!(
+                "{what}: ids[{i}]: {}",
+                Error::UnknownId { id: ids[i] }
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// The objects whose boxes overlap the query box (closed boxes) when `exact`, else
+    /// the mask candidates (a superset at slice granularity).
+    pub fn query_box(&self, flat: &[f32], exact: bool) -> Outcome<Vec<u32>> {
+        let query = one_box::<D>(flat, "query")?;
+        let candidates = self.index.overlapping(&query)?;
+        Ok(if exact {
+            candidates.exact(self.boxes.as_slice()).iter().collect()
+        } else {
+            candidates.iter().collect()
+        })
+    }
+
+    /// Many box queries at once: `offsets` (`n + 1`, query `q`'s ids are
+    /// `ids[offsets[q]..offsets[q + 1]]`) and `ids`.
+    pub fn query_boxes(&self, flat: &[f32], exact: bool) -> Outcome<(Vec<u32>, Vec<u32>)> {
+        let queries = boxes_from::<D>(flat, "queries")?;
+        let mut offsets = Vec::with_capacity(queries.len() + 1);
+        let mut ids = Vec::new();
+        offsets.push(0);
+        for query in &queries {
+            let candidates = self.index.overlapping(query)?;
+            let mut push = |id| {
+                ids.push(id);
+                ControlFlow::<()>::Continue(())
+            };
+            let _ = if exact {
+                candidates.exact(self.boxes.as_slice()).for_each(&mut push)
+            } else {
+                candidates.for_each(&mut push)
+            };
+            offsets.push(u32::try_from(ids.len()).unwrap_or(u32::MAX));
+        }
+        Ok((offsets, ids))
+    }
+
+    /// How many objects each query box overlaps (exactly), one count per query.
+    pub fn count_boxes(&self, flat: &[f32]) -> Outcome<Vec<u32>> {
+        let queries = boxes_from::<D>(flat, "queries")?;
+        queries
+            .iter()
+            .map(|q| {
+                let n = self
+                    .index
+                    .overlapping(q)?
+                    .exact(self.boxes.as_slice())
+                    .count();
+                Ok(u32::try_from(n).unwrap_or(u32::MAX))
+            })
+            .collect()
+    }
+
+    /// The candidates of one cell (`D` slice indices): the AND of its slice masks.
+    pub fn query_cell(&self, cell: &[u32]) -> Outcome<Vec<u32>> {
+        let Ok(cell) = <[u32; D]>::try_from(cell) else {
+            return fail(format!(
+                "cell: one slice index per axis ({D}), got {}",
+                cell.len()
+            ));
+        };
+        Ok(self.index.cell(cell)?.iter().collect())
+    }
+
+    /// The self pairs `a < b` flat (`[a0, b0, a1, b1, ...]`): exactly overlapping boxes
+    /// when `exact`, else the mask candidate pairs.
+    pub fn pairs(&self, exact: bool) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut push = |a, b| {
+            out.push(a);
+            out.push(b);
+            ControlFlow::<()>::Continue(())
+        };
+        let pairs = self.index.pairs();
+        let _ = if exact {
+            pairs.exact(self.boxes.as_slice()).for_each(&mut push)
+        } else {
+            pairs.for_each(&mut push)
+        };
+        out
+    }
+
+    /// The number of exactly overlapping pairs.
+    pub fn count_pairs(&self) -> usize {
+        self.index.pairs().exact(self.boxes.as_slice()).count()
+    }
+
+    /// Object `id`'s box (`2·D` numbers).
+    pub fn box_of(&self, id: u32) -> Outcome<Vec<f32>> {
+        if !self.index.contains(id) {
+            return Err(Error::UnknownId { id }.into());
+        }
+        let b = self.boxes[id as usize];
+        Ok(b.lo.iter().chain(&b.hi).copied().collect())
+    }
+
+    /// The live ids, ascending.
+    pub fn ids(&self) -> Vec<u32> {
+        let mut ids: Vec<u32> = self.index.ids().collect();
+        ids.sort_unstable();
+        ids
+    }
+
+    /// The core's consistency check, and every object's masks against its box.
+    pub fn validate(&self) -> Outcome<()> {
+        check_agrees(&self.index, &self.boxes)
+    }
+}
+
+/// Pair events frame by frame over a fixed set of objects `0..n`.
+#[derive(Clone, Debug)]
+pub struct Events<const D: usize> {
+    phase: BroadPhase<D>,
+    config: Option<String>,
+}
+
+/// The options the broad phase works best with: summaries and sweep-ordered ids.
+pub const BROAD_PHASE_OPTIONS: Options = Options::PLAIN
+    .with_summaries(true)
+    .with_curve_ids(true)
+    .with_id_order(slicemask::IdOrder::Sweep);
+
+impl<const D: usize> Events<D> {
+    /// A broad phase over `grid` and the `flat` boxes (ids `0..n`).
+    pub fn new(grid: Grid<D>, flat: &[f32]) -> Outcome<Self> {
+        let boxes = boxes_from::<D>(flat, "boxes")?;
+        Ok(Self {
+            phase: BroadPhase::new(grid, BROAD_PHASE_OPTIONS, &boxes)?,
+            config: None,
+        })
+    }
+
+    /// A broad phase whose grid the core's chooser picks for moving boxes and pairs.
+    pub fn auto(flat: &[f32]) -> Outcome<Self> {
+        let boxes = boxes_from::<D>(flat, "boxes")?;
+        let workload = Workload {
+            moves: 1.0,
+            ..Workload::PAIRS
+        };
+        let config = slicemask_std::auto::choose_for(&boxes, &workload);
+        let phase = BroadPhase::new(config.grid()?, BROAD_PHASE_OPTIONS, &boxes)?;
+        Ok(Self {
+            phase,
+            config: Some(config.to_string()),
+        })
+    }
+
+    /// The configuration the chooser picked, for an automatic broad phase.
+    pub fn config(&self) -> Option<&str> {
+        self.config.as_deref()
+    }
+
+    /// The number of objects.
+    pub fn len(&self) -> usize {
+        self.phase.boxes().len()
+    }
+
+    /// Whether there are no objects.
+    pub fn is_empty(&self) -> bool {
+        self.phase.boxes().is_empty()
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid<D> {
+        self.phase.index().grid()
+    }
+
+    /// Moves objects and returns the pairs that started and stopped overlapping, flat.
+    pub fn step(&mut self, ids: &[u32], flat: &[f32]) -> Outcome<(Vec<u32>, Vec<u32>)> {
+        let boxes = boxes_from::<D>(flat, "boxes")?;
+        if boxes.len() != ids.len() {
+            return fail(format!("step: {} ids but {} boxes", ids.len(), boxes.len()));
+        }
+        let n = self.len();
+        if let Some(i) = ids.iter().position(|&id| id as usize >= n) {
+            return fail(format!(
+                "step: ids[{i}]: {}",
+                Error::UnknownId { id: ids[i] }
+            ));
+        }
+        let moves: Vec<(ObjectId, Aabb<D>)> = ids.iter().copied().zip(boxes).collect();
+        let PairEvents { started, stopped } = self.phase.step(&moves)?;
+        Ok((flat_pairs(&started), flat_pairs(&stopped)))
+    }
+
+    /// Every overlapping pair now, `a < b`, sorted, flat.
+    pub fn pairs(&self) -> Vec<u32> {
+        flat_pairs(&self.phase.pairs())
+    }
+
+    /// The core's consistency check, every object's masks against its box, and the kept
+    /// pairs against the index's exact pairs.
+    pub fn validate(&self) -> Outcome<()> {
+        check_agrees(self.phase.index(), self.phase.boxes())?;
+        let mut fresh = Vec::new();
+        let _ = self
+            .phase
+            .index()
+            .pairs()
+            .exact(self.phase.boxes())
+            .for_each(|a, b| {
+                fresh.push((a.min(b), a.max(b)));
+                ControlFlow::<()>::Continue(())
+            });
+        fresh.sort_unstable();
+        if fresh != self.phase.pairs() {
+            return fail("inconsistent broad phase: kept pairs differ from the index's".into());
+        }
+        Ok(())
+    }
+}
