@@ -117,6 +117,11 @@ pub fn workload_named(name: &str) -> Outcome<Workload> {
     }
 }
 
+/// A box as `2·D` numbers: low corner, then high corner.
+pub fn flat_box<const D: usize>(b: &Aabb<D>) -> Vec<f32> {
+    b.lo.iter().chain(&b.hi).copied().collect()
+}
+
 fn flat_pairs(pairs: &[(ObjectId, ObjectId)]) -> Vec<u32> {
     pairs.iter().flat_map(|&(a, b)| [a, b]).collect()
 }
@@ -327,8 +332,7 @@ impl<const D: usize> Masks<D> {
         if !self.index.contains(id) {
             return Err(Error::UnknownId { id }.into());
         }
-        let b = self.boxes[id as usize];
-        Ok(b.lo.iter().chain(&b.hi).copied().collect())
+        Ok(flat_box(&self.boxes[id as usize]))
     }
 
     /// The live ids, ascending.
@@ -444,5 +448,118 @@ impl<const D: usize> Events<D> {
             return fail("inconsistent broad phase: kept pairs differ from the index's".into());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A few boxes by hand: 0 and 1 overlap, 2 is apart, 3 touches 2 at a face.
+    const BOXES: [f32; 16] = [
+        0.1, 0.1, 0.3, 0.3, //
+        0.2, 0.2, 0.4, 0.4, //
+        0.6, 0.6, 0.7, 0.7, //
+        0.7, 0.1, 0.9, 0.6,
+    ];
+
+    fn masks() -> Masks<2> {
+        let grid = grid_from::<2>(&[0.0, 0.0, 1.0, 1.0], &[8, 8]).unwrap();
+        let mut m = Masks::new(grid, Options::PLAIN).unwrap();
+        assert_eq!(m.insert(&BOXES).unwrap(), [0, 1, 2, 3]);
+        m
+    }
+
+    #[test]
+    fn queries_answer_the_hand_scene() {
+        let m = masks();
+        assert_eq!(
+            m.query_box(&[0.25, 0.25, 0.26, 0.26], true).unwrap(),
+            [0, 1]
+        );
+        assert_eq!(
+            m.query_box(&[0.5, 0.5, 0.55, 0.55], true).unwrap(),
+            Vec::<u32>::new()
+        );
+        // Faces touch: closed boxes overlap.
+        assert_eq!(m.pairs(true), [0, 1, 2, 3]);
+        assert_eq!(m.count_pairs(), 2);
+        // Cell (1, 1) is [0.125, 0.25)^2: boxes 0 and 1 cover it.
+        assert_eq!(m.query_cell(&[1, 1]).unwrap(), [0, 1]);
+        let (offsets, ids) = m
+            .query_boxes(&[0.0, 0.0, 1.0, 1.0, 0.65, 0.65, 0.66, 0.66], true)
+            .unwrap();
+        assert_eq!(offsets, [0, 4, 5]);
+        assert_eq!(ids[4], 2);
+        assert_eq!(m.count_boxes(&[0.0, 0.0, 1.0, 1.0]).unwrap(), [4]);
+        m.validate().unwrap();
+    }
+
+    #[test]
+    fn failed_batches_change_nothing() {
+        let mut m = masks();
+        let before = (m.ids(), m.pairs(false), m.box_of(3).unwrap());
+        let nan = [0.1, 0.1, 0.2, 0.2, 0.1, f32::NAN, 0.2, 0.2];
+        let e = m.insert(&nan).unwrap_err();
+        assert_eq!(e.0, "boxes: box 1: coordinate on axis 1 is NaN or infinite");
+        assert!(m
+            .move_to(&[0, 9], &BOXES[..8])
+            .unwrap_err()
+            .0
+            .contains("object id 9 is not live"));
+        assert!(m
+            .move_to(&[0], &BOXES[..8])
+            .unwrap_err()
+            .0
+            .contains("1 ids but 2 boxes"));
+        assert!(m
+            .remove(&[1, 1])
+            .unwrap_err()
+            .0
+            .contains("id 1 is given twice"));
+        assert!(m
+            .remove(&[1, 7])
+            .unwrap_err()
+            .0
+            .contains("object id 7 is not live"));
+        assert!(m.query_cell(&[8, 0]).is_err());
+        assert_eq!((m.ids(), m.pairs(false), m.box_of(3).unwrap()), before);
+        m.validate().unwrap();
+        // Removed ids come back first.
+        m.remove(&[1, 2]).unwrap();
+        assert_eq!(m.insert(&BOXES[..8]).unwrap(), [1, 2]);
+        m.validate().unwrap();
+    }
+
+    #[test]
+    fn broad_phase_events_follow_a_move() {
+        let grid = grid_from::<2>(&[0.0, 0.0, 1.0, 1.0], &[8, 8]).unwrap();
+        let mut e = Events::new(grid, &BOXES).unwrap();
+        assert_eq!(e.pairs(), [0, 1, 2, 3]);
+        // Box 2 moves away from 3 and onto 0.
+        let (started, stopped) = e.step(&[2], &[0.25, 0.25, 0.35, 0.35]).unwrap();
+        assert_eq!(started, [0, 2, 1, 2]);
+        assert_eq!(stopped, [2, 3]);
+        assert_eq!(e.pairs(), [0, 1, 0, 2, 1, 2]);
+        assert!(e
+            .step(&[4], &BOXES[..4])
+            .unwrap_err()
+            .0
+            .contains("object id 4 is not live"));
+        e.validate().unwrap();
+    }
+
+    #[test]
+    fn arguments_of_the_wrong_shape_are_named() {
+        assert!(grid_from::<3>(&[0.0; 5], &[1, 1, 1])
+            .unwrap_err()
+            .0
+            .starts_with("domain:"));
+        assert!(grid_from::<3>(&[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], &[1, 1])
+            .unwrap_err()
+            .0
+            .starts_with("slices:"));
+        assert!(workload_named("rays").is_err());
+        assert_eq!(workload_named("pairs").unwrap(), Workload::PAIRS);
     }
 }

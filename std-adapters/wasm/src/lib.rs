@@ -137,6 +137,12 @@ impl Index {
         each_dim!(&self.inner, m => m.index().grid().slices().to_vec())
     }
 
+    /// The grid's domain (`2·dims` numbers: low corner, high corner).
+    #[wasm_bindgen(getter)]
+    pub fn domain(&self) -> Vec<f32> {
+        each_dim!(&self.inner, m => batch::flat_box(m.index().grid().domain()))
+    }
+
     /// What the chooser picked (automatic indexes only).
     #[wasm_bindgen(getter)]
     pub fn config(&self) -> Option<String> {
@@ -302,6 +308,12 @@ impl BroadPhase {
     #[wasm_bindgen(getter)]
     pub fn slices(&self) -> Vec<u32> {
         each_dim!(&self.inner, e => e.grid().slices().to_vec())
+    }
+
+    /// The grid's domain (`2·dims` numbers: low corner, high corner).
+    #[wasm_bindgen(getter)]
+    pub fn domain(&self) -> Vec<f32> {
+        each_dim!(&self.inner, e => batch::flat_box(e.grid().domain()))
     }
 
     /// What the chooser picked (automatic broad phases only).
