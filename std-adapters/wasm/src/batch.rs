@@ -122,6 +122,26 @@ pub fn flat_box<const D: usize>(b: &Aabb<D>) -> Vec<f32> {
     b.lo.iter().chain(&b.hi).copied().collect()
 }
 
+/// What the chooser picked, in words. Written here rather than through `Config`'s
+/// `Display`, which prints the modelled nanoseconds: float formatting would add about
+/// 15 KB to the `.wasm` for one number.
+fn describe<const D: usize>(config: &slicemask::config::Config<D>) -> String {
+    let options = config.options;
+    let layout = match options.layout {
+        slicemask::Layout::PrefixSuffix => "prefix/suffix",
+        _ => "slices",
+    };
+    let on = |b: bool| if b { "on" } else { "off" };
+    format!(
+        "M = {:?}, layout {layout}, summaries {}, curve ids {} (for {} objects: {} bytes)",
+        config.slices,
+        on(options.summaries),
+        on(options.curve_ids),
+        config.objects,
+        config.estimated_bytes
+    )
+}
+
 fn flat_pairs(pairs: &[(ObjectId, ObjectId)]) -> Vec<u32> {
     pairs.iter().flat_map(|&(a, b)| [a, b]).collect()
 }
@@ -170,7 +190,7 @@ impl<const D: usize> Masks<D> {
         Ok(Self {
             index,
             boxes,
-            config: Some(config.to_string()),
+            config: Some(describe(&config)),
         })
     }
 
@@ -382,7 +402,7 @@ impl<const D: usize> Events<D> {
         let phase = BroadPhase::new(config.grid()?, BROAD_PHASE_OPTIONS, &boxes)?;
         Ok(Self {
             phase,
-            config: Some(config.to_string()),
+            config: Some(describe(&config)),
         })
     }
 
