@@ -54,6 +54,7 @@ export async function bench({ n = 10000, seed = 1, queries = 10000, budgetMs = 4
       pairsMs: timeIt(() => index.pairs(true), budgetMs),
       movePairsMs: timeIt(() => {
         index.move(ids, boxes);
+        if (index.sweepAxis === undefined) index.reorder();
         index.pairs(true);
       }, budgetMs),
       boxQueriesMs: timeIt(() => queryIndex.countBoxes(qs), budgetMs),

@@ -94,6 +94,8 @@ function tick(stamp) {
   let pairs;
   if (mode === 'bm') {
     index.move(ids, scene.boxes);
+    // Moves break the sweep order now and then; one reorder brings the fast pairs back.
+    if (index.sweepAxis === undefined) index.reorder();
     pairs = index.pairs(true);
   } else {
     pairs = brutePairs(scene.boxes);

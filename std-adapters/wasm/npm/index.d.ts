@@ -11,6 +11,8 @@ export type Dims = 2 | 3;
 export type Workload = 'boxes' | 'pairs' | 'cells';
 /** How the slice masks are stored. */
 export type MaskLayout = 'slices' | 'prefix-suffix';
+/** The order curve ids follow. */
+export type IdOrder = 'morton' | 'sweep';
 
 /** Where the module's bytes come from, if not the file beside the loader. */
 export type WasmSource = BufferSource | WebAssembly.Module | Response | URL | string;
@@ -34,6 +36,8 @@ export interface IndexOptions {
   curveIds?: boolean;
   /** Default 'slices'. */
   layout?: MaskLayout;
+  /** Curve ids along the Morton curve, or in sweep order (fast self pairs; implies curveIds). Default 'morton'. */
+  idOrder?: IdOrder;
 }
 
 export interface BroadPhaseOptions {
@@ -54,6 +58,7 @@ export declare class Index {
     summaries: boolean,
     curveIds: boolean,
     prefixSuffix: boolean,
+    sweepIds: boolean,
   );
   /** An index over `boxes` (ids 0..n-1) configured for `workload` by the core's chooser. */
   static auto(dims: Dims, boxes: Float32Array, workload: Workload): Index;
@@ -75,6 +80,10 @@ export declare class Index {
   move(ids: Uint32Array, boxes: Float32Array): void;
   /** Removes the objects (each id once). */
   remove(ids: Uint32Array): void;
+  /** The axis the slots are in sweep order along (self pairs are fastest then), else undefined. */
+  readonly sweepAxis: number | undefined;
+  /** With curve ids: new slots along the curve from the current boxes (ids stay); restores sweepAxis. */
+  reorder(): void;
   /** Objects whose boxes overlap `query` (closed boxes); `exact = false` gives the mask candidates. */
   queryBox(query: Float32Array, exact: boolean): Uint32Array;
   /** Many box queries in one call. */

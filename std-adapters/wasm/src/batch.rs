@@ -9,7 +9,7 @@ use std::fmt;
 use std::ops::ControlFlow;
 
 use slicemask::config::Workload;
-use slicemask::{Aabb, Error, Grid, ObjectId, Options};
+use slicemask::{Aabb, Error, Grid, IdOrder, ObjectId, Options};
 use slicemask_std::broad_phase::{BroadPhase, PairEvents};
 use slicemask_std::GrowableMasks;
 
@@ -42,7 +42,7 @@ fn fail<T>(message: String) -> Outcome<T> {
 /// The boxes in `flat` (`2·D` numbers each), each checked (finite, `lo <= hi`); `what`
 /// names the argument in messages.
 pub fn boxes_from<const D: usize>(flat: &[f32], what: &str) -> Outcome<Vec<Aabb<D>>> {
-    if flat.len() % (2 * D) != 0 {
+    if !flat.len().is_multiple_of(2 * D) {
         return fail(format!(
             "{what}: {} numbers is not a whole number of {D}D boxes ({} numbers each)",
             flat.len(),
@@ -186,7 +186,17 @@ impl<const D: usize> Masks<D> {
     /// An index over `flat` boxes (ids `0..n`) configured by the core's chooser.
     pub fn auto(flat: &[f32], workload: &Workload) -> Outcome<Self> {
         let boxes = boxes_from::<D>(flat, "boxes")?;
-        let (index, config) = GrowableMasks::auto_with(&boxes, workload)?;
+        let mut config = slicemask_std::auto::choose_for(&boxes, workload);
+        if workload.pairs > 0.0 {
+            // Self pairs sweep along one axis when the slots are in sweep order (see
+            // `slicemask::query::broad_phase`); the chooser's options know only Morton.
+            config.options = config
+                .options
+                .with_curve_ids(true)
+                .with_id_order(IdOrder::Sweep);
+        }
+        let mut index = GrowableMasks::from_config(&config, boxes.len())?;
+        index.build(&boxes)?;
         Ok(Self {
             index,
             boxes,
@@ -262,16 +272,43 @@ impl<const D: usize> Masks<D> {
         }
     }
 
+    /// With curve ids, gives the objects new slots along their curve (Morton or sweep
+    /// order) from their current boxes; ids do not change. Restores fast pairs after
+    /// many moves ([`Masks::sweep_axis`] is back).
+    pub fn reorder(&mut self) -> Outcome<()> {
+        Ok(self.index.reorder(&self.boxes)?)
+    }
+
+    /// The axis the slots are in sweep order along, if they are (then self pairs read
+    /// only each object's run of slots).
+    pub fn sweep_axis(&self) -> Option<usize> {
+        self.index.sweep_axis()
+    }
+
     /// The objects whose boxes overlap the query box (closed boxes) when `exact`, else
     /// the mask candidates (a superset at slice granularity).
     pub fn query_box(&self, flat: &[f32], exact: bool) -> Outcome<Vec<u32>> {
         let query = one_box::<D>(flat, "query")?;
-        let candidates = self.index.overlapping(&query)?;
-        Ok(if exact {
-            candidates.exact(self.boxes.as_slice()).iter().collect()
+        let mut out = Vec::new();
+        self.visit_box(&query, exact, &mut |id| out.push(id))?;
+        Ok(out)
+    }
+
+    /// Calls `visit` with every answer to one box query. One visitor type for every
+    /// caller, so the core's query code is compiled once per dimension, not per caller
+    /// (the `.wasm` is smaller).
+    fn visit_box(&self, query: &Aabb<D>, exact: bool, visit: &mut dyn FnMut(u32)) -> Outcome<()> {
+        let candidates = self.index.overlapping(query)?;
+        let mut each = |id| {
+            visit(id);
+            ControlFlow::<()>::Continue(())
+        };
+        let _ = if exact {
+            candidates.exact(self.boxes.as_slice()).for_each(&mut each)
         } else {
-            candidates.iter().collect()
-        })
+            candidates.for_each(&mut each)
+        };
+        Ok(())
     }
 
     /// Many box queries at once: `offsets` (`n + 1`, query `q`'s ids are
@@ -282,16 +319,7 @@ impl<const D: usize> Masks<D> {
         let mut ids = Vec::new();
         offsets.push(0);
         for query in &queries {
-            let candidates = self.index.overlapping(query)?;
-            let mut push = |id| {
-                ids.push(id);
-                ControlFlow::<()>::Continue(())
-            };
-            let _ = if exact {
-                candidates.exact(self.boxes.as_slice()).for_each(&mut push)
-            } else {
-                candidates.for_each(&mut push)
-            };
+            self.visit_box(query, exact, &mut |id| ids.push(id))?;
             offsets.push(u32::try_from(ids.len()).unwrap_or(u32::MAX));
         }
         Ok((offsets, ids))
@@ -300,17 +328,13 @@ impl<const D: usize> Masks<D> {
     /// How many objects each query box overlaps (exactly), one count per query.
     pub fn count_boxes(&self, flat: &[f32]) -> Outcome<Vec<u32>> {
         let queries = boxes_from::<D>(flat, "queries")?;
-        queries
-            .iter()
-            .map(|q| {
-                let n = self
-                    .index
-                    .overlapping(q)?
-                    .exact(self.boxes.as_slice())
-                    .count();
-                Ok(u32::try_from(n).unwrap_or(u32::MAX))
-            })
-            .collect()
+        let mut counts = Vec::with_capacity(queries.len());
+        for query in &queries {
+            let mut n = 0u32;
+            self.visit_box(query, true, &mut |_| n = n.saturating_add(1))?;
+            counts.push(n);
+        }
+        Ok(counts)
     }
 
     /// The candidates of one cell (`D` slice indices): the AND of its slice masks.
@@ -328,23 +352,32 @@ impl<const D: usize> Masks<D> {
     /// when `exact`, else the mask candidate pairs.
     pub fn pairs(&self, exact: bool) -> Vec<u32> {
         let mut out = Vec::new();
-        let mut push = |a, b| {
+        self.visit_pairs(exact, &mut |a, b| {
             out.push(a);
             out.push(b);
-            ControlFlow::<()>::Continue(())
-        };
-        let pairs = self.index.pairs();
-        let _ = if exact {
-            pairs.exact(self.boxes.as_slice()).for_each(&mut push)
-        } else {
-            pairs.for_each(&mut push)
-        };
+        });
         out
     }
 
     /// The number of exactly overlapping pairs.
     pub fn count_pairs(&self) -> usize {
-        self.index.pairs().exact(self.boxes.as_slice()).count()
+        let mut n = 0;
+        self.visit_pairs(true, &mut |_, _| n += 1);
+        n
+    }
+
+    /// Calls `visit` with every pair (one visitor type, as in [`Masks::visit_box`]).
+    fn visit_pairs(&self, exact: bool, visit: &mut dyn FnMut(u32, u32)) {
+        let mut each = |a, b| {
+            visit(a, b);
+            ControlFlow::<()>::Continue(())
+        };
+        let pairs = self.index.pairs();
+        let _ = if exact {
+            pairs.exact(self.boxes.as_slice()).for_each(&mut each)
+        } else {
+            pairs.for_each(&mut each)
+        };
     }
 
     /// Object `id`'s box (`2·D` numbers).
@@ -379,7 +412,7 @@ pub struct Events<const D: usize> {
 pub const BROAD_PHASE_OPTIONS: Options = Options::PLAIN
     .with_summaries(true)
     .with_curve_ids(true)
-    .with_id_order(slicemask::IdOrder::Sweep);
+    .with_id_order(IdOrder::Sweep);
 
 impl<const D: usize> Events<D> {
     /// A broad phase over `grid` and the `flat` boxes (ids `0..n`).
@@ -453,19 +486,33 @@ impl<const D: usize> Events<D> {
     /// pairs against the index's exact pairs.
     pub fn validate(&self) -> Outcome<()> {
         check_agrees(self.phase.index(), self.phase.boxes())?;
-        let mut fresh = Vec::new();
+        // The index's exact pairs are the kept ones: as many, and each one kept.
+        let mut fresh = 0usize;
+        let mut missing = None;
         let _ = self
             .phase
             .index()
             .pairs()
             .exact(self.phase.boxes())
             .for_each(|a, b| {
-                fresh.push((a.min(b), a.max(b)));
+                fresh += 1;
+                if self.phase.partners(a).binary_search(&b).is_err() {
+                    missing = Some((a, b));
+                }
                 ControlFlow::<()>::Continue(())
             });
-        fresh.sort_unstable();
-        if fresh != self.phase.pairs() {
-            return fail("inconsistent broad phase: kept pairs differ from the index's".into());
+        let kept: usize = (0..self.len() as u32)
+            .map(|a| self.phase.partners(a).iter().filter(|&&b| b > a).count())
+            .sum();
+        if let Some((a, b)) = missing {
+            return fail(format!(
+                "inconsistent broad phase: pair ({a}, {b}) is not kept"
+            ));
+        }
+        if fresh != kept {
+            return fail(format!(
+                "inconsistent broad phase: {kept} pairs kept, the index has {fresh}"
+            ));
         }
         Ok(())
     }

@@ -15,7 +15,7 @@
 pub mod batch;
 
 use batch::{Events, Failure, Masks};
-use slicemask::{Layout, Options};
+use slicemask::{IdOrder, Layout, Options};
 use wasm_bindgen::prelude::*;
 
 /// A value in 2D or 3D: the dimension is chosen at run time in JS.
@@ -57,7 +57,8 @@ pub struct Index {
 
 #[wasm_bindgen]
 impl Index {
-    /// An empty index over `domain` (`2·dims` numbers) with `slices` per axis.
+    /// An empty index over `domain` (`2·dims` numbers) with `slices` per axis; with
+    /// `sweep_ids`, curve ids in sweep order (fast self pairs).
     #[wasm_bindgen(constructor)]
     pub fn new(
         dims: u32,
@@ -66,6 +67,7 @@ impl Index {
         summaries: bool,
         curve_ids: bool,
         prefix_suffix: bool,
+        sweep_ids: bool,
     ) -> Result<Index, JsError> {
         let layout = if prefix_suffix {
             Layout::PrefixSuffix
@@ -75,7 +77,12 @@ impl Index {
         let options = Options::PLAIN
             .with_layout(layout)
             .with_summaries(summaries)
-            .with_curve_ids(curve_ids);
+            .with_curve_ids(curve_ids || sweep_ids)
+            .with_id_order(if sweep_ids {
+                IdOrder::Sweep
+            } else {
+                IdOrder::Morton
+            });
         let inner = match dims {
             2 => Dims::Two(
                 batch::grid_from(domain, slices)
@@ -163,6 +170,18 @@ impl Index {
     /// Removes the objects.
     pub fn remove(&mut self, ids: &[u32]) -> Result<(), JsError> {
         each_dim!(&mut self.inner, m => m.remove(ids)).map_err(thrown)
+    }
+
+    /// With curve ids, gives the objects new slots along their curve from their current
+    /// boxes (ids stay): restores fast pairs after many moves.
+    pub fn reorder(&mut self) -> Result<(), JsError> {
+        each_dim!(&mut self.inner, m => m.reorder()).map_err(thrown)
+    }
+
+    /// The axis the slots are in sweep order along, if they are.
+    #[wasm_bindgen(getter, js_name = sweepAxis)]
+    pub fn sweep_axis(&self) -> Option<u32> {
+        each_dim!(&self.inner, m => m.sweep_axis().map(|a| a as u32))
     }
 
     /// Objects overlapping the query box (exactly, or the mask candidates).

@@ -9,6 +9,7 @@ const CONFIGS = [
   { name: 'plain', options: {} },
   { name: 'summaries + curve ids', options: { summaries: true, curveIds: true } },
   { name: 'prefix-suffix', options: { layout: 'prefix-suffix' } },
+  { name: 'summaries + sweep ids', options: { summaries: true, idOrder: 'sweep' } },
 ];
 
 /** Checks every query of `index` against `model` (the index's own grid for the slice rules). */
@@ -87,6 +88,12 @@ for (const variant of VARIANTS) {
           const more = randomBoxes(random, 40, dims, 0.12);
           assert.deepEqual([...index.insert(more)], model.insert(more), `round ${round}: new ids`);
           checkQueries(index, model, random, dims, `round ${round}`);
+          if (round === 2) {
+            // New slots along the curve; ids, boxes and every answer stay.
+            index.reorder();
+            if (options.idOrder === 'sweep') assert.notEqual(index.sweepAxis, undefined, 'sweep order restored');
+            checkQueries(index, model, random, dims, 'after reorder');
+          }
         }
         index.free();
       });
