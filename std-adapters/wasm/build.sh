@@ -3,7 +3,7 @@
 #   1. cargo build for wasm32-unknown-unknown twice: baseline and +simd128 (own target dirs,
 #      since RUSTFLAGS differ), release with LTO, one codegen unit, panic=abort;
 #   2. wasm-bindgen (the CLI at exactly the version Cargo.lock pins for the crate) -> ES glue;
-#   3. wasm-opt -Oz on each .wasm;
+#   3. wasm-opt -Oz (npm's binaryen, pinned) on each .wasm;
 #   4. npm pack -> target/wasm-pkg/slicemask-wasm-<version>.tgz.
 # Idempotent: installs only what is missing. Prints the raw and gzipped size of each .wasm.
 # Usage: std-adapters/wasm/build.sh   (from anywhere; SKIP_PACK=1 stops before npm pack)
@@ -36,12 +36,17 @@ if [ "$(wasm-bindgen --version 2>/dev/null | awk '{print $2}')" != "$BINDGEN_VER
 fi
 echo "wasm-bindgen $(wasm-bindgen --version | awk '{print $2}') (Cargo.lock: $BINDGEN_VERSION)"
 
-if ! command -v wasm-opt >/dev/null; then
-    export DEBIAN_FRONTEND=noninteractive
-    $SUDO apt-get install -y binaryen || { $SUDO apt-get update && $SUDO apt-get install -y binaryen; }
-fi
-echo "$(wasm-opt --version)"
 command -v npm >/dev/null || { echo "npm is needed (node 20+)" >&2; exit 1; }
+# wasm-opt from npm's binaryen, pinned: Debian bookworm's binaryen 108 exports the wrong
+# table as wasm-bindgen's externref table (the module then fails to start).
+BINARYEN_VERSION=132.0.0
+TOOLS="$ROOT/target/wasm-tools"
+WASM_OPT="$TOOLS/node_modules/.bin/wasm-opt"
+if [ "$("$WASM_OPT" --version 2>/dev/null | awk '{print $3}')" != "$BINARYEN_VERSION" ]; then
+    mkdir -p "$TOOLS"
+    npm install --no-audit --no-fund --prefix "$TOOLS" "binaryen@$BINARYEN_VERSION"
+fi
+echo "$("$WASM_OPT" --version)"
 
 # --- build both variants ---------------------------------------------------------------
 # Features rustc enables by default for wasm32-unknown-unknown, which wasm-opt must accept.
@@ -58,6 +63,7 @@ for variant in baseline simd128; do
         opt_extra=(--enable-simd)
     fi
     RUSTFLAGS="$flags" \
+        CARGO_PROFILE_RELEASE_OPT_LEVEL="${WASM_OPT_LEVEL:-s}" \
         CARGO_PROFILE_RELEASE_LTO=fat \
         CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 \
         CARGO_PROFILE_RELEASE_PANIC=abort \
@@ -66,7 +72,7 @@ for variant in baseline simd128; do
     dist="$NPM/dist/$variant"
     wasm-bindgen --target web --no-typescript --out-name slicemask --out-dir "$dist" \
         "$target_dir/$TARGET/release/slicemask_wasm.wasm"
-    wasm-opt -Oz "${OPT_FEATURES[@]}" "${opt_extra[@]}" --strip-debug --strip-producers \
+    "$WASM_OPT" -Oz "${OPT_FEATURES[@]}" "${opt_extra[@]}" --strip-debug --strip-producers \
         "$dist/slicemask_bg.wasm" -o "$dist/slicemask_bg.wasm"
     raw=$(stat -c %s "$dist/slicemask_bg.wasm")
     gz=$(gzip -9 -c "$dist/slicemask_bg.wasm" | wc -c)
