@@ -3,7 +3,8 @@
 # with a panic handler that cannot link, so linking proves the binaries have no panic
 # path; runs them under qemu-system-arm (mps2-an386, Cortex-M4, semihosting), checks
 # every CHECK line (index answer == brute-force answer) and prints the size/stack table.
-# Cost: about 2 minutes on 2 cores (two small LTO links, two qemu runs of a few seconds).
+# Cost: about 2 minutes on 2 cores (four small LTO links, four qemu runs of a few seconds,
+# a few seconds of addr2line).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -41,6 +42,9 @@ for b in "${bins[@]}"; do
     -semihosting-config enable=on,target=native -kernel "$(elf "$b")" >"$out" || rc=$?
   while read -r tag name index brute; do
     if [ "$tag" != CHECK ]; then continue; fi
+    # The harness is minimal's size baseline: brute force stands in for the index there,
+    # so its CHECK lines compare brute force with itself and are not counted.
+    if [ "$b" = harness ]; then continue; fi
     if [ "$index" = "$brute" ]; then
       echo "PASS $b $name $index"; passed=$((passed + 1))
     else
@@ -53,5 +57,8 @@ for b in "${bins[@]}"; do
 done
 
 python3 measure.py $(for b in "${linked[@]}"; do elf "$b"; done)
+echo
+echo ".text by source (addr2line through inlining: the core's code wherever LTO put it):"
+python3 attribute.py $(for b in "${linked[@]}"; do elf "$b"; done)
 echo "firmware: $passed passed, $failed failed"
 [ "$failed" = 0 ]

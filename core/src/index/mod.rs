@@ -39,8 +39,9 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// id, so inserts in a row find theirs without rescanning the map; 0 is always sound).
     pub(crate) free_id_floor: usize,
     /// The axis along which live slots are sorted by first slice, if known (the broad
-    /// phase's fast path).
-    pub(crate) sweep_axis: Option<usize>,
+    /// phase's fast path). A byte (axes are below `MAX_DIMS`): the index stays small
+    /// enough that a microcontroller moves it without a `memcpy` call.
+    pub(crate) sweep_axis: Option<u8>,
     /// Whether the slots are also sorted by the exact lower face on the sweep axis of the
     /// boxes they were built from (cleared by any move or insert).
     pub(crate) sweep_exact: bool,

@@ -93,7 +93,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             }
         }
         self.sweep_exact = false;
-        if let Some(axis) = self.sweep_axis {
+        if let Some(axis) = self.known_sweep_axis() {
             if old.lo.get(axis) != new.lo.get(axis) {
                 self.keep_sweep_order(slot as usize);
             }
@@ -104,7 +104,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// After live slot `slot` changed its first slice on the sweep axis (or appeared),
     /// keeps the sweep order only if it still holds next to `slot`.
     fn keep_sweep_order(&mut self, slot: usize) {
-        let Some(axis) = self.sweep_axis else {
+        let Some(axis) = self.known_sweep_axis() else {
             return;
         };
         let first = |s: usize| self.cells_of_live(s as ObjectId).lo.get(axis).copied();
@@ -201,8 +201,8 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 }
             }
             self.finish_placing();
-            self.sweep_axis = order.sorted_axis();
-            self.sweep_exact = order.exactly_sorted(self.sweep_axis);
+            self.set_sweep_axis(order.sorted_axis());
+            self.sweep_exact = order.exactly_sorted(self.known_sweep_axis());
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -345,8 +345,8 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
         self.ids_map_mut().match_free(n);
         self.finish_placing();
-        self.sweep_axis = order.sorted_axis();
-        self.sweep_exact = order.exactly_sorted(self.sweep_axis);
+        self.set_sweep_axis(order.sorted_axis());
+        self.sweep_exact = order.exactly_sorted(self.known_sweep_axis());
     }
 
     /// The id map over the capacity's slots, mutably (empty without curve ids).

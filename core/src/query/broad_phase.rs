@@ -50,7 +50,19 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// are: then self pairs read only `O(p + pairs)` words. Set by `build` and `reorder`,
     /// kept by removals and by moves and inserts that keep the order.
     pub fn sweep_axis(&self) -> Option<usize> {
-        self.sweep_axis
+        self.known_sweep_axis()
+    }
+
+    /// The sweep axis, if known, as an axis number.
+    #[inline]
+    pub(crate) fn known_sweep_axis(&self) -> Option<usize> {
+        self.sweep_axis.map(usize::from)
+    }
+
+    /// Records the sweep axis (kept in a byte; an axis past a byte is none).
+    #[inline]
+    pub(crate) fn set_sweep_axis(&mut self, axis: Option<usize>) {
+        self.sweep_axis = axis.and_then(|a| u8::try_from(a).ok());
     }
 
     /// The pairs whose lower slot lies in `slots`: with `boxes`, those whose boxes
@@ -63,7 +75,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> ControlFlow<R> {
         let slots = slots.start.min(self.capacity())..slots.end.min(self.capacity());
-        match self.sweep_axis.filter(|&axis| axis < D) {
+        match self.known_sweep_axis().filter(|&axis| axis < D) {
             Some(axis) => self.sweep_pairs(axis, slots, boxes, visit),
             None => self.region_pairs(slots, boxes, visit),
         }
@@ -236,7 +248,9 @@ impl<'a, const D: usize> SweepTerms<'a, D> {
         let w = index.words_per_mask();
         let layout = index.options.layout;
         let axis_masks = |axis: usize| -> &'a [u64] {
-            let (lo, hi) = (range.lo[axis], range.hi[axis]);
+            let (Some(&lo), Some(&hi)) = (range.lo.get(axis), range.hi.get(axis)) else {
+                return &[];
+            };
             let (first, count) = match layout {
                 Layout::Slices => (index.low_mask_index(axis, lo), (hi - lo) as usize + 1),
                 // H[lo] then L[hi]: two masks `M` apart, kept as the run between them and
