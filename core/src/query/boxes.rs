@@ -36,10 +36,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 /// index's slots name other objects).
 #[derive(Clone, Copy, Debug)]
 pub struct StoredBoxes<'i, const D: usize> {
-    /// The lower and upper faces on each axis, one per object slot (`64 · W` each; empty
-    /// if the storage is short, which `open` rules out).
-    lo: [&'i [f32]; D],
-    hi: [&'i [f32]; D],
+    /// The lower and upper faces on each axis, 64 slots (one word) per lane array (`W`
+    /// arrays each; empty if the storage is short, which `open` rules out).
+    lo: [&'i [[f32; 64]]; D],
+    hi: [&'i [[f32; 64]]; D],
     live: &'i [u64],
     /// The id map, `None` when ids are slots.
     ids: Option<IdMap<'i>>,
@@ -56,7 +56,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Err(Error::NoStoredBoxes);
         }
         let (floats, cap) = (self.storage.boxes(), self.capacity());
-        let part = |k: usize| crate::storage::block_f32(floats, k, cap);
+        let part = |k: usize| {
+            crate::storage::block_f32(floats, k, cap)
+                .as_chunks::<64>()
+                .0
+        };
         Ok(StoredBoxes {
             lo: core::array::from_fn(part),
             hi: core::array::from_fn(|axis| part(D + axis)),
@@ -82,12 +86,7 @@ impl<const D: usize> StoredBoxes<'_, D> {
     #[inline(always)]
     fn lanes(&self, side: usize, axis: usize, word: usize) -> Option<Lanes<'_>> {
         let faces = if side == 0 { &self.lo } else { &self.hi };
-        let start = word.wrapping_mul(64);
-        faces
-            .get(axis)?
-            .get(start..start.wrapping_add(64))?
-            .try_into()
-            .ok()
+        faces.get(axis)?.get(word)
     }
 
     /// The bits of `word` (candidate word `index`: slots `64 · index ..`) whose stored box
@@ -122,11 +121,12 @@ impl<const D: usize> StoredBoxes<'_, D> {
 
     /// The stored box of slot `slot`.
     #[inline]
-    fn slot_box(&self, slot: usize) -> Option<Aabb<D>> {
+    pub(crate) fn slot_box(&self, slot: usize) -> Option<Aabb<D>> {
+        let (word, bit) = (slot / 64, slot % 64);
         let mut b = Aabb::new([0.0; D], [0.0; D]);
         for axis in 0..D {
-            b.lo[axis] = *self.lo[axis].get(slot)?;
-            b.hi[axis] = *self.hi[axis].get(slot)?;
+            b.lo[axis] = self.lo[axis].get(word)?[bit];
+            b.hi[axis] = self.hi[axis].get(word)?[bit];
         }
         Some(b)
     }

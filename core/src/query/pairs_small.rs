@@ -23,16 +23,19 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.words_per_mask() <= SMALL_WORDS
     }
 
-    /// The partners of live slot `a` above it: the candidate words of its slices (read
-    /// from its box when `boxes` has one, else from the masks), masked to slots `> a`,
+    /// The partners of live slot `a` above it: the candidate words of its slices (from
+    /// its box when `boxes` has one, which measured faster than reading them back from the
+    /// masks, else from the masks), masked to slots `> a`,
     /// then exact-tested against `a`'s box when `boxes` is given. `None`: `boxes` has no
     /// box for `a` (it pairs with nothing), or the index is not small.
     #[inline(always)]
     fn small_partners<B: BoxSource<D>>(&self, a: usize, boxes: Option<&B>) -> Option<SmallWords> {
-        let id_a = self.id_at(a);
-        let own: Option<Aabb<D>> = match boxes {
-            Some(source) => Some(source.get(id_a)?),
-            None => None,
+        let stored = boxes.and_then(|source| source.stored());
+        let own: Option<Aabb<D>> = match (boxes, &stored) {
+            // The index's own boxes: read by slot, no id lookup.
+            (_, Some(stored)) => Some(stored.slot_box(a)?),
+            (Some(source), None) => Some(source.get(self.id_at(a))?),
+            (None, None) => None,
         };
         let range: CellRange<D> = match own.map(|b| self.grid.cover(&b)) {
             Some(Ok(range)) => range,
@@ -51,7 +54,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let (Some(source), Some(own)) = (boxes, own) else {
             return Some(words);
         };
-        match source.stored() {
+        match stored {
             Some(stored) => {
                 for (i, w) in words.words.iter_mut().enumerate().take(words.len) {
                     *w = stored.filter_word(*w, i, &own);
