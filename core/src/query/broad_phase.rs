@@ -53,6 +53,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.sweep_axis
     }
 
+    /// Whether the slots are in tiled order (see [`IdOrder::Tiled`](crate::IdOrder::Tiled)
+    /// and [`crate::query::broad_phase`]): exact self pairs then take the tiled sweep,
+    /// `O(p + pairs)`. Set by `build` (ids in `IdOrder::Tiled`, or plain ids with boxes
+    /// given in tiled order) and `reorder`; cleared by any insert, move or removal.
+    pub fn is_tiled(&self) -> bool {
+        self.tiling().is_some()
+    }
+
     /// The pairs whose lower slot lies in `slots`: with `boxes`, those whose boxes
     /// overlap exactly; without, every candidate pair. Sweep when the order allows it,
     /// else one region query per object.
@@ -63,6 +71,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> ControlFlow<R> {
         let slots = slots.start.min(self.capacity())..slots.end.min(self.capacity());
+        if let (Some(boxes), Some(_)) = (boxes, self.tiling()) {
+            if let Some(flow) = self.tiled_pairs(slots.clone(), boxes, visit) {
+                return flow;
+            }
+        }
         match self.sweep_axis.filter(|&axis| axis < D) {
             Some(axis) => self.sweep_pairs(axis, slots, boxes, visit),
             None => self.region_pairs(slots, boxes, visit),
@@ -317,6 +330,7 @@ pub(crate) struct SweepTracker<const D: usize> {
     lowest: [u32; D],
     highest: [u32; D],
     width_sum: [u64; D],
+    widest: [f32; D],
     count: u64,
 }
 
@@ -330,6 +344,7 @@ impl<const D: usize> SweepTracker<D> {
             lowest: [u32::MAX; D],
             highest: [0; D],
             width_sum: [0; D],
+            widest: [0.0; D],
             count: 0,
         }
     }
@@ -348,39 +363,61 @@ impl<const D: usize> SweepTracker<D> {
             self.highest[axis] = self.highest[axis].max(lo);
             let width = u64::from(range.hi[axis].saturating_sub(lo)) + 1;
             self.width_sum[axis] = self.width_sum[axis].saturating_add(width);
+            self.widest[axis] = self.widest[axis].max(b.hi[axis] - b.lo[axis]);
         }
         self.previous = Some(range.lo);
         self.previous_face = Some(b.lo);
         self.count += 1;
     }
 
-    /// How many box widths the first slices span on `axis`: the larger, the fewer objects
-    /// a sweep along it meets per object.
-    fn spread(&self, axis: usize) -> f64 {
-        if self.count == 0 {
-            return 0.0;
-        }
+    /// How many box widths the first slices span on `axis` (the larger, the fewer objects a
+    /// sweep along it meets per object): `span / mean width = span · count / widths`, kept
+    /// as the pair `(span, widths)`; `count` is the same on every axis, so [`Self::wider`]
+    /// compares spreads exactly, in integers (no floating point).
+    fn spread(&self, axis: usize) -> (u128, u128) {
         let (Some(&high), Some(&low), Some(&widths)) = (
             self.highest.get(axis),
             self.lowest.get(axis),
             self.width_sum.get(axis),
         ) else {
-            return 0.0;
+            return (0, 1);
         };
-        let span = f64::from(high.saturating_sub(low)) + 1.0;
-        let mean_width = widths as f64 / self.count as f64;
-        span / mean_width
+        if self.count == 0 || widths == 0 {
+            return (0, 1);
+        }
+        (u128::from(high.saturating_sub(low)) + 1, u128::from(widths))
+    }
+
+    /// Whether the spread on axis `a` is larger than on axis `b`: `span_a / widths_a >
+    /// span_b / widths_b`, cross-multiplied (spans are at most 2^32, widths below 2^64, so
+    /// the products fit a `u128`).
+    fn wider(&self, a: usize, b: usize) -> bool {
+        let ((span_a, widths_a), (span_b, widths_b)) = (self.spread(a), self.spread(b));
+        span_a * widths_b > span_b * widths_a
     }
 
     /// The axis a sweep order should sort along: the largest [`Self::spread`].
     pub(crate) fn best_axis(&self) -> usize {
-        (0..D).fold(0, |best, axis| {
-            if self.spread(axis) > self.spread(best) {
-                axis
-            } else {
-                best
-            }
-        })
+        (0..D).fold(
+            0,
+            |best, axis| {
+                if self.wider(axis, best) {
+                    axis
+                } else {
+                    best
+                }
+            },
+        )
+    }
+
+    /// The widest box seen, per axis.
+    pub(crate) fn widest(&self) -> [f32; D] {
+        self.widest
+    }
+
+    /// How many boxes were seen.
+    pub(crate) fn count(&self) -> u64 {
+        self.count
     }
 
     /// Whether the slots seen are sorted by the boxes' exact lower faces on `axis`.
@@ -395,7 +432,7 @@ impl<const D: usize> SweepTracker<D> {
         (0..D)
             .filter(|&axis| self.sorted[axis])
             .fold(None, |best, axis| match best {
-                Some(b) if self.spread(b) >= self.spread(axis) => Some(b),
+                Some(b) if !self.wider(axis, b) => Some(b),
                 _ => Some(axis),
             })
     }
