@@ -171,14 +171,25 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// Sets or clears bit `id` of mask `m`, keeping its summary exact.
+    #[inline]
     fn set_mask_bit(&mut self, m: usize, id: ObjectId, on: bool) {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let (word, bit) = (id as usize / 64, 1u64 << (id % 64));
+        if word >= w {
+            return; // never for a live slot
+        }
         let parts = self.storage.parts_mut();
-        let mask = block_mut(parts.masks, m, w);
-        set_bit(mask, id as usize, on);
+        // One bounds check for the word itself, not a block slice first.
+        let Some(x) = parts.masks.get_mut(m.wrapping_mul(w).wrapping_add(word)) else {
+            return;
+        };
+        if on {
+            *x |= bit;
+        } else {
+            *x &= !bit;
+        }
         if sw > 0 {
-            let word = id as usize / 64;
-            let nonzero = mask.get(word).is_some_and(|&x| x != 0);
+            let nonzero = *x != 0;
             set_bit(block_mut(parts.summaries, m, sw), word, nonzero);
         }
     }
