@@ -91,12 +91,12 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
             .copied()
             .filter(|&id| boxes[id as usize].intersects(q))
             .collect();
-        let by_caller = c.clone().exact(boxes.as_slice());
+        let by_caller = c.exact(boxes.as_slice());
         assert_eq!(by_caller.iter().collect::<BTreeSet<_>>(), exact);
         assert_eq!(by_caller.count(), exact.len());
         if bm.keeps_boxes() {
             // The stored boxes: every way of consuming the exact answer agrees.
-            let own = c.clone().exact(bm.boxes().unwrap());
+            let own = c.exact(bm.boxes().unwrap());
             assert_eq!(
                 own.iter().collect::<BTreeSet<_>>(),
                 exact,
@@ -140,27 +140,18 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
             want_exact.insert((a, b));
         }
     }
-    let collect = |f: &dyn Fn(&mut dyn FnMut(ObjectId, ObjectId))| {
-        let mut got = BTreeSet::new();
-        f(&mut |a, b| {
-            assert!(got.insert((a, b)), "pair ({a}, {b}) visited twice");
-        });
-        got
-    };
-    let by_caller = collect(&|v| {
-        let _ = bm.pairs().exact(boxes.as_slice()).for_each(|a, b| {
-            v(a, b);
-            ControlFlow::<()>::Continue(())
-        });
+    let mut by_caller = BTreeSet::new();
+    let _ = bm.pairs().exact(boxes.as_slice()).for_each(|a, b| {
+        assert!(by_caller.insert((a, b)), "pair ({a}, {b}) visited twice");
+        ControlFlow::<()>::Continue(())
     });
     assert_eq!(by_caller, want_exact, "exact pairs, caller's boxes");
     assert_eq!(bm.pairs().exact(boxes.as_slice()).count(), want_exact.len());
     if bm.keeps_boxes() {
-        let own = collect(&|v| {
-            let _ = bm.pairs().exact(bm.boxes().unwrap()).for_each(|a, b| {
-                v(a, b);
-                ControlFlow::<()>::Continue(())
-            });
+        let mut own = BTreeSet::new();
+        let _ = bm.pairs().exact(bm.boxes().unwrap()).for_each(|a, b| {
+            assert!(own.insert((a, b)), "pair ({a}, {b}) visited twice");
+            ControlFlow::<()>::Continue(())
         });
         assert_eq!(own, want_exact, "exact pairs, stored boxes");
         assert_eq!(
