@@ -112,8 +112,18 @@ const SWEEP: Options = Options::PLAIN.with_id_order(IdOrder::Sweep);
 fn bm_build<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
     let mut ix = GrowableMasks::with_options(grid, boxes.len(), TILED).expect("index");
     ix.build(boxes).expect("boxes fit");
-    assert!(ix.is_tiled(), "tiled order gives the fast path");
+    // Tiles too coarse (a few very wide boxes) fall back to the global sweep order.
+    assert!(ix.is_tiled() || ix.sweep_axis().is_some(), "a fast path");
     ix
+}
+
+/// The name of the path an index takes: the tiled sweep, or its fallback.
+fn path_name<const D: usize>(ix: &GrowableMasks<D>, tiled: &str) -> String {
+    if ix.is_tiled() {
+        tiled.into()
+    } else {
+        "slicemask global sweep (tiles too coarse)".into()
+    }
 }
 
 fn bm_build_sweep<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
@@ -149,7 +159,10 @@ impl<const D: usize> Presorted<D> {
         let mut index =
             GrowableMasks::with_options(grid, boxes.len(), Options::PLAIN).expect("index");
         index.build(&sorted).expect("boxes fit");
-        assert!(index.is_tiled(), "boxes in tiled order give the fast path");
+        assert!(
+            index.is_tiled() || index.sweep_axis().is_some(),
+            "boxes in tiled (or, for coarse tiles, sweep) order give a fast path"
+        );
         Self {
             index,
             boxes: sorted,
@@ -248,6 +261,8 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     let parallel = measure(c, &format!("slicemask-parallel/{label}"), || {
         black_box(parallel_pairs(ix.as_inner(), boxes).len());
     });
+    let tiled_name = path_name(&ix, "slicemask tiled sweep, IdOrder::Tiled");
+    let presorted_name = path_name(&pre.index, "slicemask tiled sweep, plain ids");
     let row = |scenario: String, ours_name: &str, ours: f64, peer_name: &str, target| Row {
         scenario,
         p,
@@ -260,14 +275,14 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     };
     rows.push(row(
         format!("{label}: pairs, structure prebuilt, boxes given in tiled order"),
-        "slicemask tiled sweep, plain ids",
+        &presorted_name,
         presorted,
         "parry3d Bvh",
         Some(target),
     ));
     rows.push(row(
         format!("{label}: pairs, structure prebuilt, tiled ids (id map)"),
-        "slicemask tiled sweep, IdOrder::Tiled",
+        &tiled_name,
         ours,
         "parry3d Bvh",
         Some(target),

@@ -400,6 +400,30 @@ fn one_wide_box_among_small_ones() {
 }
 
 #[test]
+fn coarse_tiles_fall_back_to_the_global_sweep() {
+    // One box over the whole square makes a single column of 400 boxes: the tiled order
+    // is not chosen, the ids follow the global sweep, and the pairs stay right.
+    let mut boxes: Vec<Aabb<2>> = (0..400)
+        .map(|i| {
+            let (x, y) = ((i % 20) as f32 / 20.0, (i / 20) as f32 / 20.0);
+            Aabb::new([x, y], [x + 0.06, y + 0.06])
+        })
+        .collect();
+    boxes.push(Aabb::new([0.0, 0.0], [1.0, 1.0]));
+    let grid = Grid::uniform(unit::<2>(), 16).expect("grid");
+    let options = Options::PLAIN.with_id_order(IdOrder::Tiled);
+    let mut ix = GrowableMasks::with_options(grid, boxes.len(), options).expect("ix");
+    ix.build(&boxes).expect("build");
+    assert!(!ix.is_tiled(), "a column of 400 boxes is too coarse");
+    assert!(ix.sweep_axis().is_some(), "the global sweep order instead");
+    assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
+    boxes.pop();
+    ix.build(&boxes).expect("build");
+    assert!(ix.is_tiled(), "without the wide box the tiles are fine");
+    assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
+}
+
+#[test]
 fn all_boxes_identical() {
     let boxes = vec![Aabb::new([0.3; 3], [0.4; 3]); 70];
     let n = boxes.len() as u32;

@@ -45,6 +45,13 @@ use crate::{Aabb, BinaryMasks, Grid, Storage};
 /// Most tiles per axis: column numbers must fit the 32-bit sort key.
 const MAX_TILES: u32 = 1 << 16;
 
+/// Most boxes per column on average for a tiling to be chosen (see [`Tiling::new`]).
+const MAX_PER_COLUMN: u64 = 256;
+
+/// Later neighbour columns swept together (each object read once per batch): 4 in 3D, 1
+/// in 2D with tiles one box wide.
+const NEIGHBOUR_BATCH: usize = 16;
+
 /// Most neighbour offsets a column may have (`(2·span + 1)` per non-sweep axis multiplied):
 /// past that the boxes are too wide for tiles to help, and no tiling is chosen.
 const MAX_OFFSETS: u32 = 729;
@@ -111,6 +118,11 @@ impl<const D: usize> Tiling<D> {
                 .max_by_key(|&a| cells.get(a).copied().unwrap_or(0))?;
             let c = cells.get_mut(finest)?;
             *c = (*c / 2).max(1);
+        }
+        // A few wide boxes make tiles so coarse that a column holds a large part of the
+        // scene: then the global sweep, whose masks skip 64 boxes a word, does better.
+        if D > 1 && count > columns(&cells).saturating_mul(MAX_PER_COLUMN) {
+            return None;
         }
         let mut scale = [0.0f32; D];
         let mut stride = [0u64; D];
@@ -192,12 +204,34 @@ impl<const D: usize> Tiling<D> {
         b.lo.get(self.sweep).copied().unwrap_or(0.0)
     }
 
-    /// Whether box `b` is one the tiling can hold: finite, not inverted, no wider than
-    /// the measured spans.
+    /// Whether box `b` is one the tiling can hold (finite, not inverted, no wider than the
+    /// measured spans), and if so its column.
+    #[inline(always)]
+    fn admit(&self, b: &Aabb<D>) -> Option<u64> {
+        b.check().ok()?;
+        let mut column = 0u64;
+        for axis in 0..D {
+            let (Some(&lo), Some(&hi), Some(&span), Some(&stride)) = (
+                b.lo.get(axis),
+                b.hi.get(axis),
+                self.span.get(axis),
+                self.stride.get(axis),
+            ) else {
+                return None;
+            };
+            let first = self.cell(axis, lo);
+            if self.cell(axis, hi).saturating_sub(first) > span {
+                return None;
+            }
+            column += u64::from(first) * stride;
+        }
+        Some(column)
+    }
+
+    /// Whether box `b` is one the tiling can hold.
     #[inline(always)]
     fn admits(&self, b: &Aabb<D>) -> bool {
-        b.check().is_ok()
-            && (0..D).all(|a| self.cell_span(b, a) <= self.span.get(a).copied().unwrap_or(0))
+        self.admit(b).is_some()
     }
 
     /// The largest column-number offset of a neighbour.
@@ -326,10 +360,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
         let entry = |slot: usize| -> Option<Entry<D>> {
             let b = boxes.get(self.id_at(slot))?;
-            t.admits(&b).then(|| Entry {
-                b,
-                column: t.column(&b),
-            })
+            let column = t.admit(&b)?;
+            Some(Entry { b, column })
         };
         // The window the pass reads: from the first slot of `r0`'s column to the end of the
         // last column a neighbour of `r1 - 1`'s column can be. Check it all before
@@ -380,53 +412,82 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let sweep = t.sweep;
         let reach = t.span.get(sweep).copied().unwrap_or(0);
         // Every slot of the window was checked to have an admissible box.
+        let (map, curve) = (self.ids_map(), self.options.curve_ids);
         let fetch = |slot: usize| {
-            let id = self.id_at(slot);
+            let id = if curve {
+                map.id_at(slot)?
+            } else {
+                slot as ObjectId
+            };
             boxes.get(id).map(|b| (id, b))
         };
-        let face = |b: &Aabb<D>| b.lo.get(sweep).copied().unwrap_or(0.0);
         let column_of = |slot: usize| fetch(slot).map_or(u64::MAX, |(_, b)| t.column(&b));
         let mut start = window.start;
         while start < own.end {
             let column = column_of(start);
             let end = gallop(start, window.end, |s| column_of(s) > column);
             let (a0, a1) = (start.max(own.start), end.min(own.end));
-            // Own column: the run right after `a`.
-            for a in a0..a1 {
-                let Some(ea) = fetch(a) else { continue };
-                run(&fetch, sweep, ea, a + 1..end, visit)?;
-            }
-            // Later neighbour columns, each with its own forward cursor.
+            // The later neighbour columns' slot ranges, a batch at a time (one batch in
+            // 2D and 3D), each with a forward cursor: `[start, cursor, end]`.
+            let mut batch = [[0usize; 3]; NEIGHBOUR_BATCH];
+            let mut filled = 0;
+            let mut own_done = false;
+            let mut from = end;
             let mut stopped = ControlFlow::Continue(());
-            t.later_neighbours(column, |delta| {
-                let target = column + delta;
-                let n0 = gallop(end, window.end, |s| column_of(s) >= target);
-                let n1 = gallop(n0, window.end, |s| column_of(s) > target);
-                if n0 == n1 {
-                    return ControlFlow::Continue(());
-                }
-                let mut cursor = n0;
+            let mut sweep_batch = |batch: &mut [[usize; 3]], own_too: bool| {
                 for a in a0..a1 {
                     let Some(ea) = fetch(a) else { continue };
-                    let low = t.cell(sweep, face(&ea.1)).saturating_sub(reach);
-                    while cursor < n1 {
-                        match fetch(cursor) {
-                            Some((_, b)) if t.cell(sweep, face(&b)) < low => cursor += 1,
-                            _ => break,
-                        }
+                    if own_too {
+                        run(&fetch, sweep, ea, a + 1..end, visit)?;
                     }
-                    if let ControlFlow::Break(r) = run(&fetch, sweep, ea, cursor..n1, visit) {
-                        stopped = ControlFlow::Break(r);
+                    let low = t.cell(sweep, face(sweep, &ea.1)).saturating_sub(reach);
+                    for [_, cursor, n1] in batch.iter_mut() {
+                        while *cursor < *n1 {
+                            match fetch(*cursor) {
+                                Some((_, b)) if t.cell(sweep, face(sweep, &b)) < low => {
+                                    *cursor += 1
+                                }
+                                _ => break,
+                            }
+                        }
+                        run(&fetch, sweep, ea, *cursor..*n1, visit)?;
+                    }
+                }
+                ControlFlow::Continue(())
+            };
+            t.later_neighbours(column, |delta| {
+                let target = column + delta;
+                let n0 = gallop(from, window.end, |s| column_of(s) >= target);
+                let n1 = gallop(n0, window.end, |s| column_of(s) > target);
+                from = n1;
+                if n0 < n1 {
+                    if let Some(slot) = batch.get_mut(filled) {
+                        *slot = [n0, n0, n1];
+                        filled += 1;
+                    }
+                }
+                if filled == NEIGHBOUR_BATCH {
+                    stopped = sweep_batch(&mut batch, !own_done);
+                    own_done = true;
+                    filled = 0;
+                    if stopped.is_break() {
                         return ControlFlow::Break(());
                     }
                 }
                 ControlFlow::Continue(())
             });
             stopped?;
+            sweep_batch(batch.get_mut(..filled).unwrap_or_default(), !own_done)?;
             start = end;
         }
         ControlFlow::Continue(())
     }
+}
+
+/// Lower face of `b` on `axis`.
+#[inline(always)]
+fn face<const D: usize>(axis: usize, b: &Aabb<D>) -> f32 {
+    b.lo.get(axis).copied().unwrap_or(0.0)
 }
 
 /// Object `a`'s run in `slots` (sorted by lower face on `sweep`): the boxes starting no
