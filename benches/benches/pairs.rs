@@ -112,8 +112,18 @@ const SWEEP: Options = Options::PLAIN.with_id_order(IdOrder::Sweep);
 fn bm_build<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
     let mut ix = GrowableMasks::with_options(grid, boxes.len(), TILED).expect("index");
     ix.build(boxes).expect("boxes fit");
-    assert!(ix.is_tiled(), "tiled order gives the fast path");
+    // Tiles too coarse (a few very wide boxes) fall back to the global sweep order.
+    assert!(ix.is_tiled() || ix.sweep_axis().is_some(), "a fast path");
     ix
+}
+
+/// The name of the path an index takes: the tiled sweep, or its fallback.
+fn path_name<const D: usize>(ix: &GrowableMasks<D>, tiled: &str) -> String {
+    if ix.is_tiled() {
+        tiled.into()
+    } else {
+        "slicemask global sweep (tiles too coarse)".into()
+    }
 }
 
 fn bm_build_sweep<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
@@ -149,7 +159,10 @@ impl<const D: usize> Presorted<D> {
         let mut index =
             GrowableMasks::with_options(grid, boxes.len(), Options::PLAIN).expect("index");
         index.build(&sorted).expect("boxes fit");
-        assert!(index.is_tiled(), "boxes in tiled order give the fast path");
+        assert!(
+            index.is_tiled() || index.sweep_axis().is_some(),
+            "boxes in tiled (or, for coarse tiles, sweep) order give a fast path"
+        );
         Self {
             index,
             boxes: sorted,
@@ -248,6 +261,8 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     let parallel = measure(c, &format!("slicemask-parallel/{label}"), || {
         black_box(parallel_pairs(ix.as_inner(), boxes).len());
     });
+    let tiled_name = path_name(&ix, "slicemask tiled sweep, IdOrder::Tiled");
+    let presorted_name = path_name(&pre.index, "slicemask tiled sweep, plain ids");
     let row = |scenario: String, ours_name: &str, ours: f64, peer_name: &str, target| Row {
         scenario,
         p,
@@ -260,14 +275,14 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     };
     rows.push(row(
         format!("{label}: pairs, structure prebuilt, boxes given in tiled order"),
-        "slicemask tiled sweep, plain ids",
+        &presorted_name,
         presorted,
         "parry3d Bvh",
         Some(target),
     ));
     rows.push(row(
         format!("{label}: pairs, structure prebuilt, tiled ids (id map)"),
-        "slicemask tiled sweep, IdOrder::Tiled",
+        &tiled_name,
         ours,
         "parry3d Bvh",
         Some(target),
@@ -511,14 +526,17 @@ fn compare_frames(c: &mut Criterion, p: usize, rows: &mut Vec<Row>) {
     });
 }
 
-/// Time per (pair + object) for slicemask and parry from 10^3 to 10^6 boxes.
-fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64)> {
+/// Time per (pair + object) for the tiled sweep, the previous global sweep (up to 10^5
+/// boxes: at 10^6 one of its passes takes seconds) and parry, from 10^3 to 10^6 boxes.
+/// `NaN`: not measured.
+fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64, f64)> {
     let mut out = Vec::new();
     for &p in sizes {
         let boxes = two_overlaps::<3>(p, 7 + p as u64);
         let label = format!("scaling-uniform-p{p}");
         let sc = scene_of(&label, boxes.clone());
-        let pre = Presorted::new(pair_grid(&boxes, 256), &boxes);
+        let grid = pair_grid(&boxes, 256);
+        let pre = Presorted::new(grid, &boxes);
         let mut parry = peers::parry_bvh();
         drop(parry.build(&sc));
         let mut s = PairSink::counting();
@@ -531,13 +549,31 @@ fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64)> {
             pre.pairs(&mut s);
             black_box(s.count);
         });
+        let sweep = if p <= 100_000 {
+            let old = bm_build_sweep(grid, &boxes);
+            let mut u = PairSink::counting();
+            bm_pairs(&old, &boxes, &mut u);
+            assert_eq!(u.count, t.count, "{label}: sweep pair count differs");
+            measure(c, &format!("slicemask-sweep/{label}"), || {
+                let mut s = PairSink::counting();
+                bm_pairs(&old, &boxes, &mut s);
+                black_box(s.count);
+            })
+        } else {
+            f64::NAN
+        };
         let peer = measure(c, &format!("parry/{label}"), || {
             let mut s = PairSink::counting();
             parry.pairs(&boxes, &mut s);
             black_box(s.count);
         });
         let items = (s.count + p) as f64;
-        out.push((p, ours / items * 1e9, peer / items * 1e9));
+        out.push((
+            p,
+            ours / items * 1e9,
+            sweep / items * 1e9,
+            peer / items * 1e9,
+        ));
     }
     out
 }
@@ -611,7 +647,7 @@ fn format_time(s: f64) -> String {
     }
 }
 
-fn render_table(rows: &[Row], curve: &[(usize, f64, f64)]) -> String {
+fn render_table(rows: &[Row], curve: &[(usize, f64, f64, f64)]) -> String {
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     let load: Vec<&str> = load.split_whitespace().take(3).collect();
     let mut out = String::new();
@@ -620,7 +656,10 @@ fn render_table(rows: &[Row], curve: &[(usize, f64, f64)]) -> String {
         "Generated by `cargo bench -p slicemask-benches --bench pairs` on {} ({} threads), {}, \
          load average {}. Times are criterion means measured side by side in one run; every \
          answer was checked equal to the peer's first. Ratio = peer time / slicemask time \
-         (above 1: slicemask is faster).\n\n",
+         (above 1: slicemask is faster). Criterion with the harness's short settings (10 samples, \
+         0.2 s warm-up, 0.6 s measurement per function; the large scenes run fewer iterations \
+         within that), on a machine shared with other jobs: ratios, not absolute times, are \
+         the result.\n\n",
         record::cpu_model().unwrap_or_else(|| "an unknown CPU".into()),
         rayon_threads(),
         record::utc_date(record::unix_now()),
@@ -654,16 +693,24 @@ fn render_table(rows: &[Row], curve: &[(usize, f64, f64)]) -> String {
         "\nReal scenes have no target ratio in the table's sense beyond \"never slower than \
          parry\" (ratio ≥ 1).\n\n### Time per (pair + object), 3D uniform, two overlaps per box\n\n",
     );
-    out.push_str("| p | slicemask ns | parry ns |\n|---:|---:|---:|\n");
-    for &(p, ours, peer) in curve {
-        out.push_str(&format!("| {p} | {ours:.1} | {peer:.1} |\n"));
+    out.push_str(
+        "| p | slicemask tiled sweep ns | slicemask global sweep (previous) ns | parry ns |\n\
+         |---:|---:|---:|---:|\n",
+    );
+    for &(p, ours, sweep, peer) in curve {
+        let sweep = if sweep.is_nan() {
+            "not measured".to_string()
+        } else {
+            format!("{sweep:.1}")
+        };
+        out.push_str(&format!("| {p} | {ours:.1} | {sweep} | {peer:.1} |\n"));
     }
     if let (Some(lo), Some(hi)) = (
         curve.iter().map(|c| c.1).reduce(f64::min),
         curve.iter().map(|c| c.1).reduce(f64::max),
     ) {
         out.push_str(&format!(
-            "\nslicemask's spread over the range: {:.2}× (target: within 2×). \
+            "\nThe tiled sweep's spread over the range: {:.2}× (target: within 2×). \
              Plot: [pairs_time_per_item.svg](../plots/pairs_time_per_item.svg)\n",
             hi / lo
         ));
@@ -673,13 +720,16 @@ fn render_table(rows: &[Row], curve: &[(usize, f64, f64)]) -> String {
 
 fn plot(
     path: &std::path::Path,
-    curve: &[(usize, f64, f64)],
+    curve: &[(usize, f64, f64, f64)],
 ) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
     root.fill(&WHITE)?;
     let x0 = curve.first().map_or(1e3, |c| c.0 as f64);
     let x1 = curve.last().map_or(1e6, |c| c.0 as f64);
-    let ys = curve.iter().flat_map(|c| [c.1, c.2]);
+    let ys = curve
+        .iter()
+        .flat_map(|c| [c.1, c.2, c.3])
+        .filter(|y| y.is_finite());
     let y1 = ys.clone().fold(1.0f64, f64::max);
     let y0 = ys.fold(f64::INFINITY, f64::min).min(y1);
     let mut chart = ChartBuilder::on(&root)
@@ -697,12 +747,14 @@ fn plot(
         .y_desc("ns per (pair + object)")
         .draw()?;
     for (name, color, pick) in [
-        ("slicemask sweep", BLUE, 0usize),
-        ("parry3d Bvh", RED, 1usize),
+        ("slicemask tiled sweep", BLUE, 0usize),
+        ("slicemask global sweep (previous)", GREEN, 1usize),
+        ("parry3d Bvh", RED, 2usize),
     ] {
         let points: Vec<(f64, f64)> = curve
             .iter()
-            .map(|c| (c.0 as f64, if pick == 0 { c.1 } else { c.2 }))
+            .map(|c| (c.0 as f64, [c.1, c.2, c.3][pick]))
+            .filter(|p| p.1.is_finite())
             .collect();
         chart
             .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?
