@@ -24,7 +24,7 @@ use criterion::{criterion_group, Criterion};
 use slicemask::config::{self, Config, SceneSummary, Workload, CANDIDATE_OPTIONS};
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::Ray;
-use slicemask::{Aabb, Layout, Options};
+use slicemask::{Aabb, IdOrder, Layout, Options};
 use slicemask_benches::alloc::{heap_delta, CountingAlloc};
 use slicemask_benches::contender::Sink;
 use slicemask_benches::scene::{self, data_dir, Scene};
@@ -220,7 +220,10 @@ fn options_name(o: &Options) -> String {
         parts.push("summaries");
     }
     if o.curve_ids {
-        parts.push("curve");
+        parts.push(match o.id_order {
+            IdOrder::Sweep => "sweep ids",
+            _ => "curve",
+        });
     }
     parts.join("+")
 }
@@ -248,6 +251,9 @@ fn hand_configs<const D: usize>(base: &Config<D>, n: usize, q: Question) -> Vec<
     for options in CANDIDATE_OPTIONS {
         if q == Question::Pairs && options.layout == Layout::PrefixSuffix && n > 100_000 {
             continue;
+        }
+        if q != Question::Pairs && options.curve_ids && options.id_order == IdOrder::Sweep {
+            continue; // sweep order only serves the broad phase
         }
         for &m in ladder {
             let uniform = [m; D];
@@ -300,12 +306,27 @@ fn answers<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>, q: Question
     }
 }
 
+/// `AUTO_ONLY="uniform-p16384 pairs,bunny"`: run only the rows whose "scene question"
+/// contains one of the comma-separated parts (to look at one miss without the whole suite).
+fn selected(scene: &str, q: Question) -> bool {
+    match std::env::var("AUTO_ONLY") {
+        Ok(filter) if !filter.is_empty() => {
+            let row = format!("{scene} {}", q.name());
+            filter.split(',').any(|part| row.contains(part.trim()))
+        }
+        _ => true,
+    }
+}
+
 fn auto_vs_hand<const D: usize>(case: &Case<D>, q: Question, rows: &mut Vec<Row>) {
+    if !selected(&case.name, q) {
+        return;
+    }
     let chosen = slicemask_std::auto::choose_for(&case.boxes, &q.workload());
     let reference = answers(&index(&chosen, &case.boxes), case, q);
     let chosen_ns = measure(&index(&chosen, &case.boxes), case, q);
-    let mut best = (f64::INFINITY, String::new());
     let configs = hand_configs(&chosen, case.boxes.len(), q);
+    let mut timed: Vec<(f64, &Config<D>)> = Vec::new();
     for c in &configs {
         if config::bytes_of(case.boxes.len() as f64, &c.slices, &c.options) > 400 << 20 {
             continue;
@@ -320,19 +341,37 @@ fn auto_vs_hand<const D: usize>(case: &Case<D>, q: Question, rows: &mut Vec<Row>
             describe(c)
         );
         let ns = measure(&idx, case, q);
-        if ns < best.0 {
-            best = (ns, describe(c));
+        if std::env::var_os("AUTO_VERBOSE").is_some() {
+            eprintln!("  {} {}: {} {ns:.0} ns", case.name, q.name(), describe(c));
+        }
+        timed.push((ns, c));
+    }
+    // On a shared machine the fastest of many one-off timings is partly luck. So the
+    // search's three fastest and the chosen configuration are timed again, alternately,
+    // and each keeps its fastest time: both sides of the ratio get the same chances.
+    timed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    timed.truncate(3);
+    let mut chosen_ns = chosen_ns;
+    let finalists: Vec<GrowableMasks<D>> =
+        timed.iter().map(|(_, c)| index(c, &case.boxes)).collect();
+    let chosen_index = index(&chosen, &case.boxes);
+    for _ in 0..if quick() { 1 } else { 3 } {
+        chosen_ns = chosen_ns.min(measure(&chosen_index, case, q));
+        for (t, idx) in timed.iter_mut().zip(&finalists) {
+            t.0 = t.0.min(measure(idx, case, q));
         }
     }
-    // The chosen one again, after the search, so a drift in machine load shows up as a
-    // smaller of the two.
-    let again = measure(&index(&chosen, &case.boxes), case, q);
+    drop(finalists);
+    let best = timed
+        .iter()
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or((f64::INFINITY, String::new()), |(ns, c)| (*ns, describe(c)));
     let row = Row {
         scene: case.name.clone(),
         p: case.boxes.len(),
         question: q,
         chosen: describe(&chosen),
-        chosen_ns: chosen_ns.min(again),
+        chosen_ns,
         best: best.1,
         best_ns: best.0,
         tried: configs.len(),
@@ -468,7 +507,8 @@ fn suite() {
     let mut peer_rows = Vec::new();
     let progress = |rows: &Vec<Row>, peer_rows: &Vec<PeerRow>| {
         let out = tables(rows, peer_rows, started);
-        if !quick() {
+        // A filtered run is a look at a few rows, not the table.
+        if !quick() && std::env::var("AUTO_ONLY").map_or(true, |f| f.is_empty()) {
             write_result("auto.md", &out);
         }
         out
@@ -485,7 +525,7 @@ fn suite() {
             auto_vs_hand(&c, Question::Pairs, &mut rows);
             auto_vs_hand(&c, Question::Rays, &mut rows);
         }
-        if p >= 65_536 || quick() {
+        if (p >= 65_536 || quick()) && selected(&c.name, Question::Boxes) {
             peer_rows.push(peers_row(&c));
         }
         progress(&rows, &peer_rows);
@@ -545,9 +585,15 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
         "# Automatic configuration: chosen vs best hand-picked\n\nGenerated by `cargo bench -p \
          slicemask-benches --bench auto`; do not edit by hand. {}\n\nFor each scene and question \
          the bench builds the chooser's configuration (`GrowableMasks::auto_with`) and every \
-         configuration of its own search (each candidate option × M in a ladder, the same on \
-         every axis or scaled by each axis' extent), checks that all answer alike, and times them \
-         in one run (minimum of {} rounds). Box queries: edge twice the median object size, exact \
+         configuration of its own search, checks that all answer alike, and times them in one \
+         run (minimum of {} rounds each). The search grid: every option combination of \
+         `config::CANDIDATE_OPTIONS` (plain; summaries + curve ids; prefix/suffix; prefix/suffix \
+         + summaries + curve ids; and, for pairs only, sweep-ordered ids) × M in \
+         {{4, 8, 16, 24, 32, 48, 64, 96, 128, 192, 256}} (p < 100,000) or {{48, 64, 96, 128, \
+         192}} (p ≥ 100,000; no prefix/suffix for pairs there), M the same on every axis or \
+         scaled by each axis' share of the largest extent; configurations over 400 MB skipped. \
+         The search's three fastest and the chosen configuration are then timed again, three \
+         times alternately, each keeping its fastest. Box queries: edge twice the median object size, exact \
          test included; pairs: one full self-pair pass with the exact test; rays: closest hit \
          (slab test on the boxes) of rays between random points of the scene's bounds. Ratio = \
          chosen / best: at most 1.25 is the target.\n",

@@ -21,7 +21,7 @@
 use core::fmt;
 
 use crate::grid::MAX_SLICES_PER_AXIS;
-use crate::{Aabb, Error, Grid, Layout, Options};
+use crate::{Aabb, Error, Grid, IdOrder, Layout, Options};
 
 /// Half-octave buckets of box widths: the top 9 bits of a non-negative `f32` below the
 /// sign (8 exponent bits and the first mantissa bit).
@@ -144,10 +144,15 @@ impl<const D: usize> SceneSummary<D> {
             let c = f64::from(c);
             (n + c, sq + c * c)
         });
-        if sq == 0.0 {
+        // n boxes thrown at random into equal buckets give E[sum c^2] = n + n(n-1)/B, not
+        // n^2/B: without taking the n off, 64 uniform boxes looked half as spread as they
+        // are and got too many slices (the auto bench's 64-box rays and pairs).
+        let excess = sq - n;
+        if n < 2.0 || excess <= 0.0 {
             return 1.0;
         }
-        (n * n / (POSITION_BUCKETS as f64 * sq)).clamp(1.0 / POSITION_BUCKETS as f64, 1.0)
+        (n * (n - 1.0) / (POSITION_BUCKETS as f64 * excess))
+            .clamp(1.0 / POSITION_BUCKETS as f64, 1.0)
     }
 }
 
@@ -262,8 +267,10 @@ pub const COST: CostModel = CostModel {
 
 /// The option combinations the chooser considers. Summaries without curve ids are left
 /// out: with random ids nearly every word holds some object of every slab, so they only
-/// add a level (measured in the large-scene bench).
-pub const CANDIDATE_OPTIONS: [Options; 4] = [
+/// add a level (measured in the large-scene bench). The last, ids in sweep order, is
+/// offered only when the workload asks for pairs (it is the broad phase's order, see
+/// [`crate::query::broad_phase`]; for box queries and rays it is plain BM with an id map).
+pub const CANDIDATE_OPTIONS: [Options; 5] = [
     Options::PLAIN,
     Options::PLAIN.with_summaries(true).with_curve_ids(true),
     Options::PLAIN.with_layout(Layout::PrefixSuffix),
@@ -271,7 +278,13 @@ pub const CANDIDATE_OPTIONS: [Options; 4] = [
         .with_layout(Layout::PrefixSuffix)
         .with_summaries(true)
         .with_curve_ids(true),
+    Options::PLAIN.with_id_order(IdOrder::Sweep),
 ];
+
+/// Whether `options` number objects in sweep order (the broad phase's contiguous runs).
+fn sweep_order(options: &Options) -> bool {
+    options.curve_ids && options.id_order == IdOrder::Sweep
+}
 
 /// Slice counts tried per axis (roughly 1.25× apart).
 const SLICE_STEPS: [u32; 37] = [
@@ -564,7 +577,36 @@ fn model_terms<const D: usize>(
             .sum();
         let mut per_object = Terms::default();
         per_object.add_scaled(&region(&|a| a.width), 0.5);
-        per_object.bits += probes;
+        if sweep_order(options) {
+            // Sweep order: the partners of an object are one run of slots after it, those
+            // whose first slice on the sweep axis lies within its own slices; every word
+            // of the run ANDs the object's slice masks of every axis (no summaries).
+            let run = axes
+                .iter()
+                .zip(slices.iter())
+                .map(|(a, &m)| (a.width + a.extent / f64::from(m)) / a.filled)
+                .fold(1.0f64, f64::min)
+                .min(1.0);
+            let run_words = n * run / 64.0 + 1.0;
+            let masks: f64 = axes
+                .iter()
+                .zip(slices.iter())
+                .map(|(a, &m)| {
+                    if prefix {
+                        2.0
+                    } else {
+                        (a.width / (a.extent / f64::from(m)) + 1.0).min(f64::from(m))
+                    }
+                })
+                .sum();
+            per_object.words = run_words * masks;
+            per_object.survivors = 0.0;
+            per_object.cold_survivors = 0.0;
+            // With the caller's boxes (the exact test) an object's slices come from its box,
+            // not from probing the masks.
+        } else {
+            per_object.bits += probes;
+        }
         total.add_scaled(&per_object, f64::from(workload.pairs) * n);
     }
     if workload.rays > 0.0 {
@@ -578,7 +620,7 @@ fn model_terms<const D: usize>(
         }
         // Ray summaries find a cell's words in a few reads when ids follow the curve;
         // with random ids a cell's objects are spread over its slices' words.
-        let cell_words = if options.curve_ids {
+        let cell_words = if options.curve_ids && !sweep_order(options) {
             8.0
         } else {
             // Random ids: each candidate of a cell sits in its own word of each of the
@@ -679,6 +721,22 @@ pub fn bytes_of<const D: usize>(n: f64, slices: &[u32; D], options: &Options) ->
 /// 2,048 per axis, within the memory budget when there is one (the smallest index when
 /// nothing fits). Deterministic, total, allocation-free.
 pub fn choose<const D: usize>(summary: &SceneSummary<D>, workload: &Workload) -> Config<D> {
+    choose_among(summary, workload, &CANDIDATE_OPTIONS)
+}
+
+/// [`choose`] restricted to the option combinations in `among` (say `&[Options::PLAIN]`
+/// for the paper's index, whose memory the paper's formulas describe): the slices per axis
+/// the cost model finds best for them. An empty `among` means [`Options::PLAIN`].
+pub fn choose_among<const D: usize>(
+    summary: &SceneSummary<D>,
+    workload: &Workload,
+    among: &[Options],
+) -> Config<D> {
+    let among = if among.is_empty() {
+        &[Options::PLAIN][..]
+    } else {
+        among
+    };
     let domain = domain_of(summary);
     let n = summary.count as f64;
     let axes = axes_of(summary, &domain, workload);
@@ -692,13 +750,27 @@ pub fn choose<const D: usize>(summary: &SceneSummary<D>, workload: &Workload) ->
 
     let mut best: Option<Config<D>> = None;
     let mut smallest: Option<Config<D>> = None;
-    for options in CANDIDATE_OPTIONS {
-        if n <= 64.0 && options.summaries {
-            continue; // one word: nothing to summarise, no order to keep
-        }
-        if workload.pairs > 0.0 && options.layout == Layout::PrefixSuffix {
+    // A pair pass is one region query per object.
+    let pairs_dominate = f64::from(workload.pairs) * n
+        >= f64::from(workload.boxes + workload.cells + workload.rays + workload.moves);
+    let offered = |options: &Options| {
+        // One word: nothing to summarise, no order to keep.
+        !(n <= 64.0 && options.summaries)
+            // Only the broad phase gains from sweep order.
+            && !(sweep_order(options) && workload.pairs <= 0.0)
             // A pair pass on prefix/suffix masks lost to the plain layout on every scene of
             // the auto bench (1.6-2.2×), more than this model explains: not offered.
+            && !(workload.pairs > 0.0 && options.layout == Layout::PrefixSuffix)
+            // When the pair pass is most of the work, Morton ids with summaries (one region
+            // query per object) are not offered either: the auto bench measured them 5.5×
+            // slower than sweep order at 16,384 uniform boxes (35 ms against 6.4 ms), about
+            // 8× more than this model predicts for them.
+            && !(pairs_dominate && options.curve_ids && !sweep_order(options))
+    };
+    // When the caller's list holds nothing offered, every entry is priced as it is.
+    let any_offered = among.iter().any(offered);
+    for &options in among {
+        if any_offered && !offered(&options) {
             continue;
         }
         let mut guess = [1.0f64; D];

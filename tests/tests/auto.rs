@@ -3,9 +3,10 @@
 
 use proptest::prelude::*;
 use slicemask::config::{
-    bucket_width, choose, domain_of, width_bucket, Config, SceneSummary, Workload, POSITION_BUCKETS,
+    bucket_width, choose, choose_among, domain_of, width_bucket, Config, SceneSummary, Workload,
+    POSITION_BUCKETS,
 };
-use slicemask::{Aabb, Layout};
+use slicemask::{Aabb, IdOrder, Layout, Options};
 use slicemask_std::auto::choose_for;
 use slicemask_std::synthetic::{clustered_boxes, uniform_boxes, SplitMix64};
 use slicemask_std::GrowableMasks;
@@ -387,6 +388,72 @@ fn reorder_pays_only_with_curve_ids_and_enough_queries() {
         ..c
     };
     assert!(!plain.reorder_pays(50_000, 100_000_000));
+}
+
+#[test]
+fn few_uniform_boxes_are_seen_as_spread() {
+    // 64 random centres in 64 position buckets leave about a third of the buckets empty by
+    // chance alone; that is no clustering (it used to read as half the extent filled, and
+    // the chooser gave 64 boxes one slice for rays: 2.4× slower than 4 per axis).
+    for seed in 0..8 {
+        let boxes = uniform_boxes::<3>(64, 0.05, seed);
+        let s = SceneSummary::from_boxes(&boxes);
+        for axis in 0..3 {
+            assert!(s.spread(axis) > 0.7, "seed {seed} axis {axis}: {}", s.spread(axis));
+        }
+        let rays = choose_for(&boxes, &Workload::RAYS);
+        assert!(rays.slices.iter().all(|&m| m > 1), "seed {seed}: {rays}");
+    }
+    // Every box in one bucket is still one bucket's worth.
+    let same = vec![Aabb::new([0.5; 3], [0.51; 3]); 100];
+    let mut with_corners = same.clone();
+    with_corners.push(Aabb::new([0.0; 3], [0.01; 3]));
+    with_corners.push(Aabb::new([0.99; 3], [1.0; 3]));
+    let s = SceneSummary::from_boxes(&with_corners);
+    for axis in 0..3 {
+        assert!(s.spread(axis) < 0.05, "axis {axis}: {}", s.spread(axis));
+    }
+}
+
+#[test]
+fn choose_among_keeps_to_the_options_given() {
+    let boxes = uniform_boxes::<3>(20_000, 0.01, 5);
+    let s = SceneSummary::from_boxes(&boxes);
+    for w in WORKLOADS {
+        for options in [
+            Options::PLAIN,
+            Options::PLAIN.with_layout(Layout::PrefixSuffix),
+            Options::PLAIN.with_id_order(IdOrder::Sweep),
+        ] {
+            // One option, even one the chooser would not offer for this workload, is priced.
+            let c = choose_among(&s, &w, &[options]);
+            assert_eq!(c.options, options, "{w:?}");
+            check_config(&c);
+        }
+        assert_eq!(choose_among(&s, &w, &[]).options, Options::PLAIN);
+    }
+}
+
+#[test]
+fn sweep_order_only_for_pairs() {
+    let boxes = uniform_boxes::<3>(16_384, 0.02, 3);
+    for w in [Workload::BOXES, Workload::CELLS, Workload::RAYS] {
+        let c = choose_for(&boxes, &w);
+        assert!(
+            !(c.options.curve_ids && c.options.id_order == IdOrder::Sweep),
+            "{w:?}: {c}"
+        );
+    }
+    // The pair pass: sweep order (measured 5.5× faster than Morton ids with summaries on
+    // these boxes in the auto bench).
+    let c = choose_for(&boxes, &Workload::PAIRS);
+    assert!(
+        c.options.curve_ids && c.options.id_order == IdOrder::Sweep,
+        "{c}"
+    );
+    let small = uniform_boxes::<3>(2_000, 0.03, 3);
+    let c = choose_for(&small, &Workload::PAIRS);
+    answers_as_brute_force(&c, &small);
 }
 
 proptest! {

@@ -26,10 +26,9 @@ struct Args {
     /// Dimension, k (2 or 3).
     #[arg(short = 'k', long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
     dims: u8,
-    /// Slices per axis, M.
-    #[arg(short = 'm', long, default_value_t = JobConfig::default().slices as u32,
-          value_parser = clap::value_parser!(u32).range(1..=1024))]
-    slices: u32,
+    /// Slices per axis, M (default: the configuration chooser's for the plain layout).
+    #[arg(short = 'm', long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    slices: Option<u32>,
     /// Mean box edge as a fraction of the domain (0 < size <= 1).
     #[arg(short = 's', long, default_value_t = JobConfig::default().size, value_parser = parse_size)]
     size: f32,
@@ -75,7 +74,9 @@ fn main() -> ExitCode {
             }
         };
     }
-    let cells = u64::from(args.slices).pow(u32::from(args.dims));
+    let cells = args
+        .slices
+        .map_or(0, |m| u64::from(m).pow(u32::from(args.dims)));
     if cells > 1 << 24 {
         eprintln!(
             "slicemask: M^k = {cells} cells is more than SS and RM should build here (max 2^24)"
@@ -85,7 +86,7 @@ fn main() -> ExitCode {
     let config = JobConfig {
         objects: args.objects as usize,
         dims: usize::from(args.dims),
-        slices: args.slices as usize,
+        slices: args.slices.map(|m| m as usize),
         size: args.size,
         seed: args.seed,
         box_queries: args.box_queries,

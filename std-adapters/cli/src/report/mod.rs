@@ -6,21 +6,24 @@ use std::fmt;
 mod checks;
 mod table;
 
-use slicemask::{Error, Grid, MemoryReport, ObjectId};
+use slicemask::config::{choose_among, SceneSummary, Workload};
+use slicemask::{Aabb, Error, Grid, MemoryReport, ObjectId, Options};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::synthetic::{try_uniform_boxes, uniform_boxes, unit_domain, SplitMix64};
 use slicemask_std::{GrowableMasks, SpatialIndex};
 
 /// What the main job builds: `objects` boxes of edge about `size` in the unit cube of
-/// `dims` dimensions, on `slices` slices per axis, from `seed`.
+/// `dims` dimensions, on `slices` slices per axis (by default the configuration chooser's
+/// for the plain layout), from `seed`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JobConfig {
     /// `p`.
     pub objects: usize,
     /// `k`: 2 or 3.
     pub dims: usize,
-    /// `M`, slices per axis.
-    pub slices: usize,
+    /// `M`, slices on every axis; `None`: the slices the configuration chooser picks for
+    /// the job's boxes and questions with the paper's plain layout ([`job_slices`]).
+    pub slices: Option<usize>,
     /// Mean box edge, as a fraction of the domain.
     pub size: f32,
     /// Scene seed.
@@ -34,7 +37,7 @@ impl Default for JobConfig {
         Self {
             objects: 4000,
             dims: 3,
-            slices: 16,
+            slices: None,
             size: 0.04,
             seed: 2012,
             box_queries: 1000,
@@ -68,6 +71,8 @@ pub struct JobReport {
     pub ss_measured: (usize, usize, usize),
     /// RM row bytes measured, and the total with the live flags.
     pub rm_measured: (usize, usize),
+    /// Slices per axis of the grid BM, SS, RM and the oracle share.
+    pub slices: Vec<usize>,
     /// The configuration the chooser picks for the job's boxes (`GrowableMasks::auto`).
     pub chosen: String,
     /// The checks, in order.
@@ -124,9 +129,47 @@ pub fn run(config: JobConfig) -> Result<JobReport, JobError> {
     result.map_err(JobError::Index)
 }
 
+/// The questions the main job asks, as the chooser's workload: cells and box queries, a
+/// pair pass, a tenth of the objects moved.
+fn job_workload(objects: usize) -> Workload {
+    Workload {
+        cells: 1.0,
+        pairs: 1.0 / objects.max(1) as f32,
+        moves: 0.1,
+        ..Workload::BOXES
+    }
+}
+
+/// Most bytes of RM rows (`p·M^k/8`) the main job's default grid may ask for: RM is the
+/// memory-hungry baseline, and it is built beside the others.
+pub const RM_BUDGET_BYTES: u64 = 64 << 20;
+
+/// The slices per axis the main job uses when `-m` is not given: the chooser's for the
+/// boxes and the job's questions, restricted to the paper's plain layout (the index BM is
+/// compared as, and whose memory the formulas describe), scaled down while RM's rows
+/// would exceed [`RM_BUDGET_BYTES`].
+pub fn job_slices<const D: usize>(boxes: &[Aabb<D>]) -> [usize; D] {
+    let summary = Box::new(SceneSummary::from_boxes(boxes));
+    let chosen = choose_among(&summary, &job_workload(boxes.len()), &[Options::PLAIN]);
+    let mut slices = chosen.slices.map(|m| (m as usize).max(1));
+    let rm_bytes = |s: &[usize; D]| {
+        s.iter().fold(boxes.len().max(1) as u64 / 8 + 1, |b, &m| {
+            b.saturating_mul(m as u64)
+        })
+    };
+    while rm_bytes(&slices) > RM_BUDGET_BYTES && slices.iter().any(|&m| m > 1) {
+        slices = slices.map(|m| (m * 9 / 10).max(1));
+    }
+    slices
+}
+
 fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
-    let grid = Grid::<D>::uniform(unit_domain(), config.slices)?;
     let boxes = try_uniform_boxes::<D>(config.objects, config.size, config.seed)?;
+    let slices = match config.slices {
+        Some(m) => [m; D],
+        None => job_slices(&boxes),
+    };
+    let grid = Grid::<D>::new(unit_domain(), slices)?;
     let mut bm = GrowableMasks::with_capacity(grid, config.objects)?;
     let mut ss = UniformGrid::new(grid)?;
     let mut rm = ResidencyMasks::new(grid)?;
@@ -147,13 +190,7 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
     checks.push(checks::check_cells(&indexes, &oracle, &bm));
     checks.push(checks::check_boxes(&indexes, &oracle, &bm, &boxes, config)?);
     // The same box queries on the index the chooser configures for these boxes.
-    let workload = slicemask::config::Workload {
-        cells: 1.0,
-        pairs: 1.0 / config.objects.max(1) as f32,
-        moves: 0.1,
-        ..slicemask::config::Workload::BOXES
-    };
-    let (auto, chosen) = GrowableMasks::auto_with(&boxes, &workload)?;
+    let (auto, chosen) = GrowableMasks::auto_with(&boxes, &job_workload(config.objects))?;
     checks.push(checks::check_exact(&auto, &boxes, config)?);
     checks.push(checks::check_cells_of(&indexes, &oracle));
     checks.push(checks::check_pairs(&indexes, &oracle));
@@ -189,6 +226,7 @@ fn run_dims<const D: usize>(config: JobConfig) -> Result<JobReport, Error> {
         memory,
         ss_measured,
         rm_measured,
+        slices: slices.to_vec(),
         chosen: chosen.to_string(),
         checks,
     })
@@ -214,7 +252,7 @@ mod tests {
     #[test]
     fn a_refused_grid_is_an_index_error() {
         let config = JobConfig {
-            slices: 0,
+            slices: Some(0),
             objects: 10,
             ..JobConfig::default()
         };

@@ -14,8 +14,18 @@ impl fmt::Display for JobReport {
         let formulas = PaperFormulas::of(m);
         writeln!(
             f,
-            "slicemask main job: p = {} boxes, k = {}, M = {} per axis ({} cells), size {}, seed {}",
-            c.objects, c.dims, c.slices, m.cells, c.size, c.seed
+            "slicemask main job: p = {} boxes, k = {}, M = {} per axis ({}; {} cells), size {}, seed {}",
+            c.objects,
+            c.dims,
+            slices_text(&self.slices),
+            if c.slices.is_some() {
+                "from -m"
+            } else {
+                "chosen for the plain layout"
+            },
+            m.cells,
+            c.size,
+            c.seed
         )?;
         writeln!(f, "kernel: {}", self.kernel)?;
         writeln!(
@@ -32,9 +42,12 @@ impl fmt::Display for JobReport {
         let w = m.bm_live_bytes / 8;
         writeln!(
             f,
-            "| BM slice masks (k·M·W·8 = {}·{}·{}·8) | {} | k·M·p/8 | {:.0} |",
-            m.dims,
-            m.slices / m.dims.max(1),
+            "| BM slice masks (k·M·W·8 = {}·{}·8) | {} | k·M·p/8 | {:.0} |",
+            if self.slices.iter().all(|&s| Some(&s) == self.slices.first()) {
+                format!("{}·{}", m.dims, m.slices / m.dims.max(1))
+            } else {
+                format!("({})", slices_text(&self.slices).replace('×', "+"))
+            },
             w,
             m.bm_mask_bytes,
             formulas.bm
@@ -105,5 +118,17 @@ impl fmt::Display for JobReport {
             "SOME CHECKS FAILED"
         };
         write!(f, "{verdict}")
+    }
+}
+
+/// `16` when every axis has 16 slices, else `20×16×16`.
+fn slices_text(slices: &[usize]) -> String {
+    match slices.first() {
+        Some(first) if slices.iter().all(|s| s == first) => first.to_string(),
+        _ => slices
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join("×"),
     }
 }
