@@ -48,7 +48,7 @@ fn rounds() -> usize {
     if quick() {
         1
     } else {
-        5
+        3
     }
 }
 
@@ -252,8 +252,14 @@ fn hand_configs<const D: usize>(base: &Config<D>, n: usize, q: Question) -> Vec<
         if q == Question::Pairs && options.layout == Layout::PrefixSuffix && n > 100_000 {
             continue;
         }
-        if q != Question::Pairs && options.curve_ids && options.id_order == IdOrder::Sweep {
+        let sweep = options.curve_ids && options.id_order == IdOrder::Sweep;
+        if q != Question::Pairs && sweep {
             continue; // sweep order only serves the broad phase
+        }
+        if q == Question::Pairs && n > 20_000 && !options.summaries && !sweep {
+            // Without summaries or sweep order a pair pass reads O(p^2/64) words: seconds
+            // per pass here, never the fastest (0.25-1.3 s against 22-62 ms at 16,384).
+            continue;
         }
         for &m in ladder {
             let uniform = [m; D];
@@ -355,7 +361,7 @@ fn auto_vs_hand<const D: usize>(case: &Case<D>, q: Question, rows: &mut Vec<Row>
     let finalists: Vec<GrowableMasks<D>> =
         timed.iter().map(|(_, c)| index(c, &case.boxes)).collect();
     let chosen_index = index(&chosen, &case.boxes);
-    for _ in 0..if quick() { 1 } else { 3 } {
+    for _ in 0..if quick() { 1 } else { 2 } {
         chosen_ns = chosen_ns.min(measure(&chosen_index, case, q));
         for (t, idx) in timed.iter_mut().zip(&finalists) {
             t.0 = t.0.min(measure(idx, case, q));
@@ -525,7 +531,7 @@ fn suite() {
             auto_vs_hand(&c, Question::Pairs, &mut rows);
             auto_vs_hand(&c, Question::Rays, &mut rows);
         }
-        if (p >= 65_536 || quick()) && selected(&c.name, Question::Boxes) {
+        if (p >= 4096 || quick()) && selected(&c.name, Question::Boxes) {
             peer_rows.push(peers_row(&c));
         }
         progress(&rows, &peer_rows);
@@ -590,10 +596,11 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
          `config::CANDIDATE_OPTIONS` (plain; summaries + curve ids; prefix/suffix; prefix/suffix \
          + summaries + curve ids; and, for pairs only, sweep-ordered ids) × M in \
          {{4, 8, 16, 24, 32, 48, 64, 96, 128, 192, 256}} (p < 100,000) or {{48, 64, 96, 128, \
-         192}} (p ≥ 100,000; no prefix/suffix for pairs there), M the same on every axis or \
+         192}} (p ≥ 100,000; no prefix/suffix for pairs there; for pairs above 20,000 objects \
+         only the options with summaries or sweep order), M the same on every axis or \
          scaled by each axis' share of the largest extent; configurations over 400 MB skipped. \
-         The search's three fastest and the chosen configuration are then timed again, three \
-         times alternately, each keeping its fastest. Box queries: edge twice the median object size, exact \
+         The search's three fastest and the chosen configuration are then timed again, twice \
+         alternately, each keeping its fastest. Box queries: edge twice the median object size, exact \
          test included; pairs: one full self-pair pass with the exact test; rays: closest hit \
          (slab test on the boxes) of rays between random points of the scene's bounds. Ratio = \
          chosen / best: at most 1.25 is the target.\n",

@@ -79,8 +79,12 @@ fn render(pool: &rayon::ThreadPool, scene: &Path, slices: Option<u32>) -> (f64, 
             .install(|| run(&args))
             .unwrap_or_else(|e| panic!("render {}: {e}", scene.display()));
         let took = start.elapsed().as_secs_f64();
+        let slow = took > 2.0;
         if took < best.0 {
             best = (took, line);
+        }
+        if slow {
+            break; // a grid this slow is not the best one: one round is enough to say so
         }
     }
     let _ = std::fs::remove_file(&output);
@@ -187,7 +191,7 @@ fn main() {
          average {} at the start; {:.0} s in all.\n\nEach scene of `../shared/data/spd` \
          rendered by `slicemask render` ({WIDTH}×{HEIGHT}, primary and shadow rays, one rayon \
          thread; time of the whole run: read, build, trace, write the PNG; fastest of {} \
-         rounds) with its default grid (the configuration chooser's, `Workload::RAYS`) and with \
+         rounds, one when a render takes over 2 s) with its default grid (the configuration chooser's, `Workload::RAYS`) and with \
          each `-m` of {:?} (slices on the longest axis, the others by the aspect). Target: \
          default within 1.5× of the best.\n\n| scene | objects | default grid | default | best \
          `-m` | its grid | best | default/best |\n|---|---:|---|---:|---:|---|---:|---:|",

@@ -177,7 +177,15 @@ fn ten_million_box_summary() {
         let c = choose(&s, &w);
         check_config(&c);
         assert_eq!(c.objects, 10_000_000);
-        assert!(c.options.summaries && c.options.curve_ids, "{w:?}: {c}");
+        if w == Workload::PAIRS {
+            // The broad phase's order: one contiguous run of words per object.
+            assert!(
+                c.options.curve_ids && c.options.id_order == IdOrder::Sweep,
+                "{w:?}: {c}"
+            );
+        } else {
+            assert!(c.options.summaries && c.options.curve_ids, "{w:?}: {c}");
+        }
         assert!(c.slices.iter().all(|&m| m >= 16), "{w:?}: {c}");
     }
     // Within a memory budget of 64 MB it still answers, and fits.
@@ -399,7 +407,11 @@ fn few_uniform_boxes_are_seen_as_spread() {
         let boxes = uniform_boxes::<3>(64, 0.05, seed);
         let s = SceneSummary::from_boxes(&boxes);
         for axis in 0..3 {
-            assert!(s.spread(axis) > 0.7, "seed {seed} axis {axis}: {}", s.spread(axis));
+            assert!(
+                s.spread(axis) > 0.7,
+                "seed {seed} axis {axis}: {}",
+                s.spread(axis)
+            );
         }
         let rays = choose_for(&boxes, &Workload::RAYS);
         assert!(rays.slices.iter().all(|&m| m > 1), "seed {seed}: {rays}");
