@@ -175,9 +175,15 @@ fuzz_target!(|data: &[u8]| {
         match &first {
             Ok(scene) => {
                 check_scene(&name, scene);
-                assert!(scene.len() <= limits.max_primitives, "{name}: over max_primitives");
+                assert!(
+                    scene.len() <= limits.max_primitives,
+                    "{name}: over max_primitives"
+                );
             }
-            Err(e) => assert!(limit_is_honest(e, &limits), "{name}: {e:?} under {limits:?}"),
+            Err(e) => assert!(
+                limit_is_honest(e, &limits),
+                "{name}: {e:?} under {limits:?}"
+            ),
         }
     }
 });
