@@ -148,17 +148,28 @@ fn main() {
             .file_stem()
             .map_or("?".into(), |s| s.to_string_lossy().into_owned());
         let (default_s, default_line) = render(&pool, file, None);
-        let mut best = (f64::INFINITY, 0u32, String::new());
+        let mut timed: Vec<(f64, u32, String)> = Vec::new();
         for &m in sweep() {
             let (s, line) = render(&pool, file, Some(m));
             eprintln!("spd_render {name} -m {m}: {s:.3} s ({})", grid_of(&line));
-            if s < best.0 {
-                best = (s, m, grid_of(&line));
+            timed.push((s, m, grid_of(&line)));
+        }
+        // On a shared machine the fastest of a dozen one-off timings is partly luck: the
+        // sweep's two fastest and the default are rendered again, alternately, each
+        // keeping its fastest, so both sides of the ratio get the same chances.
+        timed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        timed.truncate(2);
+        let mut default_s = default_s;
+        for _ in 0..if quick() { 0 } else { 2 } {
+            default_s = default_s.min(render(&pool, file, None).0);
+            for t in timed.iter_mut() {
+                t.0 = t.0.min(render(&pool, file, Some(t.1)).0);
             }
         }
-        // The default again after the sweep, so drifting load shows as the smaller one.
-        let (again, _) = render(&pool, file, None);
-        let default_s = default_s.min(again);
+        let best = timed
+            .into_iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap_or((f64::INFINITY, 0, String::new()));
         let objects = default_line
             .split(" objects")
             .next()
@@ -191,7 +202,8 @@ fn main() {
          average {} at the start; {:.0} s in all.\n\nEach scene of `../shared/data/spd` \
          rendered by `slicemask render` ({WIDTH}×{HEIGHT}, primary and shadow rays, one rayon \
          thread; time of the whole run: read, build, trace, write the PNG; fastest of {} \
-         rounds, one when a render takes over 2 s) with its default grid (the configuration chooser's, `Workload::RAYS`) and with \
+         rounds, one when a render takes over 2 s; the sweep's two fastest and the default \
+         then rendered again twice, alternately, each keeping its fastest) with its default grid (the configuration chooser's, `Workload::RAYS`) and with \
          each `-m` of {:?} (slices on the longest axis, the others by the aspect). Target: \
          default within 1.5× of the best.\n\n| scene | objects | default grid | default | best \
          `-m` | its grid | best | default/best |\n|---|---:|---|---:|---:|---|---:|---:|",

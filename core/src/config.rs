@@ -361,7 +361,12 @@ impl<const D: usize> fmt::Display for Config<D> {
             self.slices,
             layout_name(&self.options),
             if self.options.summaries { "on" } else { "off" },
-            if self.options.curve_ids { "on" } else { "off" },
+            match (self.options.curve_ids, self.options.id_order) {
+                (false, _) => "off",
+                (true, IdOrder::Morton) => "on (Morton order)",
+                (true, IdOrder::Sweep) => "on (sweep order)",
+                (true, IdOrder::Tiled) => "on (tiled order)",
+            },
             self.objects,
             self.estimated_ns,
             self.estimated_bytes,

@@ -146,6 +146,7 @@ impl<const D: usize> Grid<D> {
     /// them); `None` for `s = 0`, `s >= M` and an axis past `D`. It lies in `(lo, hi]` and
     /// near `lo + s·(hi - lo)/M`; found by searching the rule itself, so it is exact
     /// whatever the rule's rounding.
+    #[inline]
     pub fn boundary(&self, axis: usize, s: u32) -> Option<f32> {
         let (Some(&lo), Some(&hi), Some(&scale), Some(&m)) = (
             self.domain.lo.get(axis),
@@ -158,59 +159,18 @@ impl<const D: usize> Grid<D> {
         if s == 0 || s >= m {
             return None;
         }
+        // Usually the guess `lo + s/scale` is the boundary itself or one ulp off. (`max`
+        // and `min`, not `clamp`: clamp panics on bounds it cannot prove ordered.)
+        let guess = (lo + s as f32 / scale).max(lo).min(hi);
         let reached = |key: u32| slice_in(key_to_f32(key), lo, scale, m) >= s;
-        // Invariant: `below` is short of slice `s`, `above` reaches it (`lo` is in slice 0,
-        // `hi` in the last: see `axis_scale`).
-        let (mut below, mut above) = (f32_key(lo), f32_key(hi));
-        // (`max`/`min`, not `clamp`: clamp panics on bounds it cannot prove ordered.)
-        let guess = f32_key((lo + s as f32 / scale).max(lo).min(hi));
-        // From the guess, gallop outwards (1, 2, 4, ... steps) to a bracket, then halve it:
-        // a couple of evaluations when the guess is off by an ulp or two, at most about 64
-        // however far it is (a catastrophic `x - lo` can make it far).
-        if guess > below && guess < above {
-            let up = !reached(guess);
-            if up {
-                below = guess;
-            } else {
-                above = guess;
+        if slice_in(guess, lo, scale, m) >= s {
+            if slice_in(guess.next_down(), lo, scale, m) < s {
+                return Some(guess);
             }
-            let mut step = 1u32;
-            for _ in 0..32 {
-                let probe = if up {
-                    below.saturating_add(step)
-                } else {
-                    above.saturating_sub(step)
-                };
-                if probe <= below || probe >= above {
-                    break;
-                }
-                match (reached(probe), up) {
-                    (true, true) => {
-                        above = probe;
-                        break;
-                    }
-                    (false, false) => {
-                        below = probe;
-                        break;
-                    }
-                    (true, false) => above = probe,
-                    (false, true) => below = probe,
-                }
-                step = step.saturating_mul(2);
-            }
+        } else if slice_in(guess.next_up(), lo, scale, m) >= s {
+            return Some(guess.next_up());
         }
-        for _ in 0..33 {
-            if above - below <= 1 {
-                break;
-            }
-            let mid = below + (above - below) / 2;
-            if reached(mid) {
-                above = mid;
-            } else {
-                below = mid;
-            }
-        }
-        Some(key_to_f32(above))
+        Some(boundary_search(lo, hi, guess, &reached))
     }
 
     /// The slices a box covers on every axis (clamped to the edge slices where it lies
@@ -278,6 +238,63 @@ impl<const D: usize> Grid<D> {
                 idx.wrapping_mul(u64::from(m)).wrapping_add(u64::from(c))
             })
     }
+}
+
+/// [`Grid::boundary`] when the guess is more than an ulp off: the least key `reached`
+/// accepts, by galloping from the guess and halving (at most about 64 evaluations).
+#[inline(never)]
+fn boundary_search(lo: f32, hi: f32, guess: f32, reached: &dyn Fn(u32) -> bool) -> f32 {
+    // Invariant: `below` is short of slice `s`, `above` reaches it (`lo` is in slice 0,
+    // `hi` in the last: see `axis_scale`).
+    let (mut below, mut above) = (f32_key(lo), f32_key(hi));
+    let guess = f32_key(guess);
+    // From the guess, gallop outwards (1, 2, 4, ... steps) to a bracket, then halve it:
+    // a couple of evaluations when the guess is off by an ulp or two, at most about 64
+    // however far it is (a catastrophic `x - lo` can make it far).
+    if guess > below && guess < above {
+        let up = !reached(guess);
+        if up {
+            below = guess;
+        } else {
+            above = guess;
+        }
+        let mut step = 1u32;
+        for _ in 0..32 {
+            let probe = if up {
+                below.saturating_add(step)
+            } else {
+                above.saturating_sub(step)
+            };
+            if probe <= below || probe >= above {
+                break;
+            }
+            match (reached(probe), up) {
+                (true, true) => {
+                    above = probe;
+                    break;
+                }
+                (false, false) => {
+                    below = probe;
+                    break;
+                }
+                (true, false) => above = probe,
+                (false, true) => below = probe,
+            }
+            step = step.saturating_mul(2);
+        }
+    }
+    for _ in 0..33 {
+        if above - below <= 1 {
+            break;
+        }
+        let mid = below + (above - below) / 2;
+        if reached(mid) {
+            above = mid;
+        } else {
+            below = mid;
+        }
+    }
+    key_to_f32(above)
 }
 
 /// `M / (hi - lo)` in `f32` for a finite domain axis `lo < hi`: `lo` is then in slice 0 and

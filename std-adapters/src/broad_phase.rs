@@ -5,8 +5,8 @@
 //! batch of moves, [`BroadPhase::step`] queries only the moved objects' new boxes and
 //! compares each answer with that object's old partners, so a frame costs the moved
 //! objects and their neighbours (one box query each), not the whole scene. Build it with
-//! summaries and sweep-ordered ids ([`IdOrder::Sweep`](slicemask::IdOrder)): near objects
-//! then share words, and a box query reads few of them.
+//! summaries and tiled ids ([`IdOrder::Tiled`](slicemask::IdOrder)): near objects then
+//! share words, and a box query reads few of them.
 
 use std::ops::ControlFlow;
 

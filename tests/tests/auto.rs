@@ -217,6 +217,15 @@ fn deterministic() {
 }
 
 #[test]
+fn display_names_the_id_order() {
+    let boxes = uniform_boxes::<3>(16_384, 0.02, 3);
+    let pairs = choose_for(&boxes, &Workload::PAIRS).to_string();
+    assert!(pairs.contains("curve ids on (sweep order)"), "{pairs}");
+    let queries = choose_for(&boxes, &Workload::BOXES).to_string();
+    assert!(queries.contains("curve ids on (Morton order)"), "{queries}");
+}
+
+#[test]
 fn debug_and_display_show_what_to_pin() {
     let boxes = uniform_boxes::<3>(10_000, 0.02, 1);
     let c = choose_for(&boxes, &Workload::BOXES);

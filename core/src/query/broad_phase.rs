@@ -32,6 +32,15 @@
 //! words, `O(M^k·W)` before a single pair, where the sweep run is contiguous, needs no
 //! summaries and no per-cell work.
 //!
+//! # The tiled sweep
+//! [`IdOrder::Tiled`](crate::IdOrder::Tiled) orders the slots by column (tiles one widest
+//! box wide on the other axes) and then by lower face, and exact pairs then take the tiled
+//! sweep of [`super::tiled`]: `O(1)` boxes per object and neighbour column, `O(p + pairs)`
+//! in all, boxes read instead of mask words. Which of the two is faster depends on the
+//! scene: the `pairs` bench measures both side by side (`benches/results/pairs.md`). When a
+//! few very wide boxes make the tiles coarse, `IdOrder::Tiled` numbers the objects in the
+//! global sweep order instead.
+//!
 //! Without sweep order (after inserts, or moves that changed an object's first slice on
 //! the sweep axis past a neighbour's) the index falls back to one region query per object
 //! over the slots above it, and [`BinaryMasks::reorder`] restores the order.

@@ -149,7 +149,10 @@ impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactPairs<'_, D, S
 
     /// Calls `visit(a, b)` with `a < b` for every overlapping pair until `Break(r)`. In
     /// sweep order (see [`crate::query::broad_phase`]) the exact test is fused into the
-    /// sweep, which reads only the words that can hold partners.
+    /// sweep, which reads only the words that can hold partners. In tiled order
+    /// ([`BinaryMasks::is_tiled`]) the tiled sweep reads only `boxes`: pass the boxes the
+    /// index was built from (they are checked to be in its order first; if they are not,
+    /// the region query per object answers).
     pub fn for_each<R>(
         &self,
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,

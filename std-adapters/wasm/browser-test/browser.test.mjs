@@ -162,7 +162,7 @@ test('10^4 moving boxes: frame time, fps and first frame; screenshot', async () 
   figure('n', n);
   figure('config', result.config);
   figure('pairs at the last frame', result.pairs);
-  figure('move+pairs ms per frame (simd128)', result.computeMs, ' ms');
+  figure(`${result.update}+pairs ms per frame (simd128)`, result.computeMs, ' ms');
   figure('draw ms per frame', result.drawMs, ' ms');
   figure('frame ms (move + pairs + draw)', result.frameMs, ' ms');
   figure('fps (requestAnimationFrame)', result.fps);
@@ -185,6 +185,7 @@ test('10^4 boxes: BM against the JS brute force, simd128 against baseline', asyn
   for (const [variant, b] of Object.entries(r.builds)) {
     figure(`BM pairs ms (${variant})`, b.pairsMs, ' ms');
     figure(`BM move all + pairs ms (${variant})`, b.movePairsMs, ' ms');
+    figure(`BM rebuild + pairs ms (${variant})`, b.rebuildPairsMs, ' ms');
     figure(`BM 10^4 box queries ms (${variant})`, b.boxQueriesMs, ' ms');
   }
   figure('pairs config', r.builds.simd128.config);

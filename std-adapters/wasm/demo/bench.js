@@ -57,6 +57,10 @@ export async function bench({ n = 10000, seed = 1, queries = 10000, budgetMs = 4
         if (index.sweepAxis === undefined) index.reorder();
         index.pairs(true);
       }, budgetMs),
+      rebuildPairsMs: timeIt(() => {
+        index.build(boxes);
+        index.pairs(true);
+      }, budgetMs),
       boxQueriesMs: timeIt(() => queryIndex.countBoxes(qs), budgetMs),
     };
     index.free();

@@ -2,7 +2,8 @@
 // the index (one batch call), the overlapping pairs found (one call) and drawn as
 // highlights. The toggle swaps in a JS brute force for comparison.
 //
-// URL parameters: n (boxes), seed, mode (bm | brute), variant (simd128 | baseline),
+// URL parameters: n (boxes), seed, mode (bm | brute), update (rebuild | move: how BM
+// takes the new boxes each frame), variant (simd128 | baseline),
 // frames (run exactly that many frames, then publish window.__demoResult and stop),
 // bench (expose window.__bench for the browser test).
 import { load } from '../npm/index.js';
@@ -13,6 +14,7 @@ const seed = Number(params.get('seed') ?? 1);
 const fixedFrames = params.has('frames') ? Number(params.get('frames')) : null;
 let n = Number(params.get('n') ?? 10000);
 let mode = params.get('mode') === 'brute' ? 'brute' : 'bm';
+let update = params.get('update') === 'move' ? 'move' : 'rebuild';
 
 const canvas = document.getElementById('view');
 const ctx = canvas.getContext('2d', { alpha: false });
@@ -47,27 +49,34 @@ function rebuild(count) {
   slider.value = String(Math.log10(n));
 }
 
+// Colours as little-endian RGBA words, written straight into the canvas's pixels: one
+// putImageData per frame costs far less than rasterising 10^4 rectangles in a path.
+const WHITE = 0xffffffff;
+const PLAIN = 0xffc1a68a; // #8aa6c1
+const HIT = 0xff3b43d8; // #d8433b
+const image = ctx.createImageData(canvas.width, canvas.height);
+const pixels = new Uint32Array(image.data.buffer);
+
 function draw(pairs) {
   const size = canvas.width;
-  ctx.fillStyle = '#ffffff';
-  ctx.fillRect(0, 0, size, size);
+  pixels.fill(WHITE);
   marks.fill(0);
   for (let i = 0; i < pairs.length; i++) marks[pairs[i]] = 1;
   const boxes = scene.boxes;
   for (const [hit, color] of [
-    [0, '#8aa6c1'],
-    [1, '#d8433b'],
+    [0, PLAIN],
+    [1, HIT],
   ]) {
-    ctx.beginPath();
     for (let i = 0; i < n; i++) {
       if (marks[i] !== hit) continue;
-      const x0 = boxes[4 * i] * size;
-      const y0 = boxes[4 * i + 1] * size;
-      ctx.rect(x0, y0, Math.max(boxes[4 * i + 2] * size - x0, 0.5), Math.max(boxes[4 * i + 3] * size - y0, 0.5));
+      const x0 = Math.max(0, Math.floor(boxes[4 * i] * size));
+      const y0 = Math.max(0, Math.floor(boxes[4 * i + 1] * size));
+      const x1 = Math.min(size, Math.max(x0 + 1, Math.ceil(boxes[4 * i + 2] * size)));
+      const y1 = Math.min(size, Math.max(y0 + 1, Math.ceil(boxes[4 * i + 3] * size)));
+      for (let y = y0; y < y1; y++) pixels.fill(color, y * size + x0, y * size + x1);
     }
-    ctx.fillStyle = color;
-    ctx.fill();
   }
+  ctx.putImageData(image, 0, 0);
 }
 
 function mean(values) {
@@ -81,7 +90,7 @@ function showStats() {
   const compute = mean(last.map((f) => f.compute));
   const drawn = mean(last.map((f) => f.draw));
   stats.textContent =
-    `${n.toLocaleString('en')} boxes, ${mode === 'bm' ? 'Binary Masks' : 'JS brute force'}` +
+    `${n.toLocaleString('en')} boxes, ${mode === 'bm' ? `Binary Masks (${update})` : 'JS brute force'}` +
     ` (${sm.variant} build, ${sm.backend} kernel), ${index.config ?? ''}\n` +
     `pairs ${lastPairs.toLocaleString('en')}   move+pairs ${compute.toFixed(2)} ms` +
     `   draw ${drawn.toFixed(2)} ms   frame ${(compute + drawn).toFixed(2)} ms   ${fps.toFixed(1)} fps` +
@@ -93,9 +102,14 @@ function tick(stamp) {
   advance(scene);
   let pairs;
   if (mode === 'bm') {
-    index.move(ids, scene.boxes);
-    // Moves break the sweep order now and then; one reorder brings the fast pairs back.
-    if (index.sweepAxis === undefined) index.reorder();
+    if (update === 'move') {
+      index.move(ids, scene.boxes);
+      // Moves break the sweep order now and then; one reorder brings the fast pairs back.
+      if (index.sweepAxis === undefined) index.reorder();
+    } else {
+      // Every box moved: building afresh (sorted for the sweep) costs less than 10^4 moves.
+      index.build(scene.boxes);
+    }
     pairs = index.pairs(true);
   } else {
     pairs = brutePairs(scene.boxes);
@@ -104,8 +118,6 @@ function tick(stamp) {
   const t1 = performance.now();
   if (drawBox.checked) {
     draw(pairs);
-    // Make the canvas raster now, so the drawing time is in the figure.
-    ctx.getImageData(0, 0, 1, 1);
   }
   const t2 = performance.now();
   frame += 1;
@@ -128,6 +140,7 @@ function tick(stamp) {
       seed,
       frames: frame,
       mode,
+      update,
       variant: sm.variant,
       backend: sm.backend,
       config: index.config,
@@ -143,6 +156,12 @@ function tick(stamp) {
   requestAnimationFrame(tick);
 }
 
+const updateSelect = document.getElementById('update');
+updateSelect.value = update;
+updateSelect.addEventListener('change', () => {
+  update = updateSelect.value;
+  recent = [];
+});
 slider.addEventListener('input', () => rebuild(Math.round(10 ** Number(slider.value))));
 for (const radio of document.querySelectorAll('input[name=mode]')) {
   radio.checked = radio.value === mode;

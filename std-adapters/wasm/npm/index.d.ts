@@ -76,6 +76,8 @@ export declare class Index {
   isEmpty(): boolean;
   /** Adds the boxes; returns their ids (the lowest free ones, in order). */
   insert(boxes: Float32Array): Uint32Array;
+  /** Replaces the contents with the boxes, object i getting id i (fastest when every box moved). */
+  build(boxes: Float32Array): void;
   /** Gives object ids[i] box i (a later entry for the same id wins). */
   move(ids: Uint32Array, boxes: Float32Array): void;
   /** Removes the objects (each id once). */

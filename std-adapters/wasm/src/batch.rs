@@ -234,6 +234,15 @@ impl<const D: usize> Masks<D> {
         Ok(ids)
     }
 
+    /// Replaces the contents with the `flat` boxes, object `i` getting id `i` (with curve
+    /// ids the slots follow the curve, and in sweep order self pairs sweep).
+    pub fn build(&mut self, flat: &[f32]) -> Outcome<()> {
+        let boxes = boxes_from::<D>(flat, "boxes")?;
+        self.index.build(&boxes)?;
+        self.boxes = boxes;
+        Ok(())
+    }
+
     /// Gives object `ids[i]` box `i` of `flat` (a later entry for the same id wins).
     pub fn move_to(&mut self, ids: &[u32], flat: &[f32]) -> Outcome<()> {
         let boxes = boxes_from::<D>(flat, "boxes")?;

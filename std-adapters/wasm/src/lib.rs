@@ -161,6 +161,11 @@ impl Index {
         each_dim!(&mut self.inner, m => m.insert(boxes)).map_err(thrown)
     }
 
+    /// Replaces the contents with the boxes, object `i` getting id `i`.
+    pub fn build(&mut self, boxes: &[f32]) -> Result<(), JsError> {
+        each_dim!(&mut self.inner, m => m.build(boxes)).map_err(thrown)
+    }
+
     /// Gives object `ids[i]` box `i`.
     #[wasm_bindgen(js_name = "move")]
     pub fn move_to(&mut self, ids: &[u32], boxes: &[f32]) -> Result<(), JsError> {

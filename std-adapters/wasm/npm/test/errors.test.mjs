@@ -46,6 +46,8 @@ for (const variant of VARIANTS) {
     assertThrowsUnchanged(index, () => index.insert(new Float32Array([0.5, 0.5, 0.4, 0.6])), /box 0: box is inverted on axis 0/, 'insert inverted');
     assertThrowsUnchanged(index, () => index.insert(good.subarray(0, 5)), /5 numbers is not a whole number of 2D boxes/, 'insert length');
 
+    assertThrowsUnchanged(index, () => index.build(withBad(11, NAN)), /boxes: box 2: coordinate on axis 1 is NaN/, 'build NaN');
+    assertThrowsUnchanged(index, () => index.build(good.subarray(0, 9)), /9 numbers/, 'build length');
     assertThrowsUnchanged(index, () => index.move(Uint32Array.from([1, 2, 3]), withBad(9, NAN)), /box 2: coordinate on axis 1 is NaN/, 'move NaN');
     assertThrowsUnchanged(index, () => index.move(Uint32Array.from([1, 2]), good), /move: 2 ids but 3 boxes/, 'move lengths');
     assertThrowsUnchanged(index, () => index.move(Uint32Array.from([1, 2, 20]), good), /ids\[2\]: object id 20 is not live/, 'move removed id');

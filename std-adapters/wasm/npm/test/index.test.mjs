@@ -95,6 +95,14 @@ for (const variant of VARIANTS) {
             checkQueries(index, model, random, dims, 'after reorder');
           }
         }
+        // build replaces everything: object i gets id i.
+        const rebuilt = randomBoxes(random, 150, dims, 0.1);
+        index.build(rebuilt);
+        const fresh = new Model(dims);
+        fresh.insert(rebuilt);
+        assert.deepEqual(sorted(index.ids()), Array.from({ length: 150 }, (_, i) => i));
+        if (options.idOrder === 'sweep') assert.notEqual(index.sweepAxis, undefined, 'build sorts for the sweep');
+        checkQueries(index, fresh, random, dims, 'after build');
         index.free();
       });
     }
