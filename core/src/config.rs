@@ -759,18 +759,20 @@ pub fn choose_among<const D: usize>(
     let pairs_dominate = f64::from(workload.pairs) * n
         >= f64::from(workload.boxes + workload.cells + workload.rays + workload.moves);
     let offered = |options: &Options| {
-        // One word: nothing to summarise, no order to keep.
-        !(n <= 64.0 && options.summaries)
+        let pays_nothing =
+            // One word: nothing to summarise, no order to keep.
+            (n <= 64.0 && options.summaries)
             // Only the broad phase gains from sweep order.
-            && !(sweep_order(options) && workload.pairs <= 0.0)
+            || (sweep_order(options) && workload.pairs <= 0.0)
             // A pair pass on prefix/suffix masks lost to the plain layout on every scene of
             // the auto bench (1.6-2.2×), more than this model explains: not offered.
-            && !(workload.pairs > 0.0 && options.layout == Layout::PrefixSuffix)
+            || (workload.pairs > 0.0 && options.layout == Layout::PrefixSuffix)
             // When the pair pass is most of the work, Morton ids with summaries (one region
             // query per object) are not offered either: the auto bench measured them 5.5×
             // slower than sweep order at 16,384 uniform boxes (35 ms against 6.4 ms), about
             // 8× more than this model predicts for them.
-            && !(pairs_dominate && options.curve_ids && !sweep_order(options))
+            || (pairs_dominate && options.curve_ids && !sweep_order(options));
+        !pays_nothing
     };
     // When the caller's list holds nothing offered, every entry is priced as it is.
     let any_offered = among.iter().any(offered);
