@@ -390,13 +390,23 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     // The object's bit of every slice mask gathered into one word without
                     // branches, then two bit scans: no early exits to mispredict.
                     let (w, word, shift) = (self.words_per_mask(), id / 64, id % 64);
-                    let masks = self.storage.parts().masks;
-                    let first = self.low_mask_index(axis, 0);
-                    let bits = (0..m as usize).fold(0u64, |acc, s| {
-                        let at = (first + s).saturating_mul(w).saturating_add(word);
-                        let b = masks.get(at).map_or(0, |x| x >> shift & 1);
-                        acc | b.checked_shl(s as u32).unwrap_or(0)
-                    });
+                    let start = self.low_mask_index(axis, 0).saturating_mul(w);
+                    let end = start.saturating_add((m as usize).saturating_mul(w));
+                    // The axis's masks, one bounds check; the object's word of each is
+                    // every `w`-th word from `word` on (`s < m <= 64`, so `s & 63 == s`).
+                    let block = self.storage.parts().masks.get(start..end).unwrap_or(&[]);
+                    let gather =
+                        |acc: u64, (s, x): (usize, &u64)| acc | (x >> shift & 1) << (s & 63);
+                    let bits = if w == 1 {
+                        block.iter().enumerate().fold(0u64, gather)
+                    } else {
+                        let words = block.get(word..).unwrap_or(&[]);
+                        words
+                            .iter()
+                            .step_by(w.max(1))
+                            .enumerate()
+                            .fold(0u64, gather)
+                    };
                     if bits != 0 {
                         let lo = bits.trailing_zeros();
                         range.lo[axis] = lo;
