@@ -35,7 +35,7 @@
 //! # The tiled sweep
 //! [`IdOrder::Tiled`](crate::IdOrder::Tiled) orders the slots by column (tiles one widest
 //! box wide on the other axes) and then by lower face, and exact pairs then take the tiled
-//! sweep of [`super::tiled`]: `O(1)` boxes per object and neighbour column, `O(p + pairs)`
+//! sweep (`query/tiled.rs`): `O(1)` boxes per object and neighbour column, `O(p + pairs)`
 //! in all, boxes read instead of mask words. Which of the two is faster depends on the
 //! scene: the `pairs` bench measures both side by side (`benches/results/pairs.md`). When a
 //! few very wide boxes make the tiles coarse, `IdOrder::Tiled` numbers the objects in the

@@ -81,15 +81,17 @@ impl<const D: usize> Tiling<D> {
     pub(crate) fn new(grid: &Grid<D>, sweep: usize, widest: [f32; D], count: u64) -> Option<Self> {
         let domain = grid.domain();
         let mut origin = [0.0f32; D];
-        let mut extents = [0.0f64; D];
+        // `f32` throughout: firmware without a double-precision FPU links no soft-float
+        // code for this. A domain wider than `f32::MAX` has no tiling.
+        let mut extents = [0.0f32; D];
         let mut cells = [1u32; D];
         let most = u32::try_from(count)
             .unwrap_or(MAX_TILES)
             .clamp(1, MAX_TILES);
         for axis in 0..D {
             let (lo, hi) = (*domain.lo.get(axis)?, *domain.hi.get(axis)?);
-            let extent = f64::from(hi) - f64::from(lo);
-            let width = f64::from(*widest.get(axis)?);
+            let extent = hi - lo;
+            let width = *widest.get(axis)?;
             if extent <= 0.0 || !extent.is_finite() || !width.is_finite() || width < 0.0 {
                 return None;
             }
@@ -129,7 +131,7 @@ impl<const D: usize> Tiling<D> {
         let mut next = 1u64;
         for axis in 0..D {
             let n = *cells.get(axis)?;
-            *scale.get_mut(axis)? = (f64::from(n) / *extents.get(axis)?) as f32;
+            *scale.get_mut(axis)? = n as f32 / *extents.get(axis)?;
             if axis != sweep {
                 *stride.get_mut(axis)? = next;
                 next = next.saturating_mul(u64::from(n));
