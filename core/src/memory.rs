@@ -36,10 +36,10 @@ pub struct MemoryReport {
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The memory report for the objects now in the index. `O(p · total slices)`.
     pub fn memory_report(&self) -> MemoryReport {
-        let touched: u64 = self
-            .slots()
-            .map(|slot| self.cells_of_live(slot as u32).cell_count())
-            .sum();
+        // Saturating: one object can cover 2^64 cells or more (its count saturates).
+        let touched = self.slots().fold(0u64, |sum, slot| {
+            sum.saturating_add(self.cells_of_live(slot as u32).cell_count())
+        });
         let cells = self.grid.cell_count();
         MemoryReport {
             objects: self.len,

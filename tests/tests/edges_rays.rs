@@ -224,3 +224,39 @@ fn far_origin_fuzz_ray_in_one_dimension() {
         assert_eq!(cells.len(), m, "every slice once: {cells:?}");
     }
 }
+
+/// Found by the rays fuzzer (30-minute run): a far origin and a triangle vertex at 1.5e22
+/// made the sheared `f32` arithmetic of the watertight test report a hit at t = 0 for a ray
+/// that never enters the triangle's bounding box (the ray's y stays at or below -29.25, the
+/// triangle's y at or above -5.33), while BM, skipping cells outside the objects' bounds,
+/// reported none. A triangle hit must lie in the triangle's bounding box.
+#[test]
+fn a_triangle_hit_lies_in_the_triangle_bounding_box() {
+    use slicemask::ray::{Triangle, WatertightRay};
+    let ray = Ray::new(
+        [32109214000.0, -29.25, -1.8413183e-27],
+        [-7.2148438, -0.75, 0.0],
+    )
+    .unwrap();
+    let corners = [
+        [-3.1957145e-10, -3.1957145e-10, -3.1957145e-10],
+        [-3.1957145e-10, -5.3291016, 12.75],
+        [1.5489589e22, -4.942383, -0.016161116],
+    ];
+    let bounds =
+        Aabb::from_points(corners[0], corners[1]).union(&Aabb::from_points(corners[2], corners[2]));
+    assert_eq!(
+        ray.clip(&bounds),
+        None,
+        "the ray misses the triangle's bounding box"
+    );
+    assert_eq!(Triangle { corners }.ray_hit(&ray), None);
+    let [a, b, c] = corners;
+    assert_eq!(WatertightRay::new(&ray).hit(a, b, c), None);
+    // A hit of an ordinary triangle is unchanged and inside its box.
+    let ray = Ray::new([0.25, 0.25, -1.0], [0.0, 0.0, 1.0]).unwrap();
+    let t = WatertightRay::new(&ray)
+        .hit([0.0, 0.0, 0.5], [1.0, 0.0, 0.5], [0.0, 1.0, 0.5])
+        .unwrap();
+    assert_eq!(t, 1.5);
+}

@@ -333,6 +333,21 @@ fn memory_report_on_a_huge_grid_is_finite() {
     assert!(r.objects_per_cell.is_finite(), "{r:?}");
 }
 
+/// Found by hostile_input (30-minute run): two objects that each cover every one of 2^64
+/// cells overflowed the sum of covered cells (a panic in debug, a wrong ratio in release).
+#[test]
+fn memory_report_sums_saturated_cell_counts_without_overflow() {
+    let grid = Grid::uniform(Aabb::new([0.0; 8], [1.0; 8]), 256).unwrap();
+    let mut bm = GrowableMasks::with_capacity(grid, 64).unwrap();
+    for _ in 0..2 {
+        bm.insert(&Aabb::new([0.0; 8], [1.0; 8])).unwrap();
+    }
+    let r = bm.memory_report();
+    assert_eq!(r.objects, 2);
+    // Every covered cell count saturates at u64::MAX, and so does their sum.
+    assert_eq!(r.objects_per_cell, 1.0, "{r:?}");
+}
+
 #[test]
 fn ss_and_rm_refuse_grids_memory_cannot_hold() {
     let huge = Grid::uniform(Aabb::new([0.0; 8], [1.0; 8]), 256).unwrap();

@@ -130,6 +130,8 @@ pub struct WatertightRay {
     shear: [f32; 3],
     t_min: f32,
     t_max: f32,
+    /// The ray itself, for the bounding-box check of a hit.
+    ray: Ray<3>,
 }
 
 /// The axis order of a [`WatertightRay`]: `z` is the axis of the largest direction
@@ -191,12 +193,29 @@ impl WatertightRay {
             shear: [px / pz, py / pz, 1.0 / pz],
             t_min: ray.t_min(),
             t_max: ray.t_max(),
+            ray: *ray,
         }
     }
 
     /// `t` if the ray meets triangle `abc` within its range.
     #[inline]
     pub fn hit(&self, a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<f32> {
+        let t = self.sheared_hit(a, b, c)?;
+        // With coordinates of very different magnitudes (a far origin, a vertex at 1e22)
+        // the sheared `f32` arithmetic can report a hit that the triangle's bounding box
+        // rules out, which a search that skips the cells outside that box would never
+        // report (found by the rays fuzzer). A hit lies in the box: the slab test (in
+        // `f64`) must pass, and `t` is kept within its interval. Only hits pay for this.
+        let lo = core::array::from_fn(|i| a[i].min(b[i]).min(c[i]));
+        let hi = core::array::from_fn(|i| a[i].max(b[i]).max(c[i]));
+        let (t0, t1) = self.ray.clip(&Aabb::new(lo, hi))?;
+        Some(t.max(t0).min(t1))
+    }
+
+    /// The watertight test proper: `t` if the edge functions accept triangle `abc` and `t`
+    /// lies in the ray's range.
+    #[inline]
+    fn sheared_hit(&self, a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> Option<f32> {
         let [sx, sy, sz] = self.shear;
         let [ox, oy, oz] = self.origin;
         let rel = |p: [f32; 3]| {
