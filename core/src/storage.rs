@@ -24,21 +24,13 @@ pub const fn box_floats(dims: usize, words_per_mask: usize) -> usize {
     dims.saturating_mul(128).saturating_mul(words_per_mask)
 }
 
-/// Block `i` of `words`, in blocks of `len` words (mask `i`, say); empty if it lies past
-/// the end, so a caller's length rule turns a bad block number into an empty answer.
+/// Block `i` of `words` (or of stored-box floats), in blocks of `len` (mask `i`, say);
+/// empty if it lies past the end, so a caller's length rule turns a bad block number into
+/// an empty answer.
 #[inline(always)]
-pub(crate) fn block(words: &[u64], i: usize, len: usize) -> &[u64] {
+pub(crate) fn block<T>(words: &[T], i: usize, len: usize) -> &[T] {
     let start = i.saturating_mul(len);
     words
-        .get(start..start.saturating_add(len))
-        .unwrap_or_default()
-}
-
-/// Block `i` of `floats` (stored boxes), in blocks of `len`; empty past the end.
-#[inline(always)]
-pub(crate) fn block_f32(floats: &[f32], i: usize, len: usize) -> &[f32] {
-    let start = i.saturating_mul(len);
-    floats
         .get(start..start.saturating_add(len))
         .unwrap_or_default()
 }
@@ -104,32 +96,33 @@ pub trait StorageMut: Storage {
     }
 }
 
-/// A borrowed storage: the index reads the caller's words where they are, so a large
-/// storage (a `static`, say) is never moved or copied.
-impl<S: Storage + ?Sized> Storage for &S {
-    fn words_per_mask(&self) -> usize {
-        (**self).words_per_mask()
-    }
-    fn parts(&self) -> Parts<'_> {
-        (**self).parts()
-    }
-    fn boxes(&self) -> &[f32] {
-        (**self).boxes()
-    }
+/// `Storage` for a borrow of a storage, forwarding every method.
+macro_rules! borrowed_storage {
+    ($(#[$doc:meta])* $borrow:ty) => {
+        $(#[$doc])*
+        impl<S: Storage + ?Sized> Storage for $borrow {
+            fn words_per_mask(&self) -> usize {
+                (**self).words_per_mask()
+            }
+            fn parts(&self) -> Parts<'_> {
+                (**self).parts()
+            }
+            fn boxes(&self) -> &[f32] {
+                (**self).boxes()
+            }
+        }
+    };
 }
 
-/// A borrowed storage, read-only through a mutable borrow.
-impl<S: Storage + ?Sized> Storage for &mut S {
-    fn words_per_mask(&self) -> usize {
-        (**self).words_per_mask()
-    }
-    fn parts(&self) -> Parts<'_> {
-        (**self).parts()
-    }
-    fn boxes(&self) -> &[f32] {
-        (**self).boxes()
-    }
-}
+borrowed_storage!(
+    /// A borrowed storage: the index reads the caller's words where they are, so a large
+    /// storage (a `static`, say) is never moved or copied.
+    &S
+);
+borrowed_storage!(
+    /// A borrowed storage, read-only through a mutable borrow.
+    &mut S
+);
 
 /// A mutably borrowed storage: `BinaryMasks::new(grid, &mut storage)` builds the index
 /// in the caller's words, in place.
@@ -184,6 +177,15 @@ impl Shape {
             .saturating_mul(self.masks.saturating_add(1))
             .saturating_add(self.summary_words_per_mask().saturating_mul(self.masks))
             .saturating_add(self.id_map_words())
+    }
+
+    /// Words of all the masks and of all the summaries: where a buffer of this shape
+    /// splits after its live mask (the id map is the rest).
+    const fn mask_and_summary_words(&self) -> (usize, usize) {
+        (
+            self.words_per_mask.saturating_mul(self.masks),
+            self.summary_words_per_mask().saturating_mul(self.masks),
+        )
     }
 }
 
@@ -419,8 +421,7 @@ impl<'a> BufferStorage<'a> {
             return Err(wrong);
         }
         // The length matches the shape, so the splits succeed; checked anyway, as an error.
-        let mask_words = w.saturating_mul(shape.masks);
-        let summary_words = shape.summary_words_per_mask().saturating_mul(shape.masks);
+        let (mask_words, summary_words) = shape.mask_and_summary_words();
         let (live, rest) = buf.split_at_mut_checked(w).ok_or(wrong)?;
         let (masks, rest) = rest.split_at_mut_checked(mask_words).ok_or(wrong)?;
         let (summaries, id_map) = rest.split_at_mut_checked(summary_words).ok_or(wrong)?;
@@ -449,22 +450,30 @@ impl<'a> BufferStorage<'a> {
     }
 }
 
-impl Storage for BufferStorage<'_> {
-    fn words_per_mask(&self) -> usize {
-        self.live.len()
-    }
-    fn parts(&self) -> Parts<'_> {
-        Parts {
-            live: self.live,
-            masks: self.masks,
-            summaries: self.summaries,
-            id_map: self.id_map,
+/// `Storage` for a storage of borrowed slices (fields `live`, `masks`, `summaries`,
+/// `id_map`, `boxes`): [`BufferStorage`] (`&mut`) and [`RomStorage`] (`&`) read alike.
+macro_rules! slice_storage {
+    ($ty:ident) => {
+        impl Storage for $ty<'_> {
+            fn words_per_mask(&self) -> usize {
+                self.live.len()
+            }
+            fn parts(&self) -> Parts<'_> {
+                Parts {
+                    live: self.live,
+                    masks: self.masks,
+                    summaries: self.summaries,
+                    id_map: self.id_map,
+                }
+            }
+            fn boxes(&self) -> &[f32] {
+                self.boxes
+            }
         }
-    }
-    fn boxes(&self) -> &[f32] {
-        self.boxes
-    }
+    };
 }
+
+slice_storage!(BufferStorage);
 
 impl StorageMut for BufferStorage<'_> {
     fn parts_mut(&mut self) -> PartsMut<'_> {
@@ -503,8 +512,7 @@ impl<'a> RomStorage<'a> {
         if w == 0 || w > MAX_WORDS || words.len() != shape.words() {
             return Err(wrong);
         }
-        let mask_words = w.saturating_mul(shape.masks);
-        let summary_words = shape.summary_words_per_mask().saturating_mul(shape.masks);
+        let (mask_words, summary_words) = shape.mask_and_summary_words();
         let Some((live, rest)) = words.split_at_checked(w) else {
             return Err(wrong);
         };
@@ -530,19 +538,4 @@ impl<'a> RomStorage<'a> {
     }
 }
 
-impl Storage for RomStorage<'_> {
-    fn words_per_mask(&self) -> usize {
-        self.live.len()
-    }
-    fn parts(&self) -> Parts<'_> {
-        Parts {
-            live: self.live,
-            masks: self.masks,
-            summaries: self.summaries,
-            id_map: self.id_map,
-        }
-    }
-    fn boxes(&self) -> &[f32] {
-        self.boxes
-    }
-}
+slice_storage!(RomStorage);

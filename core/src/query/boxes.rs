@@ -56,11 +56,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Err(Error::NoStoredBoxes);
         }
         let (floats, cap) = (self.storage.boxes(), self.capacity());
-        let part = |k: usize| {
-            crate::storage::block_f32(floats, k, cap)
-                .as_chunks::<64>()
-                .0
-        };
+        let part = |k: usize| crate::storage::block(floats, k, cap).as_chunks::<64>().0;
         Ok(StoredBoxes {
             lo: core::array::from_fn(part),
             hi: core::array::from_fn(|axis| part(D + axis)),

@@ -85,6 +85,16 @@ impl SmallWords {
     }
 }
 
+/// Word `i` of mask `m` (masks of `w` words each): one bounds check per word read; a bad
+/// mask number (never for a sound index) reads as zero.
+#[inline(always)]
+fn mask_word(masks: &[u64], w: usize, m: usize, i: usize) -> u64 {
+    masks
+        .get(m.wrapping_mul(w).wrapping_add(i))
+        .copied()
+        .unwrap_or(0)
+}
+
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Word `i` of the AND over the axes of `range`'s slice sets, read from one level of
     /// flat words (`len` per mask): the masks (`len = W`) or the summaries.
@@ -115,23 +125,19 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         out
     }
 
+    /// The masks and `W`, when `W <= SMALL_WORDS` (the small paths), else `None`.
+    #[inline(always)]
+    fn small_masks(&self) -> Option<(&[u64], usize)> {
+        let w = self.words_per_mask();
+        (w <= SMALL_WORDS).then(|| (self.storage.parts().masks, w))
+    }
+
     /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`. The layout is
     /// matched once, not per word; a one-slice axis (every axis of a cell) reads one mask.
     #[inline(always)]
     pub(crate) fn small_words(&self, range: &CellRange<D>) -> Option<SmallWords> {
-        let w = self.words_per_mask();
-        if w > SMALL_WORDS {
-            return None;
-        }
-        let masks = self.storage.parts().masks;
-        // One bounds check per word read; a bad mask number (never for a sound index)
-        // reads as zero.
-        let word = |m: usize, i: usize| {
-            masks
-                .get(m.wrapping_mul(w).wrapping_add(i))
-                .copied()
-                .unwrap_or(0)
-        };
+        let (masks, w) = self.small_masks()?;
+        let word = |m: usize, i: usize| mask_word(masks, w, m, i);
         let mut words = [0u64; SMALL_WORDS];
         words.iter_mut().take(w).for_each(|x| *x = !0);
         for axis in 0..D {
@@ -169,17 +175,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// the prefix/suffix layout), no loop over a slice run.
     #[inline(always)]
     pub(crate) fn small_cell_words(&self, cell: &[u32; D]) -> Option<SmallWords> {
-        let w = self.words_per_mask();
-        if w > SMALL_WORDS {
-            return None;
-        }
-        let masks = self.storage.parts().masks;
-        let word = |m: usize, i: usize| {
-            masks
-                .get(m.wrapping_mul(w).wrapping_add(i))
-                .copied()
-                .unwrap_or(0)
-        };
+        let (masks, w) = self.small_masks()?;
+        let word = |m: usize, i: usize| mask_word(masks, w, m, i);
         let mut words = [0u64; SMALL_WORDS];
         for (i, x) in words.iter_mut().enumerate().take(w) {
             *x = match self.options.layout {
