@@ -46,6 +46,15 @@ impl Timer {
     }
 }
 
+/// Runs `pairs` into a counting sink and keeps the count from the optimiser: the body of
+/// every timed pair loop.
+#[inline(always)]
+fn count_pairs(pairs: impl FnOnce(&mut PairSink)) {
+    let mut s = PairSink::counting();
+    pairs(&mut s);
+    black_box(s.count);
+}
+
 /// Runs `f` as criterion function `name` of group `pairs` and returns its mean seconds.
 fn measure(c: &mut Criterion, name: &str, mut f: impl FnMut()) -> f64 {
     let timer = Timer::default();
@@ -239,24 +248,16 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         1.0
     };
     let presorted = measure(c, &format!("slicemask-presorted/{label}"), || {
-        let mut s = PairSink::counting();
-        pre.pairs(&mut s);
-        black_box(s.count);
+        count_pairs(|s| pre.pairs(s))
     });
     let ours = measure(c, &format!("slicemask/{label}"), || {
-        let mut s = PairSink::counting();
-        bm_pairs(&ix, boxes, &mut s);
-        black_box(s.count);
+        count_pairs(|s| bm_pairs(&ix, boxes, s))
     });
     let peer = measure(c, &format!("parry/{label}"), || {
-        let mut s = PairSink::counting();
-        parry.pairs(boxes, &mut s);
-        black_box(s.count);
+        count_pairs(|s| parry.pairs(boxes, s))
     });
     let sweep = measure(c, &format!("slicemask-sweep/{label}"), || {
-        let mut s = PairSink::counting();
-        bm_pairs(&old, boxes, &mut s);
-        black_box(s.count);
+        count_pairs(|s| bm_pairs(&old, boxes, s))
     });
     let parallel = measure(c, &format!("slicemask-parallel/{label}"), || {
         black_box(parallel_pairs(ix.as_inner(), boxes).len());
@@ -316,9 +317,7 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         bm_pairs(&old, boxes, &mut s);
         assert_eq!(sorted(&s), truth, "{label}: Morton region pairs disagree");
         let region = measure(c, &format!("slicemask-morton-region/{label}"), || {
-            let mut s = PairSink::counting();
-            bm_pairs(&old, boxes, &mut s);
-            black_box(s.count);
+            count_pairs(|s| bm_pairs(&old, boxes, s))
         });
         rows.push(row(
             format!("{label}: pairs, Morton ids + summaries, region query per object"),
@@ -389,24 +388,16 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
     bm_pairs(&old, boxes, &mut old_sink);
     assert_eq!(sorted(&old_sink), truth, "{label}: sweep pairs disagree");
     let ours = measure(c, &format!("slicemask/{label}"), || {
-        let mut s = PairSink::counting();
-        bm_pairs(&ix, boxes, &mut s);
-        black_box(s.count);
+        count_pairs(|s| bm_pairs(&ix, boxes, s))
     });
     let presorted = measure(c, &format!("slicemask-presorted/{label}"), || {
-        let mut s = PairSink::counting();
-        pre.pairs(&mut s);
-        black_box(s.count);
+        count_pairs(|s| pre.pairs(s))
     });
     let sweep = measure(c, &format!("slicemask-sweep/{label}"), || {
-        let mut s = PairSink::counting();
-        bm_pairs(&old, boxes, &mut s);
-        black_box(s.count);
+        count_pairs(|s| bm_pairs(&old, boxes, s))
     });
     let peer = measure(c, &format!("broccoli/{label}"), || {
-        let mut s = PairSink::counting();
-        broc.pairs(boxes, &mut s);
-        black_box(s.count);
+        count_pairs(|s| broc.pairs(boxes, s))
     });
     for (scenario, ours_name, ours, target) in [
         (
@@ -545,9 +536,7 @@ fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64, f64)> {
         parry.pairs(&boxes, &mut t);
         assert_eq!(s.count, t.count, "{label}: pair counts differ");
         let ours = measure(c, &format!("slicemask/{label}"), || {
-            let mut s = PairSink::counting();
-            pre.pairs(&mut s);
-            black_box(s.count);
+            count_pairs(|s| pre.pairs(s))
         });
         let sweep = if p <= 100_000 {
             let old = bm_build_sweep(grid, &boxes);
@@ -555,17 +544,13 @@ fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64, f64)> {
             bm_pairs(&old, &boxes, &mut u);
             assert_eq!(u.count, t.count, "{label}: sweep pair count differs");
             measure(c, &format!("slicemask-sweep/{label}"), || {
-                let mut s = PairSink::counting();
-                bm_pairs(&old, &boxes, &mut s);
-                black_box(s.count);
+                count_pairs(|s| bm_pairs(&old, &boxes, s))
             })
         } else {
             f64::NAN
         };
         let peer = measure(c, &format!("parry/{label}"), || {
-            let mut s = PairSink::counting();
-            parry.pairs(&boxes, &mut s);
-            black_box(s.count);
+            count_pairs(|s| parry.pairs(&boxes, s))
         });
         let items = (s.count + p) as f64;
         out.push((
