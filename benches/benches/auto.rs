@@ -494,15 +494,7 @@ fn uniform_case(p: usize) -> Case<3> {
 }
 
 fn header() -> String {
-    let cpu = record::cpu_model().unwrap_or_else(|| "unknown CPU".into());
-    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    let load: Vec<&str> = load.split_whitespace().take(3).collect();
-    format!(
-        "CPU: {cpu}; kernel `{}`; {}; load average {} at the start.",
-        slicemask_simd::Dispatched::backend().name(),
-        record::utc_date(record::unix_now()),
-        load.join(" ")
-    )
+    record::machine_line("kernel")
 }
 
 fn write_result(file: &str, text: &str) {

@@ -15,8 +15,6 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use bvh::aabb::{Aabb as BvhAabb, Bounded};
-use bvh::bounding_hierarchy::BHShape;
 use bvh::bvh::Bvh;
 use criterion::{BenchmarkId, Criterion, Throughput};
 use nalgebra::{Point3, Vector3};
@@ -24,6 +22,7 @@ use rayon::prelude::*;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray, WatertightRay};
 use slicemask::Kernel;
+use slicemask_benches::peers::BvhShape;
 use slicemask_cli::render::{RayScene, View};
 use slicemask_std::ray_grid::{GridRays, GridScratch};
 use slicemask_std::scene::read_path;
@@ -40,28 +39,6 @@ const SCENES: [&str; 8] = [
     "spd/tetra_s6.nff",
     "spd/gears_default.nff",
 ];
-
-/// One shape of the bvh crate's index: the box and the id.
-struct BvhShape {
-    aabb: BvhAabb<f32, 3>,
-    id: u32,
-    node: usize,
-}
-
-impl Bounded<f32, 3> for BvhShape {
-    fn aabb(&self) -> BvhAabb<f32, 3> {
-        self.aabb
-    }
-}
-
-impl BHShape<f32, 3> for BvhShape {
-    fn set_bh_node_index(&mut self, i: usize) {
-        self.node = i;
-    }
-    fn bh_node_index(&self) -> usize {
-        self.node
-    }
-}
 
 /// A scene with its three indexes built and its primary rays.
 struct Prepared {
@@ -116,11 +93,7 @@ fn prepare(rel: &str, size: u32) -> Option<Prepared> {
         .boxes
         .iter()
         .enumerate()
-        .map(|(id, b)| BvhShape {
-            aabb: BvhAabb::with_bounds(Point3::from(b.lo), Point3::from(b.hi)),
-            id: id as u32,
-            node: 0,
-        })
+        .map(|(id, b)| BvhShape::new(id as u32, b))
         .collect();
     let bvh = Bvh::build(&mut shapes);
     let bvh_ms = ms(start.elapsed());

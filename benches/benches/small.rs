@@ -103,6 +103,24 @@ fn case(p: usize) -> Case {
     }
 }
 
+/// Whether object `i` of the structure-of-arrays faces `lo`/`hi` meets `qlo..=qhi` on all
+/// three axes: no branch (`&`, not `&&`), so the passes over it vectorise.
+#[inline(always)]
+fn meets<T: PartialOrd>(
+    lo: &[&[T]; 3],
+    hi: &[&[T]; 3],
+    i: usize,
+    qlo: &[T; 3],
+    qhi: &[T; 3],
+) -> bool {
+    (lo[0][i] <= qhi[0])
+        & (hi[0][i] >= qlo[0])
+        & (lo[1][i] <= qhi[1])
+        & (hi[1][i] >= qlo[1])
+        & (lo[2][i] <= qhi[2])
+        & (hi[2][i] >= qlo[2])
+}
+
 /// Boxes as structure-of-arrays `f32`, the brute-force contender; also their slice ranges
 /// as SoA `u32` for the cell questions.
 struct Soa {
@@ -131,12 +149,7 @@ impl Soa {
         let hi: [&[f32]; 3] = core::array::from_fn(|a| &self.hi[a][..n]);
         let mut count = 0usize;
         for i in 0..n {
-            let hit = (lo[0][i] <= q.hi[0])
-                & (hi[0][i] >= q.lo[0])
-                & (lo[1][i] <= q.hi[1])
-                & (hi[1][i] >= q.lo[1])
-                & (lo[2][i] <= q.hi[2])
-                & (hi[2][i] >= q.lo[2]);
+            let hit = meets(&lo, &hi, i, &q.lo, &q.hi);
             count += usize::from(hit);
         }
         count
@@ -154,12 +167,7 @@ impl Soa {
                 [hi[0][a], hi[1][a], hi[2][a]],
             );
             for b in a + 1..n {
-                let hit = (lo[0][b] <= q.hi[0])
-                    & (hi[0][b] >= q.lo[0])
-                    & (lo[1][b] <= q.hi[1])
-                    & (hi[1][b] >= q.lo[1])
-                    & (lo[2][b] <= q.hi[2])
-                    & (hi[2][b] >= q.lo[2]);
+                let hit = meets(&lo, &hi, b, &q.lo, &q.hi);
                 count += usize::from(hit);
             }
         }
@@ -174,12 +182,7 @@ impl Soa {
         let hi: [&[u32]; 3] = core::array::from_fn(|a| &self.shi[a][..n]);
         let mut count = 0usize;
         for i in 0..n {
-            let hit = (lo[0][i] <= cell[0])
-                & (hi[0][i] >= cell[0])
-                & (lo[1][i] <= cell[1])
-                & (hi[1][i] >= cell[1])
-                & (lo[2][i] <= cell[2])
-                & (hi[2][i] >= cell[2]);
+            let hit = meets(&lo, &hi, i, &cell, &cell);
             count += usize::from(hit);
         }
         count
@@ -193,12 +196,7 @@ impl Soa {
         let hi: [&[u32]; 3] = core::array::from_fn(|a| &self.shi[a][..n]);
         let mut k = 0;
         for i in 0..n {
-            let hit = (lo[0][i] <= cell[0])
-                & (hi[0][i] >= cell[0])
-                & (lo[1][i] <= cell[1])
-                & (hi[1][i] >= cell[1])
-                & (lo[2][i] <= cell[2])
-                & (hi[2][i] >= cell[2]);
+            let hit = meets(&lo, &hi, i, &cell, &cell);
             if let Some(slot) = out.get_mut(k) {
                 *slot = i as u32;
             }
@@ -593,15 +591,7 @@ fn slicemask_rows(c: &Case, want: &Truth, rows: &mut [Row; 6]) {
 }
 
 fn header() -> String {
-    let cpu = record::cpu_model().unwrap_or_else(|| "unknown CPU".into());
-    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    let load: Vec<&str> = load.split_whitespace().take(3).collect();
-    format!(
-        "CPU: {cpu}; dispatched kernel `{}`; {}; load average {} at the start.",
-        slicemask_simd::Dispatched::backend().name(),
-        record::utc_date(record::unix_now()),
-        load.join(" ")
-    )
+    record::machine_line("dispatched kernel")
 }
 
 fn table(rows: &[Row]) -> String {

@@ -179,6 +179,8 @@ pub fn parry_bvh() -> Box<dyn Contender<3>> {
 // ---------------------------------------------------------------------------------------
 // bvh
 
+pub use svenstaro::Shape as BvhShape;
+
 mod svenstaro {
     use bvh::aabb::{Aabb as BAabb, Bounded};
     use bvh::bounding_hierarchy::BHShape;
@@ -187,12 +189,25 @@ mod svenstaro {
 
     use super::*;
 
-    /// One object as the bvh crate wants it: its box, its node, its id.
+    /// One object as the bvh crate wants it: its box, its node, its id (also the ray
+    /// bench's bvh contender's shape).
     #[derive(Clone, Copy, Debug)]
     pub struct Shape {
         aabb: BAabb<f32, 3>,
         node: usize,
-        id: u32,
+        /// The object's id.
+        pub id: u32,
+    }
+
+    impl Shape {
+        /// Object `id` with box `b`, not yet in a tree.
+        pub fn new(id: u32, b: &Aabb<3>) -> Self {
+            Shape {
+                aabb: b_aabb(b),
+                node: 0,
+                id,
+            }
+        }
     }
 
     fn b_aabb(b: &Aabb<3>) -> BAabb<f32, 3> {
@@ -237,11 +252,7 @@ mod svenstaro {
                 .boxes
                 .iter()
                 .enumerate()
-                .map(|(i, b)| Shape {
-                    aabb: b_aabb(b),
-                    node: 0,
-                    id: i as u32,
-                })
+                .map(|(i, b)| Shape::new(i as u32, b))
                 .collect();
             let bvh = Bvh::build(&mut shapes);
             let old_shapes = std::mem::replace(&mut self.shapes, shapes);

@@ -48,6 +48,20 @@ pub fn cpu_model() -> Option<String> {
         .map(|(_, v)| v.trim().to_string())
 }
 
+/// The line a results table opens with: the CPU, the dispatched kernel's backend (called
+/// `kernel`, e.g. "dispatched kernel"), the date and the load average at the start.
+pub fn machine_line(kernel: &str) -> String {
+    let cpu = cpu_model().unwrap_or_else(|| "unknown CPU".into());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load: Vec<&str> = load.split_whitespace().take(3).collect();
+    format!(
+        "CPU: {cpu}; {kernel} `{}`; {}; load average {} at the start.",
+        slicemask_simd::Dispatched::backend().name(),
+        utc_date(unix_now()),
+        load.join(" ")
+    )
+}
+
 /// Seconds since the Unix epoch.
 pub fn unix_now() -> u64 {
     std::time::SystemTime::now()
