@@ -35,6 +35,28 @@ macro_rules! each_dim {
     };
 }
 
+/// The 2D or the 3D value `$make` gives (the same expression, typed once per dimension)
+/// for `dims` 2 or 3; returns the `dims` error from the enclosing function otherwise.
+macro_rules! by_dims {
+    ($dims:expr, $make:expr $(,)?) => {
+        match $dims {
+            2 => Dims::Two($make),
+            3 => Dims::Three($make),
+            dims => return Err(bad_dims(dims)),
+        }
+    };
+}
+
+impl<A, B> Dims<A, B> {
+    /// 2 or 3.
+    fn count(&self) -> u32 {
+        match self {
+            Dims::Two(_) => 2,
+            Dims::Three(_) => 3,
+        }
+    }
+}
+
 fn thrown(failure: Failure) -> JsError {
     JsError::new(&failure.0)
 }
@@ -83,19 +105,12 @@ impl Index {
             } else {
                 IdOrder::Morton
             });
-        let inner = match dims {
-            2 => Dims::Two(
-                batch::grid_from(domain, slices)
-                    .and_then(|g| Masks::new(g, options))
-                    .map_err(thrown)?,
-            ),
-            3 => Dims::Three(
-                batch::grid_from(domain, slices)
-                    .and_then(|g| Masks::new(g, options))
-                    .map_err(thrown)?,
-            ),
-            _ => return Err(bad_dims(dims)),
-        };
+        let inner = by_dims!(
+            dims,
+            batch::grid_from(domain, slices)
+                .and_then(|g| Masks::new(g, options))
+                .map_err(thrown)?,
+        );
         Ok(Index { inner })
     }
 
@@ -103,21 +118,14 @@ impl Index {
     /// picks for `workload` (`"boxes"`, `"pairs"` or `"cells"`).
     pub fn auto(dims: u32, boxes: &[f32], workload: &str) -> Result<Index, JsError> {
         let workload = batch::workload_named(workload).map_err(thrown)?;
-        let inner = match dims {
-            2 => Dims::Two(Masks::auto(boxes, &workload).map_err(thrown)?),
-            3 => Dims::Three(Masks::auto(boxes, &workload).map_err(thrown)?),
-            _ => return Err(bad_dims(dims)),
-        };
+        let inner = by_dims!(dims, Masks::auto(boxes, &workload).map_err(thrown)?);
         Ok(Index { inner })
     }
 
     /// 2 or 3.
     #[wasm_bindgen(getter)]
     pub fn dims(&self) -> u32 {
-        match self.inner {
-            Dims::Two(_) => 2,
-            Dims::Three(_) => 3,
-        }
+        self.inner.count()
     }
 
     /// The number of live objects.
@@ -281,39 +289,25 @@ impl BroadPhase {
         slices: &[u32],
         boxes: &[f32],
     ) -> Result<BroadPhase, JsError> {
-        let inner = match dims {
-            2 => Dims::Two(
-                batch::grid_from(domain, slices)
-                    .and_then(|g| Events::new(g, boxes))
-                    .map_err(thrown)?,
-            ),
-            3 => Dims::Three(
-                batch::grid_from(domain, slices)
-                    .and_then(|g| Events::new(g, boxes))
-                    .map_err(thrown)?,
-            ),
-            _ => return Err(bad_dims(dims)),
-        };
+        let inner = by_dims!(
+            dims,
+            batch::grid_from(domain, slices)
+                .and_then(|g| Events::new(g, boxes))
+                .map_err(thrown)?,
+        );
         Ok(BroadPhase { inner })
     }
 
     /// A broad phase with the grid the core's chooser picks for moving boxes and pairs.
     pub fn auto(dims: u32, boxes: &[f32]) -> Result<BroadPhase, JsError> {
-        let inner = match dims {
-            2 => Dims::Two(Events::auto(boxes).map_err(thrown)?),
-            3 => Dims::Three(Events::auto(boxes).map_err(thrown)?),
-            _ => return Err(bad_dims(dims)),
-        };
+        let inner = by_dims!(dims, Events::auto(boxes).map_err(thrown)?);
         Ok(BroadPhase { inner })
     }
 
     /// 2 or 3.
     #[wasm_bindgen(getter)]
     pub fn dims(&self) -> u32 {
-        match self.inner {
-            Dims::Two(_) => 2,
-            Dims::Three(_) => 3,
-        }
+        self.inner.count()
     }
 
     /// The number of objects.
