@@ -298,20 +298,20 @@ impl<const D: usize, K: Kernel> crate::SpatialIndex<D> for GrowableMasks<D, K> {
         cell: [u32; D],
         visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
-        Ok(self.inner.cell(cell)?.for_each(visit))
+        crate::SpatialIndex::visit_cell(&self.inner, cell, visit)
     }
     fn visit_box(
         &self,
         query: &Aabb<D>,
         visit: &mut crate::IdVisitor<'_>,
     ) -> Result<std::ops::ControlFlow<()>, Error> {
-        Ok(self.inner.overlapping(query)?.for_each(visit))
+        crate::SpatialIndex::visit_box(&self.inner, query, visit)
     }
     fn cells_of(&self, id: ObjectId) -> Result<slicemask::CellRange<D>, Error> {
         self.inner.cells_of(id)
     }
     fn visit_pairs(&self, visit: &mut crate::PairVisitor<'_>) -> std::ops::ControlFlow<()> {
-        self.inner.pairs().for_each(visit)
+        crate::SpatialIndex::visit_pairs(&self.inner, visit)
     }
     fn memory_bytes(&self) -> usize {
         crate::SpatialIndex::memory_bytes(&self.inner)

@@ -39,15 +39,7 @@ impl<const D: usize> BruteForce<D> {
 }
 
 impl<const D: usize> SpatialIndex<D> for BruteForce<D> {
-    fn method(&self) -> &'static str {
-        "brute force"
-    }
-    fn grid(&self) -> &Grid<D> {
-        &self.grid
-    }
-    fn len(&self) -> usize {
-        self.objects.len()
-    }
+    grid_and_objects!("brute force");
     fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         Ok(self.objects.insert(self.grid.cover(b)?))
     }

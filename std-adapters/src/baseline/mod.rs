@@ -6,6 +6,22 @@
 //! and [`BruteForce`], the oracle all of them are checked against; [`PaperFormulas`], the
 //! paper's memory formulas and ratios ν1, ν2, ν3 the report sets beside measured bytes.
 
+/// The [`SpatialIndex`] methods every baseline answers alike from its `grid` and
+/// `objects` fields: its name (`$method`), the grid and the number of live objects.
+macro_rules! grid_and_objects {
+    ($method:literal) => {
+        fn method(&self) -> &'static str {
+            $method
+        }
+        fn grid(&self) -> &Grid<D> {
+            &self.grid
+        }
+        fn len(&self) -> usize {
+            self.objects.len()
+        }
+    };
+}
+
 mod brute_force;
 mod formulas;
 mod harness;

@@ -82,15 +82,7 @@ impl<const D: usize> ResidencyMasks<D> {
 }
 
 impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
-    fn method(&self) -> &'static str {
-        "RM"
-    }
-    fn grid(&self) -> &Grid<D> {
-        &self.grid
-    }
-    fn len(&self) -> usize {
-        self.objects.len()
-    }
+    grid_and_objects!("RM");
     fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         self.make_room(self.objects.slots() + 1)?;

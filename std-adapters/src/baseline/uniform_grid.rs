@@ -59,15 +59,7 @@ fn first_common<const D: usize>(a: &CellRange<D>, b: &CellRange<D>) -> Option<[u
 }
 
 impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
-    fn method(&self) -> &'static str {
-        "SS"
-    }
-    fn grid(&self) -> &Grid<D> {
-        &self.grid
-    }
-    fn len(&self) -> usize {
-        self.objects.len()
-    }
+    grid_and_objects!("SS");
     fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let id = self.objects.insert(range);
@@ -159,8 +151,7 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
         ControlFlow::Continue(())
     }
     fn memory_bytes(&self) -> usize {
-        let lists: usize = self.cells.iter().map(|l| l.capacity() * 4).sum();
-        let headers = self.cells.capacity() * size_of::<Vec<ObjectId>>();
+        let (lists, headers) = self.memory_parts();
         lists + headers + self.objects.heap_bytes()
     }
 }
