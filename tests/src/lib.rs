@@ -2,9 +2,11 @@
 //! sorted values so two indexes can be compared with `==`, and scene strategies.
 
 use proptest::prelude::*;
-use slicemask::{Aabb, CellRange, Error, Grid, ObjectId};
-use slicemask_std::baseline::SortedAnswers;
-use slicemask_std::SpatialIndex;
+use slicemask::query::{RayMasks, RayScratch};
+use slicemask::{Aabb, CellRange, Error, Grid, ObjectId, Options};
+use slicemask_std::baseline::{SortedAnswers, UniformGrid};
+use slicemask_std::ray_grid::{GridRays, GridScratch};
+use slicemask_std::{DefaultKernel, GrowableMasks, SpatialIndex, VecStorage};
 
 /// Every answer of an index about its current contents and a list of query boxes.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,3 +120,29 @@ pub fn any_box<const D: usize>(m: u32) -> impl Strategy<Value = Aabb<D>> + Clone
 #[cfg(doctest)]
 #[doc = include_str!("../../README.md")]
 pub struct ReadmeDoctests;
+
+/// BM's ray searches over a [`GrowableMasks`].
+pub type BmRays<'i, 'b, const D: usize> = RayMasks<'i, 'b, D, VecStorage, DefaultKernel>;
+
+/// The ray searches of BM (a [`GrowableMasks`] of `capacity` slots with `options`) and of
+/// SS (a [`UniformGrid`]), both built over `boxes`, each with its scratch, handed to `f`:
+/// the setup the ray tests share.
+pub fn with_ray_searches<const D: usize, R>(
+    grid: Grid<D>,
+    boxes: &[Aabb<D>],
+    capacity: usize,
+    options: Options,
+    f: impl FnOnce(&BmRays<'_, '_, D>, &mut RayScratch<'_>, &GridRays<'_, D>, &mut GridScratch) -> R,
+) -> R {
+    let mut bm = GrowableMasks::with_options(grid, capacity, options).unwrap();
+    bm.build(boxes).unwrap();
+    let mut summary = vec![0u64; RayMasks::words_needed(bm.as_inner())];
+    let bm_rays = RayMasks::new(bm.as_inner(), &mut summary).unwrap();
+    let mut words = vec![0u64; bm_rays.scratch_words()];
+    let mut scratch = RayScratch::new(&mut words, &bm_rays).unwrap();
+    let mut ss = UniformGrid::new(grid).unwrap();
+    ss.build(boxes).unwrap();
+    let ss_rays = GridRays::new(&ss);
+    let mut ss_scratch = GridScratch::new();
+    f(&bm_rays, &mut scratch, &ss_rays, &mut ss_scratch)
+}

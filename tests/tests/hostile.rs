@@ -11,6 +11,7 @@ use slicemask_std::baseline::{ResidencyMasks, UniformGrid};
 use slicemask_std::ray_grid::{GridRays, GridScratch};
 use slicemask_std::GrowableMasks;
 use slicemask_std::SpatialIndex;
+use slicemask_tests::with_ray_searches;
 
 /// The nearest hit over every box by the exact slab test (lowest `t`, then lowest id).
 fn brute_closest<const D: usize>(boxes: &[Aabb<D>], ray: &Ray<D>) -> Option<Hit> {
@@ -142,37 +143,37 @@ fn rays_touching_the_scene_bounds_along_an_edge_find_the_watertight_hit() {
         .collect();
     // The scene bounds are the domain.
     let grid = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), 4).unwrap();
-    let mut bm = GrowableMasks::with_capacity(grid, tris.len()).unwrap();
-    bm.build(&boxes).unwrap();
-    let mut summary = vec![0u64; RayMasks::words_needed(bm.as_inner())];
-    let rays = RayMasks::new(bm.as_inner(), &mut summary).unwrap();
-    let mut words = vec![0u64; rays.scratch_words()];
-    let mut scratch = RayScratch::new(&mut words, &rays).unwrap();
-    let mut ss = UniformGrid::new(grid).unwrap();
-    ss.build(&boxes).unwrap();
-    let ss_rays = GridRays::new(&ss);
-    let mut ss_scratch = GridScratch::new();
-    let mut hits = 0;
-    for i in 1..400 {
-        let (a, b) = edge_ray_parameters(i);
-        let ray = Ray::new([-a, 0.5, 1.0 - b], [a, 0.0, b]).unwrap();
-        let w = WatertightRay::new(&ray);
-        let test = |id: ObjectId, _: &Ray<3>| {
-            let [p, q, r] = tris[id as usize];
-            w.hit(p, q, r)
-        };
-        let mut want = None;
-        for id in 0..tris.len() as ObjectId {
-            if let Some(t) = test(id, &ray) {
-                Hit { id, t }.keep_closer(&mut want);
+    let capacity = tris.len();
+    let hits = with_ray_searches(
+        grid,
+        &boxes,
+        capacity,
+        Options::PLAIN,
+        |rays, scratch, ss_rays, ss_scratch| {
+            let mut hits = 0;
+            for i in 1..400 {
+                let (a, b) = edge_ray_parameters(i);
+                let ray = Ray::new([-a, 0.5, 1.0 - b], [a, 0.0, b]).unwrap();
+                let w = WatertightRay::new(&ray);
+                let test = |id: ObjectId, _: &Ray<3>| {
+                    let [p, q, r] = tris[id as usize];
+                    w.hit(p, q, r)
+                };
+                let mut want = None;
+                for id in 0..tris.len() as ObjectId {
+                    if let Some(t) = test(id, &ray) {
+                        Hit { id, t }.keep_closer(&mut want);
+                    }
+                }
+                hits += usize::from(want.is_some());
+                let got = rays.closest_hit(&ray, scratch, test).unwrap();
+                assert_eq!(got, want, "BM on {ray:?}");
+                let got = ss_rays.closest_hit(&ray, ss_scratch, test).unwrap();
+                assert_eq!(got, want, "SS on {ray:?}");
             }
-        }
-        hits += usize::from(want.is_some());
-        let got = rays.closest_hit(&ray, &mut scratch, test).unwrap();
-        assert_eq!(got, want, "BM on {ray:?}");
-        let got = ss_rays.closest_hit(&ray, &mut ss_scratch, test).unwrap();
-        assert_eq!(got, want, "SS on {ray:?}");
-    }
+            hits
+        },
+    );
     assert!(
         hits > 0,
         "the watertight test hits the edge on some of these rays"

@@ -15,11 +15,10 @@ use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray, RayError, RayTest, Sphere, Triangle, WatertightRay};
 use slicemask::{Aabb, Error, Grid, Layout, ObjectId, Options};
 use slicemask_cli::render::RayScene;
-use slicemask_std::baseline::UniformGrid;
 use slicemask_std::ray_grid::{GridRays, GridScratch};
 use slicemask_std::scene::read_path;
 use slicemask_std::GrowableMasks;
-use slicemask_std::SpatialIndex;
+use slicemask_tests::{with_ray_searches, BmRays};
 
 /// A test object: a sphere (circle), a triangle (3D only) or a box.
 #[derive(Clone, Copy, Debug)]
@@ -105,7 +104,7 @@ fn sorted(mut hits: Vec<Hit>) -> Vec<(ObjectId, u32)> {
 /// Every query of BM and SS on `ray` against the oracle.
 fn check_ray<const D: usize>(
     shapes: &[Shape<D>],
-    bm: &RayMasks<'_, '_, D, slicemask_std::VecStorage, slicemask_std::DefaultKernel>,
+    bm: &BmRays<'_, '_, D>,
     scratch: &mut RayScratch<'_>,
     ss: &GridRays<'_, D>,
     ss_scratch: &mut GridScratch,
@@ -153,7 +152,7 @@ fn check_ray<const D: usize>(
 }
 
 fn bm_all<const D: usize>(
-    bm: &RayMasks<'_, '_, D, slicemask_std::VecStorage, slicemask_std::DefaultKernel>,
+    bm: &BmRays<'_, '_, D>,
     scratch: &mut RayScratch<'_>,
     shapes: &[Shape<D>],
     ray: &Ray<D>,
@@ -224,28 +223,20 @@ fn check_scene_with<const D: usize>(
     options: Options,
 ) -> (u64, u64) {
     let boxes: Vec<Aabb<D>> = shapes.iter().map(Shape::aabb).collect();
-    let mut bm = GrowableMasks::with_options(grid, capacity.max(boxes.len()), options).unwrap();
-    bm.build(&boxes).unwrap();
-    let mut summary = vec![0u64; RayMasks::words_needed(bm.as_inner())];
-    let bm_rays = RayMasks::new(bm.as_inner(), &mut summary).unwrap();
-    let mut words = vec![0u64; bm_rays.scratch_words()];
-    let mut scratch = RayScratch::new(&mut words, &bm_rays).unwrap();
-    let mut ss = UniformGrid::new(grid).unwrap();
-    ss.build(&boxes).unwrap();
-    let ss_rays = GridRays::new(&ss);
-    let mut ss_scratch = GridScratch::new();
-    for ray in rays {
-        check_ray(
-            shapes,
-            &bm_rays,
-            &mut scratch,
-            &ss_rays,
-            &mut ss_scratch,
-            ray,
-        );
-    }
-    let s = scratch.stats();
-    (s.cells, s.candidates)
+    let capacity = capacity.max(boxes.len());
+    with_ray_searches(
+        grid,
+        &boxes,
+        capacity,
+        options,
+        |bm_rays, scratch, ss_rays, ss_scratch| {
+            for ray in rays {
+                check_ray(shapes, bm_rays, scratch, ss_rays, ss_scratch, ray);
+            }
+            let s = scratch.stats();
+            (s.cells, s.candidates)
+        },
+    )
 }
 
 // ---- strategies ------------------------------------------------------------------------
