@@ -209,6 +209,29 @@ fn sorted(sink: &PairSink) -> Vec<(u32, u32)> {
     sink.sorted()
 }
 
+/// The presorted index and the sweep-order index over `boxes`, each checked to give the
+/// pairs `truth`.
+fn presorted_and_sweep<const D: usize>(
+    grid: Grid<D>,
+    boxes: &[Aabb<D>],
+    truth: &[(u32, u32)],
+    label: &str,
+) -> (Presorted<D>, GrowableMasks<D>) {
+    let pre = Presorted::new(grid, boxes);
+    let mut pre_sink = PairSink::collecting();
+    pre.pairs(&mut pre_sink);
+    assert_eq!(
+        sorted(&pre_sink),
+        truth,
+        "{label}: presorted pairs disagree"
+    );
+    let old = bm_build_sweep(grid, boxes);
+    let mut old_sink = PairSink::collecting();
+    bm_pairs(&old, boxes, &mut old_sink);
+    assert_eq!(sorted(&old_sink), truth, "{label}: sweep pairs disagree");
+    (pre, old)
+}
+
 /// 3D: pairs (prebuilt), build + pairs, and the parallel form, against parry.
 fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<Row>, build: bool) {
     let p = boxes.len();
@@ -229,18 +252,7 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     let mut par = parallel_pairs(ix.as_inner(), boxes);
     par.sort_unstable();
     assert_eq!(par, truth, "{label}: parallel pairs disagree");
-    let pre = Presorted::new(grid, boxes);
-    let mut pre_sink = PairSink::collecting();
-    pre.pairs(&mut pre_sink);
-    assert_eq!(
-        sorted(&pre_sink),
-        truth,
-        "{label}: presorted pairs disagree"
-    );
-    let old = bm_build_sweep(grid, boxes);
-    let mut old_sink = PairSink::collecting();
-    bm_pairs(&old, boxes, &mut old_sink);
-    assert_eq!(sorted(&old_sink), truth, "{label}: sweep pairs disagree");
+    let (pre, old) = presorted_and_sweep(grid, boxes, &truth, label);
     let n = truth.len();
     let target = if label.starts_with("uniform") {
         2.0
@@ -375,18 +387,7 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
         truth,
         "{label}: slicemask and broccoli disagree"
     );
-    let pre = Presorted::new(grid, boxes);
-    let mut pre_sink = PairSink::collecting();
-    pre.pairs(&mut pre_sink);
-    assert_eq!(
-        sorted(&pre_sink),
-        truth,
-        "{label}: presorted pairs disagree"
-    );
-    let old = bm_build_sweep(grid, boxes);
-    let mut old_sink = PairSink::collecting();
-    bm_pairs(&old, boxes, &mut old_sink);
-    assert_eq!(sorted(&old_sink), truth, "{label}: sweep pairs disagree");
+    let (pre, old) = presorted_and_sweep(grid, boxes, &truth, label);
     let ours = measure(c, &format!("slicemask/{label}"), || {
         count_pairs(|s| bm_pairs(&ix, boxes, s))
     });
