@@ -599,7 +599,7 @@ impl<const D: usize> State<'_, D> {
             }
             HOp::Pairs(stop) => {
                 if self.ix.len() <= 400 {
-                    let stop = (stop % 8 != 0).then_some(usize::from(stop % 8));
+                    let stop = early_stop(*stop);
                     let (pairs, flow) = visit_pairs(self.ix.as_ref(), stop);
                     let ordered = self.ix.bm().expect("BM").in_id_order();
                     assert!(
@@ -817,21 +817,12 @@ impl<const D: usize> State<'_, D> {
         let grid = self.grid;
         let before = self.words();
         let problems = cell_problems(&grid, cell);
-        let stop = (stop % 8 != 0).then_some(usize::from(stop % 8));
+        let stop = early_stop(stop);
         let bm = self.ix.bm().expect("BM");
         let what = format!("cell {cell:?}");
         let visited = visit_cell(self.ix.as_ref(), cell, None);
-        check_justified(&format_args!("visit_cell({what})"), &visited, &problems);
-        check_justified(
-            &format_args!("count_in_cell({what})"),
-            &bm.count_in_cell(cell),
-            &problems,
-        );
-        check_justified(
-            &format_args!("any_in_cell({what})"),
-            &bm.any_in_cell(cell),
-            &problems,
-        );
+        let counted = (bm.count_in_cell(cell), bm.any_in_cell(cell));
+        check_query_justified("cell", &what, &visited, &counted, &problems);
         check_justified(
             &format_args!("cell_candidates({what})"),
             &bm.cell_candidates(cell),
@@ -852,21 +843,12 @@ impl<const D: usize> State<'_, D> {
         let grid = self.grid;
         let before = self.words();
         let problems = box_problems(&grid, q);
-        let stop = (stop % 8 != 0).then_some(usize::from(stop % 8));
+        let stop = early_stop(stop);
         let bm = self.ix.bm().expect("BM");
         let what = format!("box {q:?}");
         let visited = visit_box(self.ix.as_ref(), q, None);
-        check_justified(&format_args!("visit_box({what})"), &visited, &problems);
-        check_justified(
-            &format_args!("count_in_box({what})"),
-            &bm.count_in_box(q),
-            &problems,
-        );
-        check_justified(
-            &format_args!("any_in_box({what})"),
-            &bm.any_in_box(q),
-            &problems,
-        );
+        let counted = (bm.count_in_box(q), bm.any_in_box(q));
+        check_query_justified("box", &what, &visited, &counted, &problems);
         let cover = grid.cover(q);
         check_justified(&format_args!("cover({what})"), &cover, &problems);
         if let (Ok((all, _)), Ok(range)) = (visited, cover) {
@@ -881,6 +863,25 @@ impl<const D: usize> State<'_, D> {
         }
         self.after("box query", &before, true);
     }
+}
+
+/// The early stop a fuzzed byte asks for: after `stop % 8` ids, or none for 0.
+fn early_stop(stop: u8) -> Option<usize> {
+    (!stop.is_multiple_of(8)).then_some(usize::from(stop % 8))
+}
+
+/// `visit_{kind}`, `count_in_{kind}` and `any_in_{kind}` of the query `what` each fail only
+/// with one of `problems` (or succeed where there is none).
+fn check_query_justified(
+    kind: &str,
+    what: &str,
+    visited: &Result<(Vec<ObjectId>, std::ops::ControlFlow<()>), Error>,
+    (count, any): &(Result<usize, Error>, Result<bool, Error>),
+    problems: &[Error],
+) {
+    check_justified(&format_args!("visit_{kind}({what})"), visited, problems);
+    check_justified(&format_args!("count_in_{kind}({what})"), count, problems);
+    check_justified(&format_args!("any_in_{kind}({what})"), any, problems);
 }
 
 fn kernel(pick: u8) -> AnyKernel {
