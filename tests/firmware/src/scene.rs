@@ -109,6 +109,21 @@ impl Rng {
     }
 }
 
+/// Fills `model` and `boxes` with boxes of [`Rng::lattice_box`]`(12)` from `rng`: the
+/// brute-force model (every slot live) and the boxes an index is given (the scene of
+/// `minimal` and `harness`). In place, so the binaries keep their own arrays.
+pub fn fill_lattice_scene<const N: usize>(
+    rng: &mut Rng,
+    model: &mut [Option<LatticeBox>; N],
+    boxes: &mut [Aabb<3>; N],
+) {
+    for (m, b) in model.iter_mut().zip(boxes.iter_mut()) {
+        let l = rng.lattice_box(12);
+        *m = Some(l);
+        *b = l.aabb();
+    }
+}
+
 /// The scene of the ROM index: `ROM_OBJECTS` boxes from seed `ROM_SEED`.
 pub fn rom_scene() -> [LatticeBox; ROM_OBJECTS] {
     let mut rng = Rng::new(ROM_SEED);

@@ -8,7 +8,7 @@
 
 use cortex_m_rt::entry;
 use slicemask::Aabb;
-use slicemask_firmware::{Console, LatticeBox, Rng, brute_box, brute_cells};
+use slicemask_firmware::{Console, LatticeBox, Rng, brute_box, brute_cells, fill_lattice_scene};
 
 const OBJECTS: usize = 256;
 const QUERIES: u32 = 64;
@@ -19,11 +19,7 @@ fn main() -> ! {
     let mut rng = Rng::new(2012);
     let mut model = [None::<LatticeBox>; OBJECTS];
     let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); OBJECTS];
-    for (m, b) in model.iter_mut().zip(boxes.iter_mut()) {
-        let l = rng.lattice_box(12);
-        *m = Some(l);
-        *b = l.aabb();
-    }
+    fill_lattice_scene(&mut rng, &mut model, &mut boxes);
     // `minimal` gives these boxes to the index; here they only have to exist.
     core::hint::black_box(&boxes);
     out.check("len", OBJECTS as u64, OBJECTS as u64);

@@ -13,7 +13,8 @@ use cortex_m_rt::entry;
 use slicemask::storage::ArrayStorage;
 use slicemask::{Aabb, BinaryMasks, Grid};
 use slicemask_firmware::{
-    Console, LatticeBox, Rng, SLICES, brute_box, brute_cells, cell_number, cells, mix,
+    Console, LatticeBox, Rng, SLICES, brute_box, brute_cells, cell_number, cells,
+    fill_lattice_scene, mix,
 };
 
 const OBJECTS: usize = 256;
@@ -29,11 +30,7 @@ fn main() -> ! {
     let mut rng = Rng::new(2012);
     let mut model = [None::<LatticeBox>; OBJECTS];
     let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); OBJECTS];
-    for (m, b) in model.iter_mut().zip(boxes.iter_mut()) {
-        let l = rng.lattice_box(12);
-        *m = Some(l);
-        *b = l.aabb();
-    }
+    fill_lattice_scene(&mut rng, &mut model, &mut boxes);
     let Ok(grid) = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), SLICES) else {
         out.fail("grid")
     };
