@@ -89,13 +89,7 @@ fn prepare(rel: &str, size: u32) -> Option<Prepared> {
     let ss_ms = ms(start.elapsed());
 
     let start = Instant::now();
-    let mut shapes: Vec<BvhShape> = rs
-        .boxes
-        .iter()
-        .enumerate()
-        .map(|(id, b)| BvhShape::new(id as u32, b))
-        .collect();
-    let bvh = Bvh::build(&mut shapes);
+    let (bvh, shapes) = BvhShape::tree(&rs.boxes);
     let bvh_ms = ms(start.elapsed());
 
     let camera = scene

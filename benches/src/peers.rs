@@ -200,13 +200,18 @@ mod svenstaro {
     }
 
     impl Shape {
-        /// Object `id` with box `b`, not yet in a tree.
-        pub fn new(id: u32, b: &Aabb<3>) -> Self {
-            Shape {
-                aabb: b_aabb(b),
-                node: 0,
-                id,
-            }
+        /// The bvh crate's SAH tree over `boxes` (ids `0..n`) and the shapes it indexes.
+        pub fn tree(boxes: &[Aabb<3>]) -> (Bvh<f32, 3>, Vec<Shape>) {
+            let mut shapes: Vec<Shape> = boxes
+                .iter()
+                .enumerate()
+                .map(|(i, b)| Shape {
+                    aabb: b_aabb(b),
+                    node: 0,
+                    id: i as u32,
+                })
+                .collect();
+            (Bvh::build(&mut shapes), shapes)
         }
     }
 
@@ -248,13 +253,7 @@ mod svenstaro {
             matches!(q, Question::Build | Question::Box(_) | Question::Move(_))
         }
         fn build(&mut self, scene: &Scene<3>) -> Garbage {
-            let mut shapes: Vec<Shape> = scene
-                .boxes
-                .iter()
-                .enumerate()
-                .map(|(i, b)| Shape::new(i as u32, b))
-                .collect();
-            let bvh = Bvh::build(&mut shapes);
+            let (bvh, shapes) = Shape::tree(&scene.boxes);
             let old_shapes = std::mem::replace(&mut self.shapes, shapes);
             Box::new((self.bvh.replace(bvh), old_shapes))
         }
