@@ -53,6 +53,27 @@ fn brute(model: &Model, range: &CellRange<3>) -> BTreeSet<ObjectId> {
         .collect()
 }
 
+/// Every way of consuming the answer `$answer` of a query of `$bm` (iterating, counting,
+/// `any`, visiting, writing a mask) gives the ids `$want`. A macro: a cell's `Candidates`
+/// and the `ExactCandidates` over stored boxes have these methods but share no trait.
+macro_rules! assert_every_way {
+    ($bm:expr, $answer:expr, $want:expr, $($what:tt)+) => {{
+        let (bm, c, want) = ($bm, $answer, &$want);
+        assert_eq!(&c.iter().collect::<BTreeSet<ObjectId>>(), want, $($what)+);
+        assert_eq!(c.count(), want.len());
+        assert_eq!(c.any(), !want.is_empty());
+        let mut visited = BTreeSet::new();
+        let _ = c.for_each(|id| {
+            visited.insert(id);
+            ControlFlow::<()>::Continue(())
+        });
+        assert_eq!(&visited, want);
+        let mut mask = vec![0u64; bm.words_per_mask()];
+        c.write_mask(&mut mask).unwrap();
+        assert_eq!(&ids_of_mask(bm, &mask), want);
+    }};
+}
+
 /// Every query of `bm` against the model: cells (all), a few boxes, pairs.
 fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>]) {
     let grid = grid();
@@ -62,20 +83,7 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
     };
     for cell in all.cells() {
         let want = brute(model, &CellRange { lo: cell, hi: cell });
-        let c = bm.cell(cell).unwrap();
-        let got: BTreeSet<ObjectId> = c.iter().collect();
-        assert_eq!(got, want, "cell {cell:?}");
-        assert_eq!(c.count(), want.len());
-        assert_eq!(c.any(), !want.is_empty());
-        let mut visited = BTreeSet::new();
-        let _ = c.for_each(|id| {
-            visited.insert(id);
-            ControlFlow::<()>::Continue(())
-        });
-        assert_eq!(visited, want);
-        let mut mask = vec![0u64; bm.words_per_mask()];
-        c.write_mask(&mut mask).unwrap();
-        assert_eq!(ids_of_mask(bm, &mask), want);
+        assert_every_way!(bm, bm.cell(cell).unwrap(), want, "cell {cell:?}");
     }
     let boxes: Vec<Aabb<3>> = model
         .iter()
@@ -97,22 +105,7 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
         if bm.keeps_boxes() {
             // The stored boxes: every way of consuming the exact answer agrees.
             let own = c.exact(bm.boxes().unwrap());
-            assert_eq!(
-                own.iter().collect::<BTreeSet<_>>(),
-                exact,
-                "stored, box {q:?}"
-            );
-            assert_eq!(own.count(), exact.len());
-            assert_eq!(own.any(), !exact.is_empty());
-            let mut visited = BTreeSet::new();
-            let _ = own.for_each(|id| {
-                visited.insert(id);
-                ControlFlow::<()>::Continue(())
-            });
-            assert_eq!(visited, exact);
-            let mut mask = vec![0u64; bm.words_per_mask()];
-            own.write_mask(&mut mask).unwrap();
-            assert_eq!(ids_of_mask(bm, &mask), exact);
+            assert_every_way!(bm, own, exact, "stored, box {q:?}");
         } else {
             assert_eq!(bm.boxes().err(), Some(Error::NoStoredBoxes));
         }
