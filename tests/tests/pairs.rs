@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use std::ops::ControlFlow;
 
 use proptest::prelude::*;
-use slicemask::{Aabb, Grid, IdOrder, Layout, ObjectId, Options};
+use slicemask::{Aabb, CellRange, Grid, IdOrder, Layout, ObjectId, Options};
 use slicemask_std::broad_phase::{parallel_pairs, tiled_order, BroadPhase};
 use slicemask_std::GrowableMasks;
 use slicemask_tests::box_in_unit;
@@ -32,17 +32,22 @@ fn all_options() -> Vec<Options> {
     out
 }
 
-/// Brute force: pairs of ids whose boxes overlap exactly, `a < b`.
-fn exact_pairs<const D: usize>(boxes: &[Aabb<D>]) -> PairSet {
+/// Brute force: the pairs of ids `a < b` whose items `meet`.
+fn pairs_where<T>(items: &[T], meet: impl Fn(&T, &T) -> bool) -> PairSet {
     let mut out = PairSet::new();
-    for a in 0..boxes.len() {
-        for b in a + 1..boxes.len() {
-            if boxes[a].intersects(&boxes[b]) {
+    for a in 0..items.len() {
+        for b in a + 1..items.len() {
+            if meet(&items[a], &items[b]) {
                 out.insert((a as ObjectId, b as ObjectId));
             }
         }
     }
     out
+}
+
+/// Brute force: pairs of ids whose boxes overlap exactly, `a < b`.
+fn exact_pairs<const D: usize>(boxes: &[Aabb<D>]) -> PairSet {
+    pairs_where(boxes, Aabb::intersects)
 }
 
 /// Brute force at slice granularity: pairs whose covered slice ranges overlap.
@@ -51,15 +56,7 @@ fn candidate_pairs<const D: usize>(grid: &Grid<D>, boxes: &[Aabb<D>]) -> PairSet
         .iter()
         .map(|b| grid.cover(b).expect("valid"))
         .collect();
-    let mut out = PairSet::new();
-    for a in 0..ranges.len() {
-        for b in a + 1..ranges.len() {
-            if ranges[a].overlaps(&ranges[b]) {
-                out.insert((a as ObjectId, b as ObjectId));
-            }
-        }
-    }
-    out
+    pairs_where(&ranges, CellRange::overlaps)
 }
 
 /// Collects pairs, failing on a duplicate, a self pair or `a >= b`.
