@@ -137,17 +137,24 @@ impl RayScene {
     }
 }
 
+/// `hi - lo` of `b` per axis, or [`PrepError::ExtentOverflow`] for the first axis where it
+/// is not finite.
+fn finite_extent(b: &Aabb<3>) -> Result<[f32; 3], PrepError> {
+    let ext = sub(b.hi, b.lo);
+    match (0..3).find(|&a| !ext[a].is_finite()) {
+        Some(axis) => Err(PrepError::ExtentOverflow {
+            axis,
+            lo: b.lo[axis],
+            hi: b.hi[axis],
+        }),
+        None => Ok(ext),
+    }
+}
+
 /// A grid over `bounds` (flat axes padded) with `long` slices on its longest axis
 /// (default `ceil(2·cbrt(n))`) and the others scaled to the aspect, at most 2^24 cells.
 pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>, PrepError> {
-    let ext = sub(bounds.hi, bounds.lo);
-    if let Some(axis) = (0..3).find(|&a| !ext[a].is_finite()) {
-        return Err(PrepError::ExtentOverflow {
-            axis,
-            lo: bounds.lo[axis],
-            hi: bounds.hi[axis],
-        });
-    }
+    let ext = finite_extent(bounds)?;
     let longest = ext.iter().copied().fold(0.0f32, f32::max);
     let pad = if longest > 0.0 { 1e-3 * longest } else { 1.0 };
     let mut domain = *bounds;
@@ -162,14 +169,7 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
             }
         }
     }
-    let ext = sub(domain.hi, domain.lo);
-    if let Some(axis) = (0..3).find(|&a| !ext[a].is_finite()) {
-        return Err(PrepError::ExtentOverflow {
-            axis,
-            lo: domain.lo[axis],
-            hi: domain.hi[axis],
-        });
-    }
+    let ext = finite_extent(&domain)?;
     let longest = ext.iter().copied().fold(0.0f32, f32::max);
     let mut m_long = long.unwrap_or_else(|| (2.0 * (n.max(1) as f64).cbrt()).ceil() as u32);
     loop {
