@@ -122,12 +122,10 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
     ) -> Result<ControlFlow<()>, Error> {
         self.grid.check_cell(cell)?;
         let c = self.grid.cell_index(cell);
-        for id in self.live_ids() {
-            if self.has(id, c) && visit(id).is_break() {
-                return Ok(ControlFlow::Break(()));
-            }
-        }
-        Ok(ControlFlow::Continue(()))
+        Ok(self
+            .live_ids()
+            .filter(|&id| self.has(id, c))
+            .try_for_each(&mut *visit))
     }
     fn visit_box(
         &self,
@@ -135,15 +133,11 @@ impl<const D: usize> SpatialIndex<D> for ResidencyMasks<D> {
         visit: &mut IdVisitor<'_>,
     ) -> Result<ControlFlow<()>, Error> {
         let q = self.grid.cover(query)?;
-        for id in self.live_ids() {
-            let hit = q
-                .cells()
-                .any(|cell| self.has(id, self.grid.cell_index(cell)));
-            if hit && visit(id).is_break() {
-                return Ok(ControlFlow::Break(()));
-            }
-        }
-        Ok(ControlFlow::Continue(()))
+        let hit = |&id: &ObjectId| {
+            q.cells()
+                .any(|cell| self.has(id, self.grid.cell_index(cell)))
+        };
+        Ok(self.live_ids().filter(hit).try_for_each(&mut *visit))
     }
     fn cells_of(&self, id: ObjectId) -> Result<CellRange<D>, Error> {
         let row = self.row(id)?;

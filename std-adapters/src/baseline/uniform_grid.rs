@@ -104,12 +104,7 @@ impl<const D: usize> SpatialIndex<D> for UniformGrid<D> {
         cell: [u32; D],
         visit: &mut IdVisitor<'_>,
     ) -> Result<ControlFlow<()>, Error> {
-        for &id in self.cell(cell)? {
-            if visit(id).is_break() {
-                return Ok(ControlFlow::Break(()));
-            }
-        }
-        Ok(ControlFlow::Continue(()))
+        Ok(self.cell(cell)?.iter().try_for_each(|&id| visit(id)))
     }
     fn visit_box(
         &self,
