@@ -59,6 +59,16 @@ fn candidate_pairs<const D: usize>(grid: &Grid<D>, boxes: &[Aabb<D>]) -> PairSet
     pairs_where(&ranges, CellRange::overlaps)
 }
 
+/// An index over the unit domain (`m` slices per axis, room for `capacity`) with ids in
+/// tiled order, built from `boxes`.
+fn tiled_index<const D: usize>(boxes: &[Aabb<D>], m: usize, capacity: usize) -> GrowableMasks<D> {
+    let grid = Grid::uniform(unit::<D>(), m).expect("grid");
+    let options = Options::PLAIN.with_id_order(IdOrder::Tiled);
+    let mut ix = GrowableMasks::with_options(grid, capacity, options).expect("ix");
+    ix.build(boxes).expect("build");
+    ix
+}
+
 /// Collects pairs, failing on a duplicate, a self pair or `a >= b`.
 fn collect(mut run: impl FnMut(&mut dyn FnMut(ObjectId, ObjectId))) -> PairSet {
     let mut out = PairSet::new();
@@ -340,10 +350,7 @@ fn removal_ends_the_tiled_order_and_pairs_stay_right() {
             Aabb::new([t, u, 0.1], [t + 0.15, u + 0.12, 0.3])
         })
         .collect();
-    let grid = Grid::uniform(unit::<3>(), 8).expect("grid");
-    let options = Options::PLAIN.with_id_order(IdOrder::Tiled);
-    let mut ix = GrowableMasks::with_options(grid, 90, options).expect("ix");
-    ix.build(&boxes).expect("build");
+    let mut ix = tiled_index(&boxes, 8, 90);
     assert!(ix.is_tiled());
     ix.remove(17).expect("remove");
     assert!(!ix.is_tiled(), "a freed slot ends the tiled order");
@@ -366,10 +373,7 @@ fn boxes_not_in_the_index_order_fall_back() {
             Aabb::new([t, u], [t + 0.1, u + 0.1])
         })
         .collect();
-    let grid = Grid::uniform(unit::<2>(), 6).expect("grid");
-    let options = Options::PLAIN.with_id_order(IdOrder::Tiled);
-    let mut ix = GrowableMasks::with_options(grid, 60, options).expect("ix");
-    ix.build(&boxes).expect("build");
+    let ix = tiled_index(&boxes, 6, 60);
     assert!(ix.is_tiled());
     let reversed: Vec<Aabb<2>> = boxes.iter().rev().copied().collect();
     let got = index_pairs(&ix, Some(&reversed));
@@ -407,10 +411,7 @@ fn coarse_tiles_fall_back_to_the_global_sweep() {
         })
         .collect();
     boxes.push(Aabb::new([0.0, 0.0], [1.0, 1.0]));
-    let grid = Grid::uniform(unit::<2>(), 16).expect("grid");
-    let options = Options::PLAIN.with_id_order(IdOrder::Tiled);
-    let mut ix = GrowableMasks::with_options(grid, boxes.len(), options).expect("ix");
-    ix.build(&boxes).expect("build");
+    let mut ix = tiled_index(&boxes, 16, boxes.len());
     assert!(!ix.is_tiled(), "a column of 400 boxes is too coarse");
     assert!(ix.sweep_axis().is_some(), "the global sweep order instead");
     assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
