@@ -486,73 +486,30 @@ impl<const D: usize> State<'_, D> {
             HOp::Cell(cell, stop) => self.cell(cell.map(Num::value), *stop),
             HOp::CellMask(cell, len) => {
                 let cell: [u32; D] = core::array::from_fn(|a| cell[a].value());
-                let mut problems = cell_problems(&grid, cell);
-                let (w, len) = (self.w(), self.dst_len(*len));
-                if len != w {
-                    problems.push(Error::BufferSize {
-                        expected: w,
-                        got: len,
-                    });
-                }
-                let mut dst = vec![0x5555_5555_5555_5555u64; len];
-                let got = self.ix.bm().expect("BM").cell_mask_into(cell, &mut dst);
-                check_justified(
-                    &format_args!("cell_mask_into({cell:?}, {len} words)"),
-                    &got,
-                    &problems,
+                self.check_mask_into(
+                    ("cell_mask_into", "cell_candidates"),
+                    &format_args!("{cell:?}"),
+                    cell_problems(&grid, cell),
+                    *len,
+                    |dst| self.ix.bm().expect("BM").cell_mask_into(cell, dst),
+                    || {
+                        let bm = self.ix.bm().expect("BM");
+                        bm.cell_candidates(cell).expect("valid")
+                    },
                 );
-                if got.is_err() {
-                    assert!(
-                        dst.iter().all(|&x| x == 0x5555_5555_5555_5555),
-                        "wrote on error"
-                    );
-                } else if self.valid {
-                    let bm = self.ix.bm().expect("BM");
-                    let mut want = bm.cell_candidates(cell).expect("valid");
-                    want.sort_unstable();
-                    assert_eq!(
-                        ids_of_mask(bm, &dst),
-                        want,
-                        "cell_mask_into vs cell_candidates"
-                    );
-                    if bm.in_id_order() {
-                        assert_eq!(dst, mask_of(&want, w), "cell_mask_into words");
-                    }
-                }
                 self.after("cell_mask_into", &before, true);
             }
             HOp::Box(q, stop) => self.query_box(&q.resolve::<D>(), *stop),
             HOp::BoxMask(q, len) => {
                 let q = q.resolve::<D>();
-                let mut problems = box_problems(&grid, &q);
-                let (w, len) = (self.w(), self.dst_len(*len));
-                if len != w {
-                    problems.push(Error::BufferSize {
-                        expected: w,
-                        got: len,
-                    });
-                }
-                let mut dst = vec![0x5555_5555_5555_5555u64; len];
-                let got = self.ix.bm().expect("BM").box_mask_into(&q, &mut dst);
-                check_justified(
-                    &format_args!("box_mask_into({q:?}, {len} words)"),
-                    &got,
-                    &problems,
+                self.check_mask_into(
+                    ("box_mask_into", "visit_box"),
+                    &format_args!("{q:?}"),
+                    box_problems(&grid, &q),
+                    *len,
+                    |dst| self.ix.bm().expect("BM").box_mask_into(&q, dst),
+                    || visit_box(self.ix.as_ref(), &q, None).expect("valid").0,
                 );
-                if got.is_err() {
-                    assert!(
-                        dst.iter().all(|&x| x == 0x5555_5555_5555_5555),
-                        "wrote on error"
-                    );
-                } else if self.valid {
-                    let bm = self.ix.bm().expect("BM");
-                    let mut want = visit_box(self.ix.as_ref(), &q, None).expect("valid").0;
-                    want.sort_unstable();
-                    assert_eq!(ids_of_mask(bm, &dst), want, "box_mask_into vs visit_box");
-                    if bm.in_id_order() {
-                        assert_eq!(dst, mask_of(&want, w), "box_mask_into words");
-                    }
-                }
                 self.after("box_mask_into", &before, true);
             }
             HOp::Overlapping(q, boxes) => {
@@ -719,6 +676,47 @@ impl<const D: usize> State<'_, D> {
                 if want <= usize::MAX as u128 {
                     assert_eq!(shape.words() as u128, want, "{shape:?}.words()");
                 }
+            }
+        }
+    }
+
+    /// A `*_mask_into` call (`name`, on `what`) into a buffer of `dst_len(pick)` words: an
+    /// error only for a reason in `problems` or a wrong length, the buffer then untouched;
+    /// otherwise (with a valid model) the mask holds exactly the ids `want` gives (what
+    /// `want_from` answers), and in id order exactly their words.
+    fn check_mask_into<T: std::fmt::Debug>(
+        &self,
+        (name, want_from): (&str, &str),
+        what: &dyn std::fmt::Display,
+        mut problems: Vec<Error>,
+        pick: u16,
+        mask_into: impl FnOnce(&mut [u64]) -> Result<T, Error>,
+        want: impl FnOnce() -> Vec<ObjectId>,
+    ) {
+        const UNWRITTEN: u64 = 0x5555_5555_5555_5555;
+        let (w, len) = (self.w(), self.dst_len(pick));
+        if len != w {
+            problems.push(Error::BufferSize {
+                expected: w,
+                got: len,
+            });
+        }
+        let mut dst = vec![UNWRITTEN; len];
+        let got = mask_into(&mut dst);
+        check_justified(
+            &format_args!("{name}({what}, {len} words)"),
+            &got,
+            &problems,
+        );
+        if got.is_err() {
+            assert!(dst.iter().all(|&x| x == UNWRITTEN), "wrote on error");
+        } else if self.valid {
+            let bm = self.ix.bm().expect("BM");
+            let mut want = want();
+            want.sort_unstable();
+            assert_eq!(ids_of_mask(bm, &dst), want, "{name} vs {want_from}");
+            if bm.in_id_order() {
+                assert_eq!(dst, mask_of(&want, w), "{name} words");
             }
         }
     }

@@ -624,17 +624,23 @@ impl<'a, const D: usize> Harness<'a, D> {
         }
     }
 
-    fn overlapping(&self, q: &Aabb<D>, boxes_pick: u8, stop: Option<usize>) {
-        // The caller's boxes: the model's, free ids filled with the whole domain, maybe
-        // cut short (ids past the slice must be skipped).
+    /// The caller's boxes: the model's, free ids filled with the whole domain, cut short
+    /// when `cut % 4 == 0` (ids past the slice are then missing).
+    fn caller_boxes(&self, cut: u8) -> Vec<Aabb<D>> {
         let mut boxes: Vec<Aabb<D>> = self
             .model
             .iter()
             .map(|b| b.unwrap_or(*self.grid.domain()))
             .collect();
-        if boxes_pick % 4 == 0 {
-            boxes.truncate(usize::from(boxes_pick / 4) % (boxes.len() + 1));
+        if cut % 4 == 0 {
+            boxes.truncate(usize::from(cut / 4) % (boxes.len() + 1));
         }
+        boxes
+    }
+
+    fn overlapping(&self, q: &Aabb<D>, boxes_pick: u8, stop: Option<usize>) {
+        // Ids past a cut-short slice must be skipped.
+        let boxes = self.caller_boxes(boxes_pick);
         let all = self.box_candidates(q).map(|ids| {
             ids.into_iter()
                 .filter(|&id| boxes.get(id as usize).is_some_and(|b| b.intersects(q)))
@@ -660,14 +666,7 @@ impl<'a, const D: usize> Harness<'a, D> {
     }
 
     fn reorder(&mut self, cut: u8, poison: u8) {
-        let mut boxes: Vec<Aabb<D>> = self
-            .model
-            .iter()
-            .map(|b| b.unwrap_or(*self.grid.domain()))
-            .collect();
-        if cut % 4 == 0 {
-            boxes.truncate(usize::from(cut / 4) % (boxes.len() + 1));
-        }
+        let mut boxes = self.caller_boxes(cut);
         if poison % 4 == 0 && !boxes.is_empty() {
             let at = usize::from(poison / 4) % boxes.len();
             boxes[at].lo[0] = f32::NAN;
