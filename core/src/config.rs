@@ -758,8 +758,6 @@ pub fn choose_among<const D: usize>(
     // A pair pass is one region query per object.
     let pairs_dominate = f64::from(workload.pairs) * n
         >= f64::from(workload.boxes + workload.cells + workload.rays + workload.moves);
-    // One negated clause per reason, each with its comment, rather than one merged `!(..)`.
-    #[allow(clippy::nonminimal_bool)]
     let offered = |options: &Options| {
         let pays_nothing =
             // One word: nothing to summarise, no order to keep.
