@@ -179,6 +179,8 @@ pub fn parry_bvh() -> Box<dyn Contender<3>> {
 // ---------------------------------------------------------------------------------------
 // bvh
 
+pub use svenstaro::Shape as BvhShape;
+
 mod svenstaro {
     use bvh::aabb::{Aabb as BAabb, Bounded};
     use bvh::bounding_hierarchy::BHShape;
@@ -187,12 +189,30 @@ mod svenstaro {
 
     use super::*;
 
-    /// One object as the bvh crate wants it: its box, its node, its id.
+    /// One object as the bvh crate wants it: its box, its node, its id (also the ray
+    /// bench's bvh contender's shape).
     #[derive(Clone, Copy, Debug)]
     pub struct Shape {
         aabb: BAabb<f32, 3>,
         node: usize,
-        id: u32,
+        /// The object's id.
+        pub id: u32,
+    }
+
+    impl Shape {
+        /// The bvh crate's SAH tree over `boxes` (ids `0..n`) and the shapes it indexes.
+        pub fn tree(boxes: &[Aabb<3>]) -> (Bvh<f32, 3>, Vec<Shape>) {
+            let mut shapes: Vec<Shape> = boxes
+                .iter()
+                .enumerate()
+                .map(|(i, b)| Shape {
+                    aabb: b_aabb(b),
+                    node: 0,
+                    id: i as u32,
+                })
+                .collect();
+            (Bvh::build(&mut shapes), shapes)
+        }
     }
 
     fn b_aabb(b: &Aabb<3>) -> BAabb<f32, 3> {
@@ -233,17 +253,7 @@ mod svenstaro {
             matches!(q, Question::Build | Question::Box(_) | Question::Move(_))
         }
         fn build(&mut self, scene: &Scene<3>) -> Garbage {
-            let mut shapes: Vec<Shape> = scene
-                .boxes
-                .iter()
-                .enumerate()
-                .map(|(i, b)| Shape {
-                    aabb: b_aabb(b),
-                    node: 0,
-                    id: i as u32,
-                })
-                .collect();
-            let bvh = Bvh::build(&mut shapes);
+            let (bvh, shapes) = Shape::tree(&scene.boxes);
             let old_shapes = std::mem::replace(&mut self.shapes, shapes);
             Box::new((self.bvh.replace(bvh), old_shapes))
         }
