@@ -279,8 +279,10 @@ impl Report {
                 let k = s.v["dims"].as_u64().unwrap_or(0);
                 let m = s.v["m"].as_u64().unwrap_or(0);
                 let w = bm["words_per_mask"].as_u64().unwrap_or(0);
-                let exact = bm["mask_bytes"].as_u64() == Some(k * m * w * 8)
-                    && bm["masks"].as_u64() == Some(k * m);
+                // k·M masks in the plain layout, 2·k·M (L and H) in the prefix/suffix one.
+                let masks = bm["masks"].as_u64().unwrap_or(0);
+                let exact = (masks == k * m || masks == 2 * k * m)
+                    && bm["mask_bytes"].as_u64() == Some(masks * w * 8);
                 let heap = c["bytes"].as_u64();
                 let parts = bm["mask_bytes"].as_u64().unwrap_or(0)
                     + bm["live_bytes"].as_u64().unwrap_or(0)
@@ -295,7 +297,7 @@ impl Report {
         }
         let _ = writeln!(
             md,
-            "| BM bytes = k·M·W·8 exactly | slice masks = k·M·W·8 and measured heap = masks + live mask (W·8) for {ok} of {total} BM indexes{} | {} |\n",
+            "| BM bytes = k·M·W·8 exactly | slice masks = k·M·W·8 (2·k·M·W·8 for prefix/suffix) and measured heap = masks + live mask (W·8) + summaries + id map for {ok} of {total} BM indexes{} | {} |\n",
             if bad.is_empty() { String::new() } else { format!(" (not: {})", bad.join(", ")) },
             if ok == total && total > 0 { "met" } else { "**missed**" }
         );
