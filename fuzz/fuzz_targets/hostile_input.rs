@@ -258,7 +258,7 @@ fn grid_problems<const D: usize>(domain: &Aabb<D>, slices: &[usize; D]) -> Vec<E
     let mut out = Vec::new();
     for axis in 0..D {
         let (lo, hi) = (domain.lo[axis], domain.hi[axis]);
-        if !lo.is_finite() || !hi.is_finite() || !(lo < hi) {
+        if !lo.is_finite() || !hi.is_finite() || lo >= hi {
             out.push(Error::EmptyDomain { axis });
         }
     }
@@ -946,7 +946,7 @@ fn run<const D: usize>(input: &Input) {
         } => {
             let w = 1 + usize::from(w % 3);
             let masks = if huge_masks {
-                usize::MAX - usize::from(w)
+                usize::MAX - w
             } else {
                 adjust(needed, masks_delta)
             };
@@ -962,7 +962,7 @@ fn run<const D: usize>(input: &Input) {
                 len / per,
                 input.edits(),
             );
-            let ok = len > 0 && len % per == 0 && len / per <= MAX_WORDS;
+            let ok = len > 0 && len.is_multiple_of(per) && len / per <= MAX_WORDS;
             let want = (!ok).then_some(Error::BufferNotMultiple {
                 unit: per,
                 got: len,

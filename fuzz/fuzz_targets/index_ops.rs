@@ -144,7 +144,7 @@ fn resolve_box<const D: usize>(grid: &Grid<D>, spec: &BoxSpec, shift: i32) -> Aa
         b.lo[axis] = coord(grid, axis, k);
         b.hi[axis] = coord(grid, axis, k + len);
     }
-    if spec.hostile % 8 == 0 {
+    if spec.hostile.is_multiple_of(8) {
         let axis = usize::from(spec.hostile / 8) % D;
         let v = f32::from_bits(spec.raw);
         if spec.hostile & 0x80 == 0 {
@@ -164,7 +164,7 @@ fn resolve_cell<const D: usize>(grid: &Grid<D>, spec: &CellSpec) -> [u32; D] {
 }
 
 fn stop_of(v: u8) -> Option<usize> {
-    (v % 8 != 0).then_some(usize::from(v % 8))
+    (!v.is_multiple_of(8)).then_some(usize::from(v % 8))
 }
 
 /// The harness: the model and every index under test.
@@ -632,7 +632,7 @@ impl<'a, const D: usize> Harness<'a, D> {
             .iter()
             .map(|b| b.unwrap_or(*self.grid.domain()))
             .collect();
-        if cut % 4 == 0 {
+        if cut.is_multiple_of(4) {
             boxes.truncate(usize::from(cut / 4) % (boxes.len() + 1));
         }
         boxes
@@ -667,7 +667,7 @@ impl<'a, const D: usize> Harness<'a, D> {
 
     fn reorder(&mut self, cut: u8, poison: u8) {
         let mut boxes = self.caller_boxes(cut);
-        if poison % 4 == 0 && !boxes.is_empty() {
+        if poison.is_multiple_of(4) && !boxes.is_empty() {
             let at = usize::from(poison / 4) % boxes.len();
             boxes[at].lo[0] = f32::NAN;
         }

@@ -247,6 +247,14 @@ impl Expected {
     }
 }
 
+/// A two-operand kernel operation: its name, a call of it, its source and the oracle's answer.
+type BinaryCase<'a, K> = (
+    &'static str,
+    fn(K, &mut [u64], &[u64]),
+    &'a [u64],
+    &'a Vec<u64>,
+);
+
 /// Every operation of `k` against the oracle; the destination's padding must stay put.
 fn check_kernel<K: Kernel>(k: K, label: &str, case: &Case, want: &Expected) {
     let srcs = case.srcs();
@@ -254,7 +262,7 @@ fn check_kernel<K: Kernel>(k: K, label: &str, case: &Case, want: &Expected) {
     let second: &[u64] = srcs.get(1).copied().unwrap_or(first);
     let pad = case.dst_pad;
 
-    let binary: [(&str, fn(K, &mut [u64], &[u64]), &[u64], &Vec<u64>); 3] = [
+    let binary: [BinaryCase<'_, K>; 3] = [
         (
             "and_into",
             |k, d, s| k.and_into(d, s),
