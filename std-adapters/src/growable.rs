@@ -231,7 +231,8 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
             self.inner.grid().cover(b)?;
         }
         self.reserve(boxes.len())?;
-        self.inner.build(boxes)
+        // Boxes given in tiled order keep the tiled pair sweep (see `build_for_pairs`).
+        self.inner.build_for_pairs(boxes)
     }
 
     /// With curve ids, gives the objects new slots along the curve (`boxes[id]` is object

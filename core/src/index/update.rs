@@ -218,12 +218,6 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             self.finish_placing();
             self.set_sweep_axis(order.sorted_axis());
             self.sweep_exact = order.exactly_sorted(self.known_sweep_axis());
-            // Boxes the caller gave in tiled order keep the tiled sweep's fast path.
-            let tiling = Tiling::new(&self.grid, order.best_axis(), order.widest(), order.count())
-                .and_then(|t| t.measured(boxes.iter()));
-            let mut check = TileCheck::new(tiling);
-            boxes.iter().for_each(|b| check.push(b));
-            self.tiling = check.result();
             return Ok(());
         }
         let map = self.storage.parts_mut().id_map;
@@ -232,6 +226,29 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
         self.place_mapped(boxes, boxes.len());
         self.free_id_floor = boxes.len();
+        Ok(())
+    }
+
+    /// [`Self::build`], and with plain ids also a check of whether `boxes` come in tiled
+    /// order (as `slicemask_std::broad_phase::tiled_order` sorts them): then exact self
+    /// pairs over these boxes take the tiled sweep ([`Self::is_tiled`]). One more `O(p)`
+    /// pass than `build`, kept out of it so that code which never asks for pairs (firmware)
+    /// does not link the tiling. With curve ids this is `build` (`IdOrder::Tiled` tiles).
+    pub fn build_for_pairs(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        self.build(boxes)?;
+        if !self.options.curve_ids {
+            let mut order = SweepTracker::new();
+            for b in boxes {
+                if let Ok(range) = self.grid.cover(b) {
+                    order.push(&range, b);
+                }
+            }
+            let tiling = Tiling::new(&self.grid, order.best_axis(), order.widest(), order.count())
+                .and_then(|t| t.measured(boxes.iter()));
+            let mut check = TileCheck::new(tiling);
+            boxes.iter().for_each(|b| check.push(b));
+            self.tiling = check.result();
+        }
         Ok(())
     }
 

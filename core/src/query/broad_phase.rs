@@ -76,8 +76,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Whether the slots are in tiled order (see [`IdOrder::Tiled`](crate::IdOrder::Tiled)
     /// and [`crate::query::broad_phase`]): exact self pairs then take the tiled sweep,
-    /// `O(p + pairs)`. Set by `build` (ids in `IdOrder::Tiled`, or plain ids with boxes
-    /// given in tiled order) and `reorder`; cleared by any insert, move or removal.
+    /// `O(p + pairs)`. Set by `build` and `reorder` with ids in `IdOrder::Tiled`, and by
+    /// [`BinaryMasks::build_for_pairs`] with plain ids and boxes given in tiled order;
+    /// cleared by any insert, move or removal.
     pub fn is_tiled(&self) -> bool {
         self.tiling().is_some()
     }

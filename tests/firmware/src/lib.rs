@@ -33,6 +33,17 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     exit(false)
 }
 
+/// 10^19 down to 1: the decimal places of a `u64`.
+const POWERS_OF_TEN: [u64; 20] = {
+    let mut p = [1u64; 20];
+    let mut i = 19;
+    while i > 0 {
+        p[i - 1] = p[i] * 10;
+        i -= 1;
+    }
+    p
+};
+
 /// A line of output, sent over semihosting when complete.
 pub struct Console {
     out: Option<hio::HostStream>,
@@ -61,24 +72,25 @@ impl Console {
         self
     }
 
-    /// Appends a number in decimal.
-    pub fn num(&mut self, mut n: u64) -> &mut Self {
-        let mut digits = [0u8; 20];
-        let mut count = 0;
-        loop {
-            if let Some(d) = digits.get_mut(count) {
-                *d = b'0' + (n % 10) as u8;
+    /// Appends a number in decimal. Digits come from subtracting powers of ten, not from
+    /// dividing: Cortex-M4 has no 64-bit divide, and the division builtin this would link
+    /// (about 900 B) is not in the harness, whose numbers are constants folded at compile
+    /// time, so it would be counted as the index's cost in the size table.
+    pub fn num(&mut self, n: u64) -> &mut Self {
+        let mut rest = n;
+        let mut started = false;
+        for (i, &power) in POWERS_OF_TEN.iter().enumerate() {
+            let mut digit = 0u8;
+            while rest >= power {
+                rest -= power;
+                digit += 1;
             }
-            count += 1;
-            n /= 10;
-            if n == 0 {
-                break;
-            }
-        }
-        for &d in digits.iter().take(count).rev() {
-            if let Some(slot) = self.buf.get_mut(self.len) {
-                *slot = d;
-                self.len += 1;
+            if digit > 0 || started || i + 1 == POWERS_OF_TEN.len() {
+                started = true;
+                if let Some(slot) = self.buf.get_mut(self.len) {
+                    *slot = b'0' + digit;
+                    self.len += 1;
+                }
             }
         }
         self
