@@ -353,10 +353,14 @@ impl<const D: usize> State<'_, D> {
         self.ix.bm().expect("a BM index").words_per_mask()
     }
 
+    /// Whether `id` is live: while the words are a valid index, as the model says; on
+    /// garbage words, as the index answers. (Not the live mask's bit `id`: with curve ids
+    /// the live mask is by slot, and a live slot 25 need not hold id 25.)
     fn live(&self, id: ObjectId) -> bool {
-        let live = self.ix.bm().expect("a BM index").live_mask();
-        live.get(id as usize / 64)
-            .is_some_and(|w| w >> (id % 64) & 1 == 1)
+        if self.valid {
+            return self.model.contains_key(&id);
+        }
+        self.ix.bm().expect("a BM index").contains(id)
     }
 
     /// Whether oracle checks over every object are cheap enough to run.
