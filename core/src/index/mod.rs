@@ -386,9 +386,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         for axis in 0..D {
             let m = self.grid.slices()[axis];
             match self.options.layout {
-                Layout::Slices if m <= 64 => {
-                    // The object's bit of every slice mask gathered into one word without
-                    // branches, then two bit scans: no early exits to mispredict.
+                // Small masks (all of them in a few cache lines): the object's bit of every
+                // slice mask gathered into one word without branches, then two bit scans,
+                // no early exits to mispredict. Larger masks lie a cache line or more apart
+                // per slice, and the search below stops after the object's last slice
+                // (the compare bench measured the gather 1.3-1.7× slower for `cells_of` there).
+                Layout::Slices if m <= 64 && self.words_per_mask() <= GATHER_WORDS => {
                     let (w, word, shift) = (self.words_per_mask(), id / 64, id % 64);
                     let start = self.low_mask_index(axis, 0).saturating_mul(w);
                     let end = start.saturating_add((m as usize).saturating_mul(w));
@@ -467,3 +470,7 @@ pub(crate) fn set_bit(words: &mut [u64], i: usize, on: bool) {
         }
     }
 }
+
+/// Most words per mask for which `cells_of_live` gathers every slice's bit (the small-mask
+/// fast path's limit too).
+const GATHER_WORDS: usize = 4;
