@@ -570,7 +570,8 @@ mod tests {
     #[test]
     fn boundaries_are_where_the_rule_changes() {
         let mut gen = Gen(0x5eed_0fb0_a4a4);
-        for _ in 0..3000 {
+        // Fewer rounds under Miri, which interprets every operation.
+        for _ in 0..if cfg!(miri) { 30 } else { 3000 } {
             let g = random_grid(&mut gen);
             let m = g.slices()[0];
             let (lo, hi) = (g.domain().lo[0], g.domain().hi[0]);
@@ -606,7 +607,8 @@ mod tests {
     #[test]
     fn the_rule_is_monotone() {
         let mut gen = Gen(0x0b5e_55ed);
-        for _ in 0..2000 {
+        // Fewer rounds under Miri, which interprets every operation.
+        for _ in 0..if cfg!(miri) { 20 } else { 2000 } {
             let g = random_grid(&mut gen);
             let (lo, hi) = (g.domain().lo[0], g.domain().hi[0]);
             let mut xs = [0f32; 64];
@@ -657,7 +659,8 @@ mod tests {
     fn the_ray_walk_steps_on_the_boundaries() {
         use crate::ray::{CellWalk, Ray};
         let mut gen = Gen(0x0a1c_e5ee);
-        for _ in 0..500 {
+        // Fewer rounds under Miri, which interprets every operation.
+        for _ in 0..if cfg!(miri) { 10 } else { 500 } {
             let g = random_grid(&mut gen);
             let m = g.slices()[0];
             if m > 5000 {
