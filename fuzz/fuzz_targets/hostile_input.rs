@@ -422,7 +422,12 @@ impl<const D: usize> State<'_, D> {
                     (0..bm.capacity() as ObjectId).find(|&id| !bm.contains(id))
                 };
                 let got = self.ix.insert(&b);
-                check_justified(&format_args!("insert({b:?})"), &got, &problems);
+                // Garbage words may hold an id map that names no free id for a free slot:
+                // the typed error for that is `CorruptIdMap` (never a duplicate id).
+                let corrupt_map = !self.valid && matches!(got, Err(Error::CorruptIdMap));
+                if !corrupt_map {
+                    check_justified(&format_args!("insert({b:?})"), &got, &problems);
+                }
                 if let (Ok(id), true) = (got, self.valid) {
                     if let Some(free) = lowest_id {
                         assert_eq!(id, free, "insert must take the lowest free id");
