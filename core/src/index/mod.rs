@@ -378,66 +378,82 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The slices object `id` covers on each axis, read from the masks (`id` live). An axis
     /// where a corrupt index has no bit for it reads as slice 0.
     pub(crate) fn cells_of_live(&self, id: ObjectId) -> CellRange<D> {
-        let mut range = CellRange {
-            lo: [0; D],
-            hi: [0; D],
-        };
-        let id = id as usize;
-        for axis in 0..D {
-            let m = self.grid.slices()[axis];
-            match self.options.layout {
-                // Small masks (all of them in a few cache lines): the object's bit of every
-                // slice mask gathered into one word without branches, then two bit scans,
-                // no early exits to mispredict. Larger masks lie a cache line or more apart
-                // per slice, and the search below stops after the object's last slice
-                // (the compare bench measured the gather 1.3-1.7× slower for `cells_of` there).
-                Layout::Slices if m <= 64 && self.words_per_mask() <= GATHER_WORDS => {
-                    let (w, word, shift) = (self.words_per_mask(), id / 64, id % 64);
-                    let start = self.low_mask_index(axis, 0).saturating_mul(w);
-                    let end = start.saturating_add((m as usize).saturating_mul(w));
-                    // The axis's masks, one bounds check; the object's word of each is
-                    // every `w`-th word from `word` on (`s < m <= 64`, so `s & 63 == s`).
-                    let block = self.storage.parts().masks.get(start..end).unwrap_or(&[]);
-                    let gather =
-                        |acc: u64, (s, x): (usize, &u64)| acc | (x >> shift & 1) << (s & 63);
-                    let bits = if w == 1 {
-                        block.iter().enumerate().fold(0u64, gather)
-                    } else {
-                        let words = block.get(word..).unwrap_or(&[]);
-                        words
-                            .iter()
-                            .step_by(w.max(1))
-                            .enumerate()
-                            .fold(0u64, gather)
-                    };
-                    if bits != 0 {
-                        let lo = bits.trailing_zeros();
-                        range.lo[axis] = lo;
-                        range.hi[axis] = lo
-                            .saturating_add((bits >> lo).trailing_ones())
-                            .saturating_sub(1);
-                    }
+        // Each axis's pair packed in one word: building the range from 4-byte stores and
+        // copying it out in 8-byte loads stalled store forwarding (a quarter of `cells_of`).
+        let mut packed = [0u64; D];
+        for (axis, pair) in packed.iter_mut().enumerate() {
+            let (lo, hi) = self.slices_of_live(axis, id);
+            *pair = u64::from(lo) | u64::from(hi) << 32;
+        }
+        CellRange {
+            lo: packed.map(|x| x as u32),
+            hi: packed.map(|x| (x >> 32) as u32),
+        }
+    }
+
+    /// The first and last slice object `id` covers on `axis` (see `cells_of_live`).
+    #[inline(always)]
+    pub(crate) fn slices_of_live(&self, axis: usize, id: ObjectId) -> (u32, u32) {
+        let (w, id) = (self.words_per_mask(), id as usize);
+        let (word, shift) = (id / 64, id % 64);
+        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        // The object's bit in each of the axis's `S`/`L` masks: every `w`-th word from
+        // `word` on, after one bounds check for the whole axis.
+        let start = self.low_mask_index(axis, 0).saturating_mul(w);
+        let end = start.saturating_add((m as usize).saturating_mul(w));
+        let axis_masks = self.storage.parts().masks.get(start..end).unwrap_or(&[]);
+        let column = axis_masks.get(word..).unwrap_or(&[]);
+        match self.options.layout {
+            // Small masks (all of them in a few cache lines): every slice's bit gathered
+            // into one word without branches, then two bit scans, no early exits to
+            // mispredict. Larger masks lie a cache line or more apart per slice, and the
+            // search below stops after the object's last slice (the compare bench
+            // measured the gather 1.3-1.7× slower for `cells_of` there).
+            Layout::Slices if m <= 64 && w <= GATHER_WORDS => {
+                // `s < m <= 64`, so `s & 63 == s`.
+                let gather = |acc: u64, (s, x): (usize, &u64)| acc | (x >> shift & 1) << (s & 63);
+                let bits = if w == 1 {
+                    axis_masks.iter().enumerate().fold(0u64, gather)
+                } else {
+                    column.iter().step_by(w).enumerate().fold(0u64, gather)
+                };
+                if bits == 0 {
+                    return (0, 0);
                 }
-                Layout::Slices => {
-                    let has = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
-                    if let Some(lo) = (0..m).find(|&s| has(s)) {
-                        range.lo[axis] = lo;
-                        range.hi[axis] = (lo..m).take_while(|&s| has(s)).last().unwrap_or(lo);
-                    }
+                let lo = bits.trailing_zeros();
+                let run = (bits >> lo).trailing_ones();
+                (lo, lo.saturating_add(run).saturating_sub(1))
+            }
+            Layout::Slices => {
+                // Plain loops: the iterator adapters' folds were left out of line here.
+                let has = |s: u32| {
+                    let x = column.get((s as usize).wrapping_mul(w));
+                    x.is_some_and(|x| x >> shift & 1 == 1)
+                };
+                let mut s = 0;
+                while s < m && !has(s) {
+                    s += 1;
                 }
-                Layout::PrefixSuffix => {
-                    // L[s] holds the object iff s >= lo; H[s] iff s <= hi: binary searches.
-                    let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
-                    let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
-                    range.lo[axis] = partition_point(m, |s| !in_low(s)).min(m.saturating_sub(1));
-                    range.hi[axis] = partition_point(m, in_high).saturating_sub(1);
-                    // Garbage reopened storage can put the last slice before the first:
-                    // never hand out an inverted range (validate() reports the damage).
-                    range.hi[axis] = range.hi[axis].max(range.lo[axis]);
+                if s == m {
+                    return (0, 0);
                 }
+                let lo = s;
+                while s + 1 < m && has(s + 1) {
+                    s += 1;
+                }
+                (lo, s)
+            }
+            Layout::PrefixSuffix => {
+                // L[s] holds the object iff s >= lo; H[s] iff s <= hi: binary searches.
+                let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
+                let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
+                let lo = partition_point(m, |s| !in_low(s)).min(m.saturating_sub(1));
+                let hi = partition_point(m, in_high).saturating_sub(1);
+                // Garbage reopened storage can put the last slice before the first:
+                // never hand out an inverted range (validate() reports the damage).
+                (lo, hi.max(lo))
             }
         }
-        range
     }
 }
 /// The first `s` in `0..n` where `pred` turns false (`pred` true then false), or `n`.

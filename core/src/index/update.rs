@@ -111,7 +111,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let Some(axis) = self.known_sweep_axis() else {
             return;
         };
-        let first = |s: usize| self.cells_of_live(s as ObjectId).lo.get(axis).copied();
+        let first = |s: usize| self.slices_of_live(axis, s as ObjectId).0;
         let here = first(slot);
         let live = self.live_mask();
         let before = neighbour_slot(live, slot, false).map(first);
