@@ -489,4 +489,4 @@ pub(crate) fn set_bit(words: &mut [u64], i: usize, on: bool) {
 
 /// Most words per mask for which `cells_of_live` gathers every slice's bit (the small-mask
 /// fast path's limit too).
-const GATHER_WORDS: usize = 4;
+pub(crate) const GATHER_WORDS: usize = 4;

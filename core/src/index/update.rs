@@ -86,21 +86,31 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     pub fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
         let new = self.grid.cover(b)?;
         let slot = self.check_live(id)? as ObjectId;
-        let old = self.cells_of_live(slot);
         self.write_slot_box(slot as usize, b);
+        let sweep_axis = self.known_sweep_axis();
+        // Only the sweep axis's first slice is kept (no copy of the whole old range: its
+        // 4-byte fields read back as wider words stalled store forwarding).
+        let mut moved_on_sweep_axis = false;
         for axis in 0..D {
-            let was = (old.lo[axis], old.hi[axis]);
             let is = (new.lo[axis], new.hi[axis]);
-            if was != is {
-                self.update_axis(axis, slot, Some(was), Some(is));
+            if self.covers_exactly(axis, slot, is) {
+                continue; // the common small move: nothing changes on this axis
             }
+            let was = if self.small_column(axis) {
+                self.rewrite_small_column(axis, slot, is)
+            } else {
+                let was = self.slices_of_live(axis, slot);
+                if was != is {
+                    self.update_axis(axis, slot, Some(was), Some(is));
+                }
+                was
+            };
+            moved_on_sweep_axis |= sweep_axis == Some(axis) && was.0 != is.0;
         }
         self.sweep_exact = false;
         self.tiling = None;
-        if let Some(axis) = self.known_sweep_axis() {
-            if old.lo.get(axis) != new.lo.get(axis) {
-                self.keep_sweep_order(slot as usize);
-            }
+        if moved_on_sweep_axis {
+            self.keep_sweep_order(slot as usize);
         }
         Ok(())
     }
@@ -168,6 +178,109 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 }
             }
         }
+    }
+
+    /// Whether live object `id` covers exactly slices `lo..=hi` of `axis`, from at most four
+    /// bits: in at both ends, out just past them (an object's slices are one run).
+    #[inline(always)]
+    fn covers_exactly(&self, axis: usize, id: ObjectId, (lo, hi): (u32, u32)) -> bool {
+        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        let id = id as usize;
+        let has = |mask: usize| super::bit(self.mask(mask), id);
+        let (first, last) = match self.options.layout {
+            Layout::Slices => (self.low_mask_index(axis, 0), self.low_mask_index(axis, 0)),
+            // L[s] holds the object iff s >= lo, H[s] iff s <= hi.
+            Layout::PrefixSuffix => (self.low_mask_index(axis, 0), self.high_mask_index(axis, 0)),
+        };
+        let (lo_at, hi_at) = (first + lo as usize, last + hi as usize);
+        has(lo_at)
+            && has(hi_at)
+            && (lo == 0 || !has(lo_at - 1))
+            && (hi.saturating_add(1) >= m || !has(hi_at + 1))
+    }
+
+    /// Whether `rewrite_small_column` serves `axis`: every mask of it in a few words, so
+    /// that one branch-free pass over the object's bit of each mask costs less than
+    /// finding the old slices first and then the masks whose bit changes.
+    #[inline(always)]
+    fn small_column(&self, axis: usize) -> bool {
+        let m = self.grid.slices().get(axis).copied().unwrap_or(u32::MAX);
+        m <= 64 && self.words_per_mask() <= super::GATHER_WORDS
+    }
+
+    /// Sets object `id`'s bit in every mask of `axis` to whether the object covers `new`
+    /// there, in one pass that also reads the old bits: returns the slices it covered
+    /// before (the first run, as `slices_of_live` reads them). Summaries stay exact.
+    /// Needs `small_column(axis)`.
+    fn rewrite_small_column(&mut self, axis: usize, id: ObjectId, new: (u32, u32)) -> (u32, u32) {
+        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        let (lo, hi) = new;
+        let low_first = self.low_mask_index(axis, 0);
+        if self.options.layout == Layout::Slices {
+            let low = self.rewrite_bits(low_first, m, id, |s| lo <= s && s <= hi);
+            if low == 0 {
+                return (0, 0);
+            }
+            let first = low.trailing_zeros();
+            let run = (low >> first).trailing_ones();
+            return (first, first.saturating_add(run).saturating_sub(1));
+        }
+        // L[s] holds the object iff s >= lo, H[s] iff s <= hi.
+        let low = self.rewrite_bits(low_first, m, id, |s| lo <= s);
+        let high = self.rewrite_bits(self.high_mask_index(axis, 0), m, id, |s| s <= hi);
+        let first = low.trailing_zeros().min(m.saturating_sub(1));
+        let last = high.trailing_ones().saturating_sub(1);
+        (first, last.max(first))
+    }
+
+    /// Sets bit `id` of masks `first..first + m` (`m <= 64`) to `want(s)` for the `s`-th of
+    /// them, keeping summaries exact; returns the old bits (bit `s`: mask `first + s` had it).
+    #[inline(always)]
+    fn rewrite_bits(
+        &mut self,
+        first: usize,
+        m: u32,
+        id: ObjectId,
+        want: impl Fn(u32) -> bool,
+    ) -> u64 {
+        let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let (word, shift) = (id as usize / 64, id % 64);
+        let parts = self.storage.parts_mut();
+        let start = first.saturating_mul(w);
+        let end = start.saturating_add((m as usize).saturating_mul(w));
+        let column = parts.masks.get_mut(start..end).unwrap_or_default();
+        let mut before = 0u64;
+        let mut rewrite = |s: usize, x: &mut u64| {
+            before |= (*x >> shift & 1) << (s & 63);
+            *x = *x & !(1 << shift) | u64::from(want(s as u32)) << shift;
+        };
+        if w == 1 {
+            column
+                .iter_mut()
+                .enumerate()
+                .for_each(|(s, x)| rewrite(s, x));
+        } else {
+            let words = column.chunks_exact_mut(w.max(1));
+            let words = words.filter_map(|mask| mask.get_mut(word));
+            words.enumerate().for_each(|(s, x)| rewrite(s, x));
+        }
+        if sw > 0 {
+            // Only the masks whose bit changed can change their summary bit.
+            let mut changed =
+                before ^ (0..m).fold(0u64, |acc, s| acc | u64::from(want(s)) << (s & 63));
+            while changed != 0 {
+                let s = changed.trailing_zeros() as usize;
+                changed &= changed - 1;
+                let mask = block_mut(parts.masks, first.saturating_add(s), w);
+                let nonzero = mask.get(word).is_some_and(|&x| x != 0);
+                set_bit(
+                    block_mut(parts.summaries, first.saturating_add(s), sw),
+                    word,
+                    nonzero,
+                );
+            }
+        }
+        before
     }
 
     /// Sets or clears bit `id` of mask `m`, keeping its summary exact.
