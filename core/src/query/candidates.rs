@@ -138,8 +138,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     pub(crate) fn small_words(&self, range: &CellRange<D>) -> Option<SmallWords> {
         let (masks, w) = self.small_masks()?;
         let word = |m: usize, i: usize| mask_word(masks, w, m, i);
+        // All ones in the first `w` words, zeros after: a fixed-length loop (one over `w`
+        // became a `memset` call whose wide stores the first AND then waited on).
         let mut words = [0u64; SMALL_WORDS];
-        words.iter_mut().take(w).for_each(|x| *x = !0);
+        for (i, x) in words.iter_mut().enumerate() {
+            *x = u64::from(i < w).wrapping_neg();
+        }
         for axis in 0..D {
             let (lo, hi) = (range.lo[axis], range.hi[axis]);
             match self.options.layout {
