@@ -378,12 +378,29 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The slices object `id` covers on each axis, read from the masks (`id` live). An axis
     /// where a corrupt index has no bit for it reads as slice 0.
     pub(crate) fn cells_of_live(&self, id: ObjectId) -> CellRange<D> {
-        // Each axis's pair packed in one word: building the range from 4-byte stores and
-        // copying it out in 8-byte loads stalled store forwarding (a quarter of `cells_of`).
+        // The way of reading is chosen once, outside the loop over the axes, so that each
+        // loop is small enough to unroll: every axis then has its own branches to predict
+        // (one shared search loop measured 1.9x slower than session 1's unrolled one).
+        // Each axis's pair is packed in one word: building the range from 4-byte stores
+        // and copying it out in 8-byte loads stalled store forwarding.
         let mut packed = [0u64; D];
-        for (axis, pair) in packed.iter_mut().enumerate() {
-            let (lo, hi) = self.slices_of_live(axis, id);
-            *pair = u64::from(lo) | u64::from(hi) << 32;
+        let pack = |(lo, hi): (u32, u32)| u64::from(lo) | u64::from(hi) << 32;
+        match self.column_read() {
+            ColumnRead::Gather => {
+                for (axis, pair) in packed.iter_mut().enumerate() {
+                    *pair = pack(self.gather_slices(axis, id));
+                }
+            }
+            ColumnRead::Search => {
+                for (axis, pair) in packed.iter_mut().enumerate() {
+                    *pair = pack(self.search_slices(axis, id));
+                }
+            }
+            ColumnRead::Bisect => {
+                for (axis, pair) in packed.iter_mut().enumerate() {
+                    *pair = pack(self.bisect_slices(axis, id));
+                }
+            }
         }
         CellRange {
             lo: packed.map(|x| x as u32),
@@ -392,68 +409,111 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// The first and last slice object `id` covers on `axis` (see `cells_of_live`).
-    #[inline(always)]
+    #[inline]
     pub(crate) fn slices_of_live(&self, axis: usize, id: ObjectId) -> (u32, u32) {
-        let (w, id) = (self.words_per_mask(), id as usize);
-        let (word, shift) = (id / 64, id % 64);
-        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
-        // The object's bit in each of the axis's `S`/`L` masks: every `w`-th word from
-        // `word` on, after one bounds check for the whole axis.
+        match self.column_read() {
+            ColumnRead::Gather => self.gather_slices(axis, id),
+            ColumnRead::Search => self.search_slices(axis, id),
+            ColumnRead::Bisect => self.bisect_slices(axis, id),
+        }
+    }
+
+    /// How `cells_of_live` reads an object's slices. Small masks (all of them in a few
+    /// cache lines): every slice's bit gathered into one word without branches, then two
+    /// bit scans, no early exits to mispredict. Larger masks lie a cache line or more
+    /// apart per slice, and the search stops after the object's last slice (the compare
+    /// bench measured the gather 1.3-1.7× slower for `cells_of` there). The prefix/suffix
+    /// layout's masks are monotone in the slice: binary searches.
+    #[inline(always)]
+    fn column_read(&self) -> ColumnRead {
+        match self.options.layout {
+            Layout::PrefixSuffix => ColumnRead::Bisect,
+            Layout::Slices
+                if self.words_per_mask() <= GATHER_WORDS
+                    && self.grid.slices().iter().all(|&m| m <= 64) =>
+            {
+                ColumnRead::Gather
+            }
+            Layout::Slices => ColumnRead::Search,
+        }
+    }
+
+    /// The `S` (or `L`) masks of `axis` (`m` masks, `w` words each; empty past the end).
+    #[inline(always)]
+    fn axis_masks(&self, axis: usize) -> (&[u64], u32) {
+        let (w, m) = (self.words_per_mask(), self.grid.slices().get(axis).copied());
+        let m = m.unwrap_or(0);
         let start = self.low_mask_index(axis, 0).saturating_mul(w);
         let end = start.saturating_add((m as usize).saturating_mul(w));
-        let axis_masks = self.storage.parts().masks.get(start..end).unwrap_or(&[]);
-        let column = axis_masks.get(word..).unwrap_or(&[]);
-        match self.options.layout {
-            // Small masks (all of them in a few cache lines): every slice's bit gathered
-            // into one word without branches, then two bit scans, no early exits to
-            // mispredict. Larger masks lie a cache line or more apart per slice, and the
-            // search below stops after the object's last slice (the compare bench
-            // measured the gather 1.3-1.7× slower for `cells_of` there).
-            Layout::Slices if m <= 64 && w <= GATHER_WORDS => {
-                // `s < m <= 64`, so `s & 63 == s`.
-                let gather = |acc: u64, (s, x): (usize, &u64)| acc | (x >> shift & 1) << (s & 63);
-                let bits = if w == 1 {
-                    axis_masks.iter().enumerate().fold(0u64, gather)
-                } else {
-                    column.iter().step_by(w).enumerate().fold(0u64, gather)
-                };
-                if bits == 0 {
-                    return (0, 0);
-                }
-                let lo = bits.trailing_zeros();
-                let run = (bits >> lo).trailing_ones();
-                (lo, lo.saturating_add(run).saturating_sub(1))
-            }
-            Layout::Slices => {
-                // Plain loops: the iterator adapters' folds were left out of line here.
-                let has = |s: u32| {
-                    let x = column.get((s as usize).wrapping_mul(w));
-                    x.is_some_and(|x| x >> shift & 1 == 1)
-                };
-                let mut s = 0;
-                while s < m && !has(s) {
-                    s += 1;
-                }
-                if s == m {
-                    return (0, 0);
-                }
-                let lo = s;
-                while s + 1 < m && has(s + 1) {
-                    s += 1;
-                }
-                (lo, s)
-            }
-            Layout::PrefixSuffix => {
-                // L[s] holds the object iff s >= lo; H[s] iff s <= hi: binary searches.
-                let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
-                let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
-                let lo = partition_point(m, |s| !in_low(s)).min(m.saturating_sub(1));
-                let hi = partition_point(m, in_high).saturating_sub(1);
-                // Garbage reopened storage can put the last slice before the first:
-                // never hand out an inverted range (validate() reports the damage).
-                (lo, hi.max(lo))
-            }
+        (self.storage.parts().masks.get(start..end).unwrap_or(&[]), m)
+    }
+
+    /// `ColumnRead::Gather` (plain layout, `m <= 64`, `W <= GATHER_WORDS`).
+    #[inline(always)]
+    fn gather_slices(&self, axis: usize, id: ObjectId) -> (u32, u32) {
+        let (w, id) = (self.words_per_mask(), id as usize);
+        let (word, shift) = (id / 64, id % 64);
+        let (masks, _) = self.axis_masks(axis);
+        // `s < m <= 64`, so `s & 63 == s`.
+        let gather = |acc: u64, (s, x): (usize, &u64)| acc | (x >> shift & 1) << (s & 63);
+        let bits = if w == 1 {
+            masks.iter().enumerate().fold(0u64, gather)
+        } else {
+            let column = masks.get(word..).unwrap_or(&[]);
+            column
+                .iter()
+                .step_by(w.max(1))
+                .enumerate()
+                .fold(0u64, gather)
+        };
+        if bits == 0 {
+            return (0, 0);
         }
+        let lo = bits.trailing_zeros();
+        let run = (bits >> lo).trailing_ones();
+        (lo, lo.saturating_add(run).saturating_sub(1))
+    }
+
+    /// `ColumnRead::Search` (plain layout): the object's bit of each mask, every `w`-th
+    /// word from its own, read until its run of slices ends.
+    #[inline(always)]
+    fn search_slices(&self, axis: usize, id: ObjectId) -> (u32, u32) {
+        let (w, id) = (self.words_per_mask(), id as usize);
+        let (word, shift) = (id / 64, id % 64);
+        let (masks, m) = self.axis_masks(axis);
+        let column = masks.get(word..).unwrap_or(&[]);
+        // Plain loops: the iterator adapters' folds were left out of line here.
+        let has = |s: u32| {
+            let x = column.get((s as usize).wrapping_mul(w));
+            x.is_some_and(|x| x >> shift & 1 == 1)
+        };
+        let mut s = 0;
+        while s < m && !has(s) {
+            s += 1;
+        }
+        if s == m {
+            return (0, 0);
+        }
+        let lo = s;
+        while s + 1 < m && has(s + 1) {
+            s += 1;
+        }
+        (lo, s)
+    }
+
+    /// `ColumnRead::Bisect` (prefix/suffix layout): `L[s]` holds the object iff
+    /// `s >= lo`, `H[s]` iff `s <= hi`.
+    #[inline(always)]
+    fn bisect_slices(&self, axis: usize, id: ObjectId) -> (u32, u32) {
+        let id = id as usize;
+        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
+        let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
+        let lo = partition_point(m, |s| !in_low(s)).min(m.saturating_sub(1));
+        let hi = partition_point(m, in_high).saturating_sub(1);
+        // Garbage reopened storage can put the last slice before the first: never hand
+        // out an inverted range (validate() reports the damage).
+        (lo, hi.max(lo))
     }
 }
 /// The first `s` in `0..n` where `pred` turns false (`pred` true then false), or `n`.
@@ -485,6 +545,14 @@ pub(crate) fn set_bit(words: &mut [u64], i: usize, on: bool) {
             *w &= !m;
         }
     }
+}
+
+/// How `cells_of_live` reads an object's slices (see `BinaryMasks::column_read`).
+#[derive(Clone, Copy)]
+enum ColumnRead {
+    Gather,
+    Search,
+    Bisect,
 }
 
 /// Most words per mask for which `cells_of_live` gathers every slice's bit (the small-mask
