@@ -350,13 +350,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Mask `L[s]` (prefix layout) or `S[s]` (plain) of `axis`.
     #[inline(always)]
     pub(crate) fn low_mask_index(&self, axis: usize, s: u32) -> usize {
-        self.axis_base[axis] + s as usize
+        // Total in `axis` (callers pass `axis < D`; where the compiler cannot see it, as in
+        // closures left out of line, this is a select, not a panic path).
+        self.axis_base.get(axis).copied().unwrap_or(0) + s as usize
     }
 
     /// Mask `H[s]` of `axis` (prefix/suffix layout only).
     #[inline(always)]
     pub(crate) fn high_mask_index(&self, axis: usize, s: u32) -> usize {
-        self.axis_base[axis] + (self.grid.slices()[axis] + s) as usize
+        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        self.axis_base.get(axis).copied().unwrap_or(0) + (m + s) as usize
     }
 
     /// The masks whose AND is the set of objects covering slice `s` of `axis` (both in
@@ -415,7 +418,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 let bits = if w == 1 {
                     axis_masks.iter().enumerate().fold(0u64, gather)
                 } else {
-                    column.iter().step_by(w).enumerate().fold(0u64, gather)
+                    column
+                        .iter()
+                        .step_by(w.max(1))
+                        .enumerate()
+                        .fold(0u64, gather)
                 };
                 if bits == 0 {
                     return (0, 0);
