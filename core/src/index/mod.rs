@@ -247,6 +247,15 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
     }
 
+    /// Whether ids are curve-ordered. `open` turns `curve_ids` on only with an id map of
+    /// `64·W > 0` words, so the second test never changes the answer; it lets the compiler
+    /// drop the curve-id paths of `build` and `reorder` for a storage type that has no id
+    /// map (an `ArrayStorage` with `IW = 0`, as firmware uses).
+    #[inline(always)]
+    pub(crate) fn curve_ids(&self) -> bool {
+        self.options.curve_ids && !self.id_map().is_empty()
+    }
+
     #[inline(always)]
     pub(crate) fn id_map(&self) -> &[u64] {
         self.storage.parts().id_map

@@ -206,7 +206,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             self.grid.cover(b)?;
         }
         self.clear();
-        if !self.options.curve_ids {
+        if !self.curve_ids() {
             let mut order = SweepTracker::new();
             for (id, b) in boxes.iter().enumerate() {
                 if let Ok(range) = self.grid.cover(b) {
@@ -236,7 +236,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// does not link the tiling. With curve ids this is `build` (`IdOrder::Tiled` tiles).
     pub fn build_for_pairs(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
         self.build(boxes)?;
-        if !self.options.curve_ids {
+        if !self.curve_ids() {
             let mut order = SweepTracker::new();
             for b in boxes {
                 if let Ok(range) = self.grid.cover(b) {
@@ -315,7 +315,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// boxes' centres, restoring coherence after inserts. `boxes[id]` is object `id`'s
     /// box; ids do not change. Without curve ids this does nothing.
     pub fn reorder(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
-        if !self.options.curve_ids {
+        if !self.curve_ids() {
             return Ok(());
         }
         for id in self.ids() {
