@@ -474,7 +474,7 @@ fn bm_json(f: &BmFacts) -> Value {
         "summary_bytes": r.bm_summary_bytes,
         "id_map_bytes": r.bm_id_map_bytes,
         "self_reported": f.self_reported,
-        "objects_per_cell": r.objects_per_cell,
+        "objects_per_cell": r.objects_per_cell(),
         "formula_bm": formulas.bm,
         "formula_ss": formulas.ss,
         "formula_rm": formulas.rm,

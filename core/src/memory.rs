@@ -17,8 +17,9 @@ pub struct MemoryReport {
     pub slices: usize,
     /// Cells, `M^k`.
     pub cells: u64,
-    /// Average objects per cell, `p·q` (each object counted in every cell it touches).
-    pub objects_per_cell: f64,
+    /// Object-cell incidences: the cells each live object touches, summed (saturating).
+    /// [`MemoryReport::objects_per_cell`] divides it by `cells`.
+    pub object_cells: u64,
     /// Mask bytes this index holds: `k·M·W·8` exactly in the plain layout (twice that
     /// with prefix/suffix masks).
     pub bm_mask_bytes: usize,
@@ -31,6 +32,15 @@ pub struct MemoryReport {
     /// Stored boxes ([`Options::stored_boxes`](crate::Options::stored_boxes)):
     /// `2·k·64·W·4`, or 0.
     pub bm_box_bytes: usize,
+}
+
+impl MemoryReport {
+    /// Average objects per cell, `p·q` (each object counted in every cell it touches):
+    /// `object_cells / cells`. A method, so that only callers who ask for the ratio link
+    /// `f64` arithmetic (soft-float code on a single-precision microcontroller).
+    pub fn objects_per_cell(&self) -> f64 {
+        self.object_cells as f64 / self.cells as f64
+    }
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
@@ -46,7 +56,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             dims: D,
             slices: self.grid.total_slices(),
             cells,
-            objects_per_cell: touched as f64 / cells as f64,
+            object_cells: touched,
             bm_mask_bytes: self.mask_count() * self.words_per_mask() * 8,
             bm_summary_bytes: self.mask_count() * self.summary_words_per_mask() * 8,
             bm_id_map_bytes: if self.options.curve_ids {

@@ -41,7 +41,8 @@ fn memory_report_with_curve_ids_counts_by_slot() {
         let want = cells.cell_count() as f64 / grid.cell_count() as f64;
         assert_eq!(report.objects, 1, "{layout:?}");
         assert_eq!(
-            report.objects_per_cell, want,
+            report.objects_per_cell(),
+            want,
             "{layout:?}: objects per cell"
         );
     }

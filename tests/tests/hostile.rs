@@ -331,7 +331,7 @@ fn memory_report_on_a_huge_grid_is_finite() {
     bm.insert(&Aabb::new([0.1; 8], [0.2; 8])).unwrap();
     let r = bm.memory_report();
     assert_eq!(r.cells, u64::MAX);
-    assert!(r.objects_per_cell.is_finite(), "{r:?}");
+    assert!(r.objects_per_cell().is_finite(), "{r:?}");
 }
 
 /// Found by hostile_input (30-minute run): two objects that each cover every one of 2^64
@@ -346,7 +346,7 @@ fn memory_report_sums_saturated_cell_counts_without_overflow() {
     let r = bm.memory_report();
     assert_eq!(r.objects, 2);
     // Every covered cell count saturates at u64::MAX, and so does their sum.
-    assert_eq!(r.objects_per_cell, 1.0, "{r:?}");
+    assert_eq!(r.objects_per_cell(), 1.0, "{r:?}");
 }
 
 #[test]
@@ -393,7 +393,7 @@ fn garbage_prefix_suffix_storage_never_gives_inverted_ranges() {
             }
         }
         let report = bm.memory_report();
-        assert!(report.objects_per_cell.is_finite());
+        assert!(report.objects_per_cell().is_finite());
     }
 }
 

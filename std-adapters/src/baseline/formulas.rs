@@ -33,7 +33,7 @@ impl PaperFormulas {
             report.slices,
             report.cells,
             report.objects,
-            report.objects_per_cell,
+            report.objects_per_cell(),
         )
     }
 

@@ -95,7 +95,7 @@ impl fmt::Display for JobReport {
         writeln!(
             f,
             "average candidates per cell (p·q): {:.3}",
-            m.objects_per_cell
+            m.objects_per_cell()
         )?;
         writeln!(f)?;
         writeln!(
