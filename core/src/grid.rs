@@ -657,7 +657,7 @@ mod tests {
     }
     #[test]
     fn the_ray_walk_steps_on_the_boundaries() {
-        use crate::ray::{CellWalk, Ray};
+        use crate::ray::{CellWalk, Ray, Real};
         let mut gen = Gen(0x0a1c_e5ee);
         // Fewer rounds under Miri, which interprets every operation.
         for _ in 0..if cfg!(miri) { 10 } else { 500 } {
@@ -667,6 +667,10 @@ mod tests {
                 continue; // long walks: the sampled boundary test covers those grids
             }
             let (lo, hi) = (g.domain().lo[0], g.domain().hi[0]);
+            if cfg!(not(feature = "f64")) && !(hi - lo).is_finite() {
+                // In `f32` the distances past `f32::MAX` are infinite: no boundary there.
+                continue;
+            }
             let up = gen.below(2) == 0;
             let o = if up { lo } else { hi };
             let ray = Ray::new([o], [if up { 1.0 } else { -1.0 }]).unwrap();
@@ -678,7 +682,8 @@ mod tests {
                 let crosses = if up { expected + 1 < m } else { expected > 0 };
                 if crosses {
                     let b = g.boundary(0, if up { expected + 1 } else { expected });
-                    let t = (f64::from(b.unwrap()) - f64::from(o)).abs() as f32;
+                    let t = (Real::from(b.unwrap()) - Real::from(o)).abs();
+                    let t = crate::ray::to_f32(t);
                     assert_eq!(c.t_exit, t, "exit of {expected} in {g:?}");
                 }
                 expected = if up {

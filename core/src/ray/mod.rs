@@ -30,6 +30,25 @@ use core::fmt;
 use crate::index::ObjectId;
 use crate::Aabb;
 
+/// The arithmetic of the slab test ([`Ray::clip`]), the cell walk and the sphere test:
+/// `f64` with the `f64` feature (a default feature), `f32` without it, so that firmware on
+/// a single-precision FPU links no soft-float `f64` for rays. The walk and the slab test
+/// compute distances by the same formula in the same type either way, so the walk finds
+/// every box the slab test hits; `f64` keeps more of the guarantees documented for far
+/// origins, subnormal directions and the sphere's discriminant (see the crate README).
+#[cfg(feature = "f64")]
+pub(crate) type Real = f64;
+/// See the `f64` feature's definition.
+#[cfg(not(feature = "f64"))]
+pub(crate) type Real = f32;
+
+/// A [`Real`] distance as the `f32` the public API hands out.
+#[inline(always)]
+#[allow(clippy::unnecessary_cast)] // `f32` to `f32` without the `f64` feature
+pub(crate) fn to_f32(x: Real) -> f32 {
+    x as f32
+}
+
 mod masks;
 mod primitives;
 mod walk;
@@ -168,18 +187,19 @@ impl<const D: usize> Ray<D> {
     /// The slab test: an axis with zero direction constrains nothing when the origin lies
     /// within the box's extent on it, and misses otherwise. Computed in `f64` by division
     /// (no rounded reciprocal), so a ray that touches the box along an edge or at a corner
-    /// keeps its zero-width interval, and subnormal directions stay finite.
+    /// keeps its zero-width interval, and subnormal directions stay finite (without the
+    /// `f64` feature the test runs in `f32`: a distance past `f32::MAX` is then infinite).
     #[inline]
     pub fn clip(&self, b: &Aabb<D>) -> Option<(f32, f32)> {
-        self.clip_f64(b).map(|(t0, t1)| (t0 as f32, t1 as f32))
+        self.clip_real(b).map(|(t0, t1)| (to_f32(t0), to_f32(t1)))
     }
 
-    /// [`Ray::clip`] in `f64`.
-    pub(crate) fn clip_f64(&self, b: &Aabb<D>) -> Option<(f64, f64)> {
-        let (mut t0, mut t1) = (f64::from(self.t_min), f64::from(self.t_max));
+    /// [`Ray::clip`] in [`Real`].
+    pub(crate) fn clip_real(&self, b: &Aabb<D>) -> Option<(Real, Real)> {
+        let (mut t0, mut t1) = (Real::from(self.t_min), Real::from(self.t_max));
         let boxes = b.lo.iter().zip(&b.hi);
         for ((&o, &d), (&lo, &hi)) in self.origin.iter().zip(&self.dir).zip(boxes) {
-            let (o, d, lo, hi) = (f64::from(o), f64::from(d), f64::from(lo), f64::from(hi));
+            let (o, d, lo, hi) = (Real::from(o), Real::from(d), Real::from(lo), Real::from(hi));
             if d == 0.0 {
                 // NaN bounds miss too.
                 if !(lo..=hi).contains(&o) {

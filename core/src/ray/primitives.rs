@@ -1,7 +1,7 @@
 //! The exact tests a ray search calls on its candidates (box, sphere, triangle), the
 //! vector helpers they share, and a `no_std` square root.
 
-use super::Ray;
+use super::{Ray, Real};
 use crate::index::ObjectId;
 use crate::Aabb;
 
@@ -63,7 +63,8 @@ pub fn test_slice<const D: usize, T: RayTest<D>>(
 /// Ray-sphere: the nearest `t` in range where `|origin + t·dir - center| = radius`.
 ///
 /// Computed in `f64` from the closest approach of the ray to the centre, which keeps the
-/// discriminant accurate for far-away and tiny spheres alike.
+/// discriminant accurate for far-away and tiny spheres alike (in `f32` without the `f64`
+/// feature: the same formula, with `f32`'s precision).
 pub fn ray_sphere<const D: usize>(ray: &Ray<D>, center: [f32; D], radius: f32) -> Option<f32> {
     let (origin, dir) = (ray.origin(), ray.direction());
     // `l`: centre minus origin, per axis.
@@ -72,14 +73,14 @@ pub fn ray_sphere<const D: usize>(ray: &Ray<D>, center: [f32; D], radius: f32) -
             .iter()
             .zip(&origin)
             .zip(&dir)
-            .map(|((&c, &o), &d)| (f64::from(c) - f64::from(o), f64::from(d)))
+            .map(|((&c, &o), &d)| (Real::from(c) - Real::from(o), Real::from(d)))
     };
-    let (dd, ld) = axes().fold((0.0f64, 0.0f64), |(dd, ld), (l, d)| {
+    let (dd, ld) = axes().fold((0.0, 0.0), |(dd, ld): (Real, Real), (l, d)| {
         (dd + d * d, ld + l * d)
     });
     let tc = ld / dd;
-    let dist2: f64 = axes().map(|(l, d)| (l - tc * d) * (l - tc * d)).sum();
-    let r = f64::from(radius);
+    let dist2: Real = axes().map(|(l, d)| (l - tc * d) * (l - tc * d)).sum();
+    let r = Real::from(radius);
     let h2 = r * r - dist2;
     if h2 < 0.0 || !h2.is_finite() {
         return None;
@@ -87,7 +88,7 @@ pub fn ray_sphere<const D: usize>(ray: &Ray<D>, center: [f32; D], radius: f32) -
     let h = sqrt(h2 / dd);
     [tc - h, tc + h]
         .into_iter()
-        .map(|t| t as f32)
+        .map(super::to_f32)
         .find(|&t| ray.accepts(t))
 }
 
@@ -230,10 +231,9 @@ impl WatertightRay {
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
         if u == 0.0 || v == 0.0 || w == 0.0 {
-            let f = f64::from;
-            u = (f(cx) * f(by) - f(cy) * f(bx)) as f32;
-            v = (f(ax) * f(cy) - f(ay) * f(cx)) as f32;
-            w = (f(bx) * f(ay) - f(by) * f(ax)) as f32;
+            u = exact_difference(cx, by, cy, bx);
+            v = exact_difference(ax, cy, ay, cx);
+            w = exact_difference(bx, ay, by, ax);
         }
         if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
             return None;
@@ -270,8 +270,89 @@ pub fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     ]
 }
 
+/// `a·b - c·d`, rounded once from the exact value, so its sign is exact (zero only when
+/// the products are equal): the watertight test's fallback when an edge function is zero.
+/// The `f32` products are exact in `f64`.
+#[cfg(feature = "f64")]
+#[inline]
+fn exact_difference(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    let f = f64::from;
+    (f(a) * f(b) - f(c) * f(d)) as f32
+}
+
+/// See the `f64` feature's version: the same sign, in integers.
+#[cfg(not(feature = "f64"))]
+#[inline]
+fn exact_difference(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    integer_difference(a, b, c, d)
+}
+
+/// `a·b - c·d` with its exact sign (zero only when the products are equal), within two
+/// `f32` roundings of the exact value, with no `f64`: each finite `f32` is `m·2^e` with
+/// `|m| < 2^24`, so a product is a 48-bit integer times a power of two.
+#[cfg(any(test, not(feature = "f64")))]
+fn integer_difference(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    if !(a.is_finite() && b.is_finite() && c.is_finite() && d.is_finite()) {
+        return a * b - c * d;
+    }
+    let (p, ep) = exact_product(a, b);
+    let (q, eq) = exact_product(c, d);
+    // Both scaled to the smaller exponent; a gap past 78 bits is capped there: a 48-bit
+    // product shifted 78 bits still fits an `i128`, and the smaller term then changes the
+    // result by less than 2^-30 of it (never its sign).
+    let (p, q, e) = if p == 0 {
+        (0, q, eq)
+    } else if q == 0 {
+        (p, 0, ep)
+    } else if ep >= eq {
+        let k = (ep - eq).min(78);
+        (p << k, q, ep - k)
+    } else {
+        let k = (eq - ep).min(78);
+        (p, q << k, eq - k)
+    };
+    scale_by_power_of_two((p - q) as f32, e)
+}
+
+/// Finite `x·y` as `(m, e)` with `x·y = m·2^e` exactly.
+#[cfg(any(test, not(feature = "f64")))]
+fn exact_product(x: f32, y: f32) -> (i128, i32) {
+    let split = |v: f32| {
+        let bits = v.to_bits();
+        let exponent = ((bits >> 23) & 0xff) as i32;
+        let fraction = i64::from(bits & 0x7f_ffff);
+        let (m, e) = if exponent == 0 {
+            (fraction, -149)
+        } else {
+            (fraction | 0x80_0000, exponent - 150)
+        };
+        (if bits >> 31 == 1 { -m } else { m }, e)
+    };
+    let ((mx, ex), (my, ey)) = (split(x), split(y));
+    (i128::from(mx * my), ex + ey)
+}
+
+/// `x·2^e` by exact power-of-two steps (rounded only where the result leaves the normal
+/// range).
+#[cfg(any(test, not(feature = "f64")))]
+fn scale_by_power_of_two(mut x: f32, mut e: i32) -> f32 {
+    const UP: f32 = 1.267_650_6e30; // 2^100
+    const DOWN: f32 = 7.888_609e-31; // 2^-100
+    while e > 100 && x.is_finite() {
+        x *= UP;
+        e -= 100;
+    }
+    while e < -100 && x != 0.0 {
+        x *= DOWN;
+        e += 100;
+    }
+    let e = e.clamp(-100, 100);
+    x * f32::from_bits(((127 + e) as u32) << 23)
+}
+
 /// Square root without `std` (core has none): Newton's method from a bit-level guess,
 /// accurate to the last bits of an `f64` for the finite, non-negative inputs used here.
+#[cfg(feature = "f64")]
 pub(crate) fn sqrt(x: f64) -> f64 {
     if x <= 0.0 || !x.is_finite() {
         return if x == 0.0 { 0.0 } else { x.max(0.0) };
@@ -283,10 +364,109 @@ pub(crate) fn sqrt(x: f64) -> f64 {
     y
 }
 
+/// See the `f64` feature's version.
+#[cfg(not(feature = "f64"))]
+#[inline]
+pub(crate) fn sqrt(x: f32) -> f32 {
+    sqrt_f32(x)
+}
+
+/// Square root without `std` in `f32`: Newton's method from a bit-level guess, subnormal
+/// inputs scaled up first.
+#[cfg(any(test, not(feature = "f64")))]
+fn sqrt_f32(x: f32) -> f32 {
+    if x <= 0.0 || !x.is_finite() {
+        return if x == 0.0 { 0.0 } else { x.max(0.0) };
+    }
+    if x < f32::MIN_POSITIVE {
+        // 2^24 in, 2^12 out: both exact.
+        return sqrt_f32(x * 16_777_216.0) / 4096.0;
+    }
+    let mut y = f32::from_bits((x.to_bits() >> 1) + (127u32 << 22));
+    for _ in 0..5 {
+        y = 0.5 * (y + x / y);
+    }
+    y
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    #[test]
+    fn f32_sqrt_is_accurate() {
+        for x in [
+            1e-40f32, 1e-38, 1e-30, 1e-7, 0.25, 1.0, 2.0, 3.0, 1e7, 1e30, 123456.79, 3e38,
+        ] {
+            let got = f64::from(sqrt_f32(x));
+            let want = f64::from(x).sqrt();
+            assert!((got / want - 1.0).abs() < 4e-7, "{x}: {got} vs {want}");
+        }
+        assert_eq!(sqrt_f32(0.0), 0.0);
+        assert_eq!(sqrt_f32(-1.0), 0.0);
+    }
+
+    #[test]
+    fn integer_difference_has_the_exact_sign() {
+        let f = f64::from;
+        let special = [
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            3.0,
+            0.1,
+            1e-45,
+            -1e-45,
+            1e-40,
+            1e-20,
+            1e20,
+            3e38,
+            -3e38,
+            16_777_215.0,
+            16_777_216.0,
+            1.000_000_1,
+            0.999_999_94,
+        ];
+        let mut values = [0.0f32; 217];
+        values[..special.len()].copy_from_slice(&special);
+        let mut x = 0x2545_f491u32;
+        for v in &mut values[special.len()..] {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            *v = f32::from_bits(x & 0xbfff_ffff); // finite, both signs
+        }
+        let n = values.len();
+        for i in 0..n * 20 {
+            let pick = |k: usize| values[(i * (2 * k + 1) + k * 7 + i / n) % n];
+            let (a, b, c, d) = (pick(0), pick(1), pick(2), pick(3));
+            // With `c·d` equal to `a·b` now and then.
+            let (c, d) = if i % 5 == 0 { (b, a) } else { (c, d) };
+            let want = f(a) * f(b) - f(c) * f(d); // one rounding of the exact value
+            let got = integer_difference(a, b, c, d);
+            // Zero exactly when the products are equal, else the exact sign (or zero
+            // where `f32` underflows, as the `f64` version's rounding does too).
+            if want == 0.0 {
+                assert_eq!(got, 0.0, "{a} {b} {c} {d}");
+            } else if got == 0.0 {
+                assert!(want.abs() < 1e-44, "{a} {b} {c} {d}: 0 vs {want}");
+            } else {
+                assert_eq!(got > 0.0, want > 0.0, "{a} {b} {c} {d}: {got} vs {want}");
+            }
+            // Antisymmetric, as the watertight test needs on a shared edge.
+            assert_eq!(integer_difference(c, d, a, b), -got, "{a} {b} {c} {d}");
+            let w = want as f32;
+            if w.is_finite() && w.abs() >= f32::MIN_POSITIVE {
+                assert!(
+                    ((f(got) - f(w)) / f(w)).abs() < 3e-7,
+                    "{a} {b} {c} {d}: {got} vs {w}"
+                );
+            }
+        }
+    }
+
+    #[cfg(feature = "f64")]
     #[test]
     fn sqrt_is_accurate() {
         for x in [1e-30, 1e-7, 0.25, 1.0, 2.0, 3.0, 1e7, 1e30, 123456.789] {

@@ -1,6 +1,6 @@
 //! The cell walk: the grid cells a ray crosses, in order.
 
-use super::Ray;
+use super::{to_f32, Ray, Real};
 use crate::{Aabb, Grid};
 
 /// One cell of a [`CellWalk`].
@@ -26,8 +26,9 @@ pub struct RayCell<const D: usize> {
 /// is registered, so a ray meets every object it hits in some visited cell whatever the
 /// object's position.
 ///
-/// Precisely: a boundary's distance is computed in `f64` as [`Ray::clip`] computes a box's
-/// slab distances, `(boundary - origin) / direction`, so the walk and the exact box test
+/// Precisely: a boundary's distance is computed in `f64` (in `f32` without the `f64`
+/// feature) as [`Ray::clip`] computes a box's slab distances,
+/// `(boundary - origin) / direction`, so the walk and the exact box test
 /// round alike, and rounding is monotone. On each axis the slices then own closed ranges of
 /// `t` that follow each other, and the walk visits, for every `t`, **every** cell whose
 /// ranges on all axes hold `t`. A box the exact test hits at `t` holds `t` in the ranges of
@@ -61,12 +62,12 @@ pub struct CellWalk<const D: usize> {
     /// +1, -1 or 0 per axis.
     step: [i8; D],
     /// Distance of the next boundary between slices per axis (`∞` when there is none).
-    t_next: [f64; D],
-    origin: [f64; D],
-    dir: [f64; D],
+    t_next: [Real; D],
+    origin: [Real; D],
+    dir: [Real; D],
     grid: Grid<D>,
-    t_enter: f64,
-    t_end: f64,
+    t_enter: Real,
+    t_end: Real,
     changed: usize,
     done: bool,
     slack: f32,
@@ -102,7 +103,7 @@ impl<const D: usize> CellWalk<D> {
         Self::over(
             grid,
             ray,
-            Some((f64::from(ray.t_min()), f64::from(ray.t_max()))),
+            Some((Real::from(ray.t_min()), Real::from(ray.t_max()))),
         )
     }
 
@@ -116,18 +117,18 @@ impl<const D: usize> CellWalk<D> {
             *lo -= pad;
             *hi += pad;
         }
-        Self::over(grid, ray, ray.clip_f64(&reach))
+        Self::over(grid, ray, ray.clip_real(&reach))
     }
 
-    fn over(grid: &Grid<D>, ray: &Ray<D>, range: Option<(f64, f64)>) -> Self {
+    fn over(grid: &Grid<D>, ray: &Ray<D>, range: Option<(Real, Real)>) -> Self {
         let domain = grid.domain();
         let mut walk = CellWalk {
             cell: [0; D],
             last: grid.slices().map(|m| m.saturating_sub(1)),
             step: [0; D],
-            t_next: [f64::INFINITY; D],
-            origin: ray.origin().map(f64::from),
-            dir: ray.direction().map(f64::from),
+            t_next: [Real::INFINITY; D],
+            origin: ray.origin().map(Real::from),
+            dir: ray.direction().map(Real::from),
             grid: *grid,
             t_enter: 0.0,
             t_end: 0.0,
@@ -144,16 +145,16 @@ impl<const D: usize> CellWalk<D> {
         let Some((t0, t1)) = range else {
             return walk;
         };
-        let mut extent_sum = 0.0f64;
-        let mut dir_max = 0.0f64;
+        let mut extent_sum: Real = 0.0;
+        let mut dir_max: Real = 0.0;
         for ((&hi, &lo), &d) in domain.hi.iter().zip(&domain.lo).zip(&walk.dir) {
-            extent_sum += f64::from(hi) - f64::from(lo);
+            extent_sum += Real::from(hi) - Real::from(lo);
             dir_max = dir_max.max(d.abs());
         }
         // Rounding allowance for stopping a closest-hit search, in units of t: a small
         // fraction of the time the ray needs to cross the domain (sum of the extents over
         // the largest direction component bounds the diagonal over the length from above).
-        walk.slack = (1e-5 * extent_sum / dir_max) as f32;
+        walk.slack = to_f32(1e-5 * extent_sum / dir_max);
         walk.t_enter = t0;
         walk.t_end = t1;
         for axis in 0..D {
@@ -184,24 +185,24 @@ impl<const D: usize> CellWalk<D> {
     /// Distance of the boundary between slices a ray in slice `c` of `axis` crosses next,
     /// `∞` when it does not move on the axis or `c` is the edge slice it moves towards.
     #[inline(always)]
-    fn boundary(&self, axis: usize, c: u32) -> f64 {
+    fn boundary(&self, axis: usize, c: u32) -> Real {
         let (Some(&last), Some(&step)) = (self.last.get(axis), self.step.get(axis)) else {
-            return f64::INFINITY;
+            return Real::INFINITY;
         };
         let s = match step {
             1 if c < last => c + 1,
             -1 if c > 0 => c,
-            _ => return f64::INFINITY,
+            _ => return Real::INFINITY,
         };
         let (Some(x), Some(&o), Some(&d)) = (
             self.grid.boundary(axis, s),
             self.origin.get(axis),
             self.dir.get(axis),
         ) else {
-            return f64::INFINITY;
+            return Real::INFINITY;
         };
-        // Division, not a reciprocal: the same rounding as `Ray::clip_f64`.
-        (f64::from(x) - o) / d
+        // Division, not a reciprocal: the same rounding as `Ray::clip_real`.
+        (Real::from(x) - o) / d
     }
 
     /// A distance allowance for rounding: a closest-hit search that has a hit at `t` may
@@ -270,17 +271,17 @@ impl<const D: usize> CellWalk<D> {
 /// boundaries already crossed before `t0` (binary search). Computing the point `o + t0·d`
 /// instead loses everything for a far origin (at `|o| = 1e30` an `f64` cannot tell the
 /// domain's slices apart), and the walk would start in the wrong slice.
-fn start_slice<const D: usize>(grid: &Grid<D>, axis: usize, o: f64, d: f64, t0: f64) -> u32 {
+fn start_slice<const D: usize>(grid: &Grid<D>, axis: usize, o: Real, d: Real, t0: Real) -> u32 {
     let Some(&m) = grid.slices().get(axis) else {
         return 0;
     };
     if d == 0.0 || t0 == 0.0 {
         // The point is the origin, an `f32`.
-        return grid.slice_of(axis, o as f32);
+        return grid.slice_of(axis, to_f32(o));
     }
     let t_of = |s: u32| {
         grid.boundary(axis, s)
-            .map_or(f64::INFINITY, |x| (f64::from(x) - o) / d)
+            .map_or(Real::INFINITY, |x| (Real::from(x) - o) / d)
     };
     // Boundaries 1..m-1. Moving up, boundary s is behind iff t(s) < t0; moving down, the
     // slices above boundary s come first, so it counts iff t(s) >= t0. Either holds for a
@@ -316,7 +317,7 @@ impl<const D: usize> Iterator for CellWalk<D> {
                 let home = self.cell == self.tie.to
                     && (self.tie.phase == Phase::Return || self.sweep_axis().is_none());
                 if !home {
-                    let t = self.t_enter as f32;
+                    let t = to_f32(self.t_enter);
                     return Some(RayCell {
                         cell: self.cell,
                         t_enter: t,
@@ -329,26 +330,26 @@ impl<const D: usize> Iterator for CellWalk<D> {
             self.tie.phase = Phase::Off;
         }
         // The next crossing: the nearest boundary on any axis.
-        let mut next = f64::INFINITY;
+        let mut next = Real::INFINITY;
         for &t in &self.t_next {
             if t < next {
                 next = t;
             }
         }
-        // Plain comparisons: f64::min/max cost more.
+        // Plain comparisons: Real::min/max cost more.
         let mut t_exit = if next < self.t_end { next } else { self.t_end };
         if t_exit < self.t_enter {
             t_exit = self.t_enter;
         }
         let out = RayCell {
             cell: self.cell,
-            t_enter: self.t_enter as f32,
-            t_exit: t_exit as f32,
+            t_enter: to_f32(self.t_enter),
+            t_exit: to_f32(t_exit),
             changed: self.changed,
         };
         // No boundary left (`∞`, also when the range has no end), or past the end; NaN
         // cannot arise, and would end the walk too.
-        if next == f64::INFINITY || next.partial_cmp(&self.t_end).is_none_or(|o| o.is_gt()) {
+        if next == Real::INFINITY || next.partial_cmp(&self.t_end).is_none_or(|o| o.is_gt()) {
             self.done = true;
             return Some(out);
         }
