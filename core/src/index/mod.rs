@@ -75,9 +75,13 @@ impl<const D: usize, S: StorageMut> BinaryMasks<D, S, Scalar> {
 
     /// An empty index with the given layout and summaries.
     pub fn with_options(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {
-        let mut index = Self::open(grid, storage, options)?;
-        index.clear();
-        Ok(index)
+        // Cleared inside the result, which is returned as it is: no move of the index out
+        // of a `Result` and back into another (a `memcpy` call on a microcontroller).
+        let mut result = Self::open(grid, storage, options);
+        if let Ok(index) = &mut result {
+            index.clear();
+        }
+        result
     }
 }
 
