@@ -536,6 +536,17 @@ impl<'a> RomStorage<'a> {
     pub const fn with_boxes(self, boxes: &'a [f32]) -> Self {
         Self { boxes, ..self }
     }
+
+    /// A read-only view of another storage's parts and boxes.
+    pub(crate) fn view(parts: Parts<'a>, boxes: &'a [f32]) -> Self {
+        Self {
+            live: parts.live,
+            masks: parts.masks,
+            summaries: parts.summaries,
+            id_map: parts.id_map,
+            boxes,
+        }
+    }
 }
 
 slice_storage!(RomStorage);

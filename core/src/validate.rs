@@ -6,6 +6,7 @@ use crate::index::ObjectId;
 use crate::index::{high, low};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
+use crate::storage::RomStorage;
 use crate::{BinaryMasks, Storage};
 
 /// What [`BinaryMasks::validate`] found wrong, naming the object and axis.
@@ -104,6 +105,15 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// its word is non-zero, the live count is right, and stored boxes match the masks.
     /// `O(W · masks)`.
     pub fn validate(&self) -> Result<(), Inconsistency> {
+        // Through a read-only view of the words: the checks are compiled once per `D` and
+        // kernel, not once per storage type as well (code size on a microcontroller).
+        self.read_view().validate_words()
+    }
+}
+
+impl<const D: usize, K: Kernel> BinaryMasks<D, RomStorage<'_>, K> {
+    /// [`BinaryMasks::validate`] proper.
+    fn validate_words(&self) -> Result<(), Inconsistency> {
         let live = self.live_mask();
         let counted = live.iter().map(|w| w.count_ones() as usize).sum();
         if counted != self.len {

@@ -10,7 +10,7 @@ pub(crate) use id_map::{high, low, IdMap, NONE};
 
 use crate::kernel::{Kernel, Scalar};
 use crate::layout::{Layout, Options};
-use crate::storage::{block, Storage, StorageMut, MAX_WORDS};
+use crate::storage::{block, RomStorage, Storage, StorageMut, MAX_WORDS};
 use crate::{CellRange, Error, Grid};
 
 /// An object id: the bit position of the object in every mask.
@@ -167,6 +167,23 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             tiling: self.tiling,
             storage: self.storage,
             kernel,
+        }
+    }
+
+    /// This index over a read-only view of its words (the same words, borrowed): operations
+    /// that are not hot paths go through it to be compiled once for every storage type.
+    pub(crate) fn read_view(&self) -> BinaryMasks<D, RomStorage<'_>, K> {
+        BinaryMasks {
+            grid: self.grid,
+            options: self.options,
+            axis_base: self.axis_base,
+            len: self.len,
+            free_id_floor: self.free_id_floor,
+            sweep_axis: self.sweep_axis,
+            sweep_exact: self.sweep_exact,
+            tiling: self.tiling,
+            storage: RomStorage::view(self.storage.parts(), self.storage.boxes()),
+            kernel: self.kernel,
         }
     }
 
