@@ -57,6 +57,7 @@ use core::ops::ControlFlow;
 use super::{CellWalk, Hit, Ray, RayCell, RayStats};
 use crate::index::{ObjectId, SliceFactors};
 use crate::kernel::Kernel;
+use crate::storage::RomStorage;
 use crate::{Aabb, BinaryMasks, Error, Storage};
 
 /// Words of level 1 for `w` mask words, and of level 2 for those.
@@ -146,84 +147,21 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
     /// the non-zero words of every slice's object set (this reads every mask once).
     /// Saturates at `usize::MAX` (no buffer is that long, so `new` then refuses).
     pub fn words_needed(index: &BinaryMasks<D, S, K>) -> usize {
-        let (l1, l2) = levels(index.words_per_mask());
-        let mut packed = 0usize;
-        for (axis, &m) in index.grid.slices().iter().enumerate() {
-            for s in 0..m {
-                let factors = index.slice_factors(axis, s);
-                for_each_set_word(index.kernel, &factors, index.words_per_mask(), |_, _| {
-                    packed = packed.saturating_add(1);
-                });
-            }
-        }
-        index
-            .grid
-            .total_slices()
-            .saturating_mul(l1.saturating_mul(2).saturating_add(l2))
-            .saturating_add(packed)
+        // Through a read-only view (as `new`): compiled once, not per storage type.
+        packed_words(&index.read_view())
     }
 
     /// Builds the packed slice sets of `index` in `buf` ([`RayMasks::words_needed`] words).
     pub fn new(index: &'i BinaryMasks<D, S, K>, buf: &'b mut [u64]) -> Result<Self, Error> {
-        let expected = Self::words_needed(index);
-        let w = index.words_per_mask();
-        if buf.len() != expected || w == 0 {
-            return Err(Error::BufferSize {
-                expected,
-                got: buf.len(),
-            });
-        }
-        let (l1, l2) = levels(w);
-        let total = index.grid.total_slices();
-        // `words_needed` is at least these sums, so none of them overflows.
-        let l2_start = total * l1;
-        let prefix_start = l2_start + total * l2;
-        let packed_start = prefix_start + total * l1;
-        buf.fill(0);
-        let bad = Error::BufferSize {
-            expected,
-            got: buf.len(),
-        };
-        let (level1, rest) = buf.split_at_mut_checked(l2_start).ok_or(bad)?;
-        let (level2, rest) = rest.split_at_mut_checked(total * l2).ok_or(bad)?;
-        let (prefix, packed) = rest.split_at_mut_checked(total * l1).ok_or(bad)?;
-        // `l1, l2 >= 1` as `w >= 1`; `max(1)` says so to the compiler (a zero chunk panics).
-        let mut rows = level1
-            .chunks_exact_mut(l1.max(1))
-            .zip(level2.chunks_exact_mut(l2.max(1)))
-            .zip(prefix.chunks_exact_mut(l1.max(1)));
-        let mut row_base = [0usize; D];
-        let mut row = 0usize;
-        let mut at = 0usize;
-        for ((axis, base), &m) in row_base.iter_mut().enumerate().zip(&index.grid.slices()) {
-            *base = row;
-            for s in 0..m {
-                let Some(((out, up), pre)) = rows.next() else {
-                    break;
-                };
-                let factors = index.slice_factors(axis, s);
-                let first = packed_start + at;
-                for_each_set_word(index.kernel, &factors, w, |j, word| {
-                    if let Some(o) = out.get_mut(j / 64) {
-                        *o |= bit(j);
-                    }
-                    if let Some(slot) = packed.get_mut(at) {
-                        *slot = word;
-                    }
-                    at += 1;
-                });
-                summarise_row(out, up, pre, first);
-                row += 1;
-            }
-        }
+        let p = pack(&index.read_view(), buf)?;
         Ok(Self {
             index,
-            words: buf,
-            l1,
-            l2,
-            row_base,
-            l2_start,
-            prefix_start,
+            words: p.words,
+            l1: p.l1,
+            l2: p.l2,
+            row_base: p.row_base,
+            l2_start: p.l2_start,
+            prefix_start: p.prefix_start,
             bounds: None,
         })
     }
@@ -529,6 +467,101 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
         }
         ControlFlow::Continue(())
     }
+}
+
+/// [`RayMasks::words_needed`] proper, over the read-only view of the index.
+fn packed_words<const D: usize, K: Kernel>(index: &BinaryMasks<D, RomStorage<'_>, K>) -> usize {
+    let (l1, l2) = levels(index.words_per_mask());
+    let mut packed = 0usize;
+    for (axis, &m) in index.grid.slices().iter().enumerate() {
+        for s in 0..m {
+            let factors = index.slice_factors(axis, s);
+            for_each_set_word(index.kernel, &factors, index.words_per_mask(), |_, _| {
+                packed = packed.saturating_add(1);
+            });
+        }
+    }
+    index
+        .grid
+        .total_slices()
+        .saturating_mul(l1.saturating_mul(2).saturating_add(l2))
+        .saturating_add(packed)
+}
+
+/// The packed slice sets [`RayMasks::new`] builds in `buf`, and where their parts start.
+struct Packed<'b, const D: usize> {
+    words: &'b [u64],
+    l1: usize,
+    l2: usize,
+    row_base: [usize; D],
+    l2_start: usize,
+    prefix_start: usize,
+}
+
+/// [`RayMasks::new`] proper, over the read-only view of the index.
+fn pack<'b, const D: usize, K: Kernel>(
+    index: &BinaryMasks<D, RomStorage<'_>, K>,
+    buf: &'b mut [u64],
+) -> Result<Packed<'b, D>, Error> {
+    let expected = packed_words(index);
+    let w = index.words_per_mask();
+    if buf.len() != expected || w == 0 {
+        return Err(Error::BufferSize {
+            expected,
+            got: buf.len(),
+        });
+    }
+    let (l1, l2) = levels(w);
+    let total = index.grid.total_slices();
+    // `words_needed` is at least these sums, so none of them overflows.
+    let l2_start = total * l1;
+    let prefix_start = l2_start + total * l2;
+    let packed_start = prefix_start + total * l1;
+    buf.fill(0);
+    let bad = Error::BufferSize {
+        expected,
+        got: buf.len(),
+    };
+    let (level1, rest) = buf.split_at_mut_checked(l2_start).ok_or(bad)?;
+    let (level2, rest) = rest.split_at_mut_checked(total * l2).ok_or(bad)?;
+    let (prefix, packed) = rest.split_at_mut_checked(total * l1).ok_or(bad)?;
+    // `l1, l2 >= 1` as `w >= 1`; `max(1)` says so to the compiler (a zero chunk panics).
+    let mut rows = level1
+        .chunks_exact_mut(l1.max(1))
+        .zip(level2.chunks_exact_mut(l2.max(1)))
+        .zip(prefix.chunks_exact_mut(l1.max(1)));
+    let mut row_base = [0usize; D];
+    let mut row = 0usize;
+    let mut at = 0usize;
+    for ((axis, base), &m) in row_base.iter_mut().enumerate().zip(&index.grid.slices()) {
+        *base = row;
+        for s in 0..m {
+            let Some(((out, up), pre)) = rows.next() else {
+                break;
+            };
+            let factors = index.slice_factors(axis, s);
+            let first = packed_start + at;
+            for_each_set_word(index.kernel, &factors, w, |j, word| {
+                if let Some(o) = out.get_mut(j / 64) {
+                    *o |= bit(j);
+                }
+                if let Some(slot) = packed.get_mut(at) {
+                    *slot = word;
+                }
+                at += 1;
+            });
+            summarise_row(out, up, pre, first);
+            row += 1;
+        }
+    }
+    Ok(Packed {
+        words: buf,
+        l1,
+        l2,
+        row_base,
+        l2_start,
+        prefix_start,
+    })
 }
 
 /// The level-2 products kept between cells for `l2 == 1` (in registers), and which axis's
