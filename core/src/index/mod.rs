@@ -171,17 +171,19 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// This index over a read-only view of its words (the same words, borrowed): operations
-    /// that are not hot paths go through it to be compiled once for every storage type.
+    /// that are not hot paths go through it to be compiled once for every storage type. The
+    /// search hints (free-id floor, sweep order, tiling) are left out: nothing that goes
+    /// through the view reads them.
     pub(crate) fn read_view(&self) -> BinaryMasks<D, RomStorage<'_>, K> {
         BinaryMasks {
             grid: self.grid,
             options: self.options,
             axis_base: self.axis_base,
             len: self.len,
-            free_id_floor: self.free_id_floor,
-            sweep_axis: self.sweep_axis,
-            sweep_exact: self.sweep_exact,
-            tiling: self.tiling,
+            free_id_floor: 0,
+            sweep_axis: None,
+            sweep_exact: false,
+            tiling: None,
             storage: RomStorage::view(self.storage.parts(), self.storage.boxes()),
             kernel: self.kernel,
         }
