@@ -36,6 +36,15 @@ for b in "${bins[@]}"; do
     continue
   fi
   echo "PASS $b links (no panic path)"; passed=$((passed + 1)); linked+=("$b")
+  # Single-precision FPU: no binary may link soft-float `f64` (the core is built without
+  # its `f64` feature; issue 14 asks for `f32` arithmetic on every firmware path).
+  soft=$(arm-none-eabi-nm "$(elf "$b")" | awk '{print $NF}' |
+    grep -E '^(__aeabi_d[a-z0-9]*|__aeabi_[uil]*2d|__aeabi_f2d|__[a-z]*df[0-9]|__extendsfdf2|__truncdfsf2)$' || true)
+  if [ -n "$soft" ]; then
+    echo "FAIL $b links soft-float f64:" $soft; failed=$((failed + 1))
+  else
+    echo "PASS $b links no soft-float f64"; passed=$((passed + 1))
+  fi
   out="target/$b.qemu.txt"
   rc=0
   timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
