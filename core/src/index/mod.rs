@@ -10,7 +10,7 @@ pub(crate) use id_map::{high, low, IdMap, NONE};
 
 use crate::kernel::{Kernel, Scalar};
 use crate::layout::{Layout, Options};
-use crate::storage::{block, Storage, StorageMut, MAX_WORDS};
+use crate::storage::{block, RomStorage, Storage, StorageMut, MAX_WORDS};
 use crate::{CellRange, Error, Grid};
 
 /// An object id: the bit position of the object in every mask.
@@ -75,9 +75,13 @@ impl<const D: usize, S: StorageMut> BinaryMasks<D, S, Scalar> {
 
     /// An empty index with the given layout and summaries.
     pub fn with_options(grid: Grid<D>, storage: S, options: Options) -> Result<Self, Error> {
-        let mut index = Self::open(grid, storage, options)?;
-        index.clear();
-        Ok(index)
+        // Cleared inside the result, which is returned as it is: no move of the index out
+        // of a `Result` and back into another (a `memcpy` call on a microcontroller).
+        let mut result = Self::open(grid, storage, options);
+        if let Ok(index) = &mut result {
+            index.clear();
+        }
+        result
     }
 }
 
@@ -166,6 +170,25 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
     }
 
+    /// This index over a read-only view of its words (the same words, borrowed): operations
+    /// that are not hot paths go through it to be compiled once for every storage type. The
+    /// search hints (free-id floor, sweep order, tiling) are left out: nothing that goes
+    /// through the view reads them.
+    pub(crate) fn read_view(&self) -> BinaryMasks<D, RomStorage<'_>, K> {
+        BinaryMasks {
+            grid: self.grid,
+            options: self.options,
+            axis_base: self.axis_base,
+            len: self.len,
+            free_id_floor: 0,
+            sweep_axis: None,
+            sweep_exact: false,
+            tiling: None,
+            storage: RomStorage::view(self.storage.parts(), self.storage.boxes()),
+            kernel: self.kernel,
+        }
+    }
+
     /// The storage, read-only.
     pub fn as_storage(&self) -> &S {
         &self.storage
@@ -245,6 +268,15 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         } else {
             slot as ObjectId
         }
+    }
+
+    /// Whether ids are curve-ordered. `open` turns `curve_ids` on only with an id map of
+    /// `64·W > 0` words, so the second test never changes the answer; it lets the compiler
+    /// drop the curve-id paths of `build` and `reorder` for a storage type that has no id
+    /// map (an `ArrayStorage` with `IW = 0`, as firmware uses).
+    #[inline(always)]
+    pub(crate) fn curve_ids(&self) -> bool {
+        self.options.curve_ids && !self.id_map().is_empty()
     }
 
     #[inline(always)]
@@ -350,13 +382,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Mask `L[s]` (prefix layout) or `S[s]` (plain) of `axis`.
     #[inline(always)]
     pub(crate) fn low_mask_index(&self, axis: usize, s: u32) -> usize {
-        self.axis_base[axis] + s as usize
+        // Total in `axis` (callers pass `axis < D`; where the compiler cannot see it, as in
+        // closures left out of line, this is a select, not a panic path).
+        self.axis_base.get(axis).copied().unwrap_or(0) + s as usize
     }
 
     /// Mask `H[s]` of `axis` (prefix/suffix layout only).
     #[inline(always)]
     pub(crate) fn high_mask_index(&self, axis: usize, s: u32) -> usize {
-        self.axis_base[axis] + (self.grid.slices()[axis] + s) as usize
+        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        self.axis_base.get(axis).copied().unwrap_or(0) + (m + s) as usize
     }
 
     /// The masks whose AND is the set of objects covering slice `s` of `axis` (both in
