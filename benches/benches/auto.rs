@@ -706,7 +706,7 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
 /// Fits the cost model: times box queries on uniform scenes over M and options and solves
 /// for the constants that best predict them (relative least squares, non-negative).
 fn calibrate() {
-    let mut samples: Vec<([f64; 6], f64, String)> = Vec::new();
+    let mut samples: Vec<([f64; 8], f64, String)> = Vec::new();
     let sizes: &[usize] = if quick() {
         &[4096]
     } else {

@@ -217,7 +217,7 @@ fn main() {
         let ratio = r.default_s / r.best_s;
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {:.3} s | {} | {} | {:.3} s | {}{ratio:.2} |",
+            "| {} | {} | {} | {:.3} s | {} | {} | {:.3} s | {}{ratio:.2}{} |",
             r.scene,
             r.objects,
             r.default_grid,
@@ -225,6 +225,7 @@ fn main() {
             r.best_m,
             r.best_grid,
             r.best_s,
+            if ratio > 1.5 { "**" } else { "" },
             if ratio > 1.5 { "**" } else { "" }
         );
     }

@@ -237,6 +237,10 @@ pub struct CostModel {
     pub bit: f64,
     /// Building one object in curve order (sort and place): the price of `reorder`.
     pub reorder_object: f64,
+    /// One grid cell a ray walks (level-2 ANDs, the packed words of its slices).
+    pub ray_cell: f64,
+    /// One object of an occupied cell a ray walks into, for the share it tests.
+    pub ray_candidate: f64,
     /// Index bytes at which half the scattered reads are taken to miss the cache (about
     /// one core's share of the last-level cache).
     pub cache_bytes: f64,
@@ -254,6 +258,13 @@ pub struct CostModel {
 /// in box queries:
 /// `reorder_object` is the large-scene bench's build time with curve ids (368 ms for 2^20
 /// boxes), `bit` one read-modify-write of a mask word.
+/// `ray_cell` and `ray_candidate` were fitted on rays (least squares on relative error,
+/// with a free per-ray constant for shading): `slicemask render` of the four SPD scenes
+/// at 320×240 (primary and shadow rays, one thread) at each `-m` of 4..400, time per ray
+/// against the model's cells and per-cell candidates (20.6 ns per cell, 5.84 ns per
+/// candidate of an occupied cell); the box-query constants price too little per cell
+/// (the old ray model, 18 ns per cell and 4.7 ns per candidate with the candidates of
+/// every cell walked, gave SPD balls 96×96×48 and rendered it 2.1× slower than the best).
 pub const COST: CostModel = CostModel {
     query: 139.0,
     word: 0.74,
@@ -262,6 +273,8 @@ pub const COST: CostModel = CostModel {
     candidate: 9.3,
     bit: 1.0,
     reorder_object: 370.0,
+    ray_cell: 20.6,
+    ray_candidate: 5.84,
     cache_bytes: 16.0 * 1024.0 * 1024.0,
 };
 
@@ -398,6 +411,72 @@ struct Axis {
     width: f64,
     /// Box query edge.
     query: f64,
+    /// `pairs[d]`: the share of ordered pairs of distinct boxes whose centres lie `d`
+    /// position buckets apart (both signs), from the position histogram.
+    pairs: [f64; POSITION_BUCKETS],
+}
+
+impl Axis {
+    /// The expected share of the other boxes whose centres lie within a window of
+    /// `window` (in the axis' units) around a box's centre: for clumps (SPD gears' layers)
+    /// a slice thinner than the clump spacing leaves out the other clumps, which the mean
+    /// density over `filled` does not see. Uniform centres give `window / extent`.
+    fn share_within(&self, window: f64) -> f64 {
+        let bucket = self.extent / POSITION_BUCKETS as f64;
+        let k = (window / bucket).max(0.0);
+        let half = 0.5 * k;
+        let mut share = 0.0;
+        for (d, &p) in self.pairs.iter().enumerate() {
+            // Overlap of the window [-k/2, k/2] with a bucket centred d buckets away.
+            let d = d as f64;
+            let overlap = ((half).min(d + 0.5) - (-half).max(d - 0.5)).clamp(0.0, 1.0);
+            if overlap <= 0.0 && d > half + 1.0 {
+                break;
+            }
+            share += p * overlap;
+        }
+        share.clamp(0.0, 1.0)
+    }
+}
+
+/// `pairs` of [`Axis`] from a position histogram (uniform when it has fewer than two
+/// boxes).
+fn pair_distances(hist: Option<&[u32; POSITION_BUCKETS]>) -> [f64; POSITION_BUCKETS] {
+    let mut out = [0.0f64; POSITION_BUCKETS];
+    let n: f64 = hist.map_or(0.0, |h| h.iter().map(|&c| f64::from(c)).sum());
+    let Some(hist) = hist.filter(|_| n >= 2.0) else {
+        // Centres spread evenly: distance d holds 2(B - d) of B^2 bucket pairs.
+        let b = POSITION_BUCKETS as f64;
+        for (d, o) in out.iter_mut().enumerate() {
+            *o = if d == 0 {
+                1.0 / b
+            } else {
+                2.0 * (b - d as f64) / (b * b)
+            };
+        }
+        return out;
+    };
+    for (i, &ci) in hist.iter().enumerate() {
+        let ci = f64::from(ci);
+        if ci == 0.0 {
+            continue;
+        }
+        for (j, &cj) in hist.iter().enumerate().skip(i) {
+            let cj = f64::from(cj);
+            if let Some(o) = out.get_mut(j - i) {
+                *o += if i == j {
+                    ci * (ci - 1.0)
+                } else {
+                    2.0 * ci * cj
+                };
+            }
+        }
+    }
+    let total = n * (n - 1.0);
+    for o in out.iter_mut() {
+        *o /= total;
+    }
+    out
 }
 
 /// The domain for `summary`: its bounds, each axis of no extent widened around its
@@ -462,6 +541,10 @@ pub struct Terms {
     pub candidates: f64,
     /// Mask bits probed or written.
     pub bits: f64,
+    /// Grid cells walked by rays (weighted by the words a cell reads with random ids).
+    pub ray_cells: f64,
+    /// Objects of one occupied cell, summed over rays (a ray tests a share of them).
+    pub ray_candidates: f64,
 }
 
 impl Terms {
@@ -473,10 +556,12 @@ impl Terms {
             + self.cold_survivors * model.survivor_cold
             + self.candidates * model.candidate
             + self.bits * model.bit
+            + self.ray_cells * model.ray_cell
+            + self.ray_candidates * model.ray_candidate
     }
 
     /// The terms as an array, in field order (for fitting the constants).
-    pub fn to_array(&self) -> [f64; 6] {
+    pub fn to_array(&self) -> [f64; 8] {
         [
             self.queries,
             self.words,
@@ -484,6 +569,8 @@ impl Terms {
             self.cold_survivors,
             self.candidates,
             self.bits,
+            self.ray_cells,
+            self.ray_candidates,
         ]
     }
 
@@ -494,6 +581,8 @@ impl Terms {
         self.cold_survivors += by * other.cold_survivors;
         self.candidates += by * other.candidates;
         self.bits += by * other.bits;
+        self.ray_cells += by * other.ray_cells;
+        self.ray_candidates += by * other.ray_candidates;
     }
 }
 
@@ -615,27 +704,39 @@ fn model_terms<const D: usize>(
         total.add_scaled(&per_object, f64::from(workload.pairs) * n);
     }
     if workload.rays > 0.0 {
-        // A ray walks about half of every axis' slices; each cell ANDs k cached slice sets
-        // (a few words thanks to the ray summaries) and tests its new candidates.
-        let cells: f64 = slices.iter().map(|&m| 0.5 * f64::from(m)).sum();
+        // A ray crosses the domain along a line in a random direction (camera and shadow
+        // rays do not follow the scene's aspect). By Cauchy's mean-chord formula its mean
+        // travel along every axis is 2V/S = 1 / sum(1/extent), so it crosses
+        // m·travel/extent slices of each axis: a slice of a flat axis costs a ray far more
+        // cells than one of a wide axis (SPD balls on its floor: 96×96×48 slices walked 48
+        // cells a ray and rendered 2.1× slower than 48×48×3's 7).
+        let inverse: f64 = axes.iter().map(|a| 1.0 / a.extent).sum();
+        let crossed: f64 = axes
+            .iter()
+            .zip(slices.iter())
+            .map(|(a, &m)| f64::from(m) / a.extent)
+            .sum();
+        let cells = 1.0 + crossed / inverse.max(f64::MIN_POSITIVE);
+        // The objects of one occupied cell: the ray tests a share of them before it hits
+        // (the fit's `ray_candidate` prices the share). On each axis, the boxes whose
+        // centres lie within a slice and a box width of an occupied slice's box.
         let mut per_cell_candidates = n;
         for (a, &m) in axes.iter().zip(slices.iter()) {
             let h = a.extent / f64::from(m);
-            per_cell_candidates *= ((a.width + h) / a.filled).min(1.0);
+            per_cell_candidates *= a.share_within(a.width + h);
         }
         // Ray summaries find a cell's words in a few reads when ids follow the curve;
-        // with random ids a cell's objects are spread over its slices' words.
-        let cell_words = if options.curve_ids && !sweep_order(options) {
-            8.0
+        // with random ids a cell's objects are spread over its slices' words (the auto
+        // bench measured 2.7-5.8× slower rays).
+        let per_cell = if options.curve_ids && !sweep_order(options) {
+            1.0
         } else {
-            // Random ids: each candidate of a cell sits in its own word of each of the
-            // cell's slice sets (the auto bench measured 2.7-5.8× slower rays).
-            8.0 + 4.0 * per_cell_candidates.min(words)
+            1.0 + 0.5 * per_cell_candidates.min(words)
         };
         let ray = Terms {
             queries: 1.0,
-            words: cells * D as f64 * cell_words,
-            candidates: cells * per_cell_candidates * 0.5,
+            ray_cells: cells * per_cell,
+            ray_candidates: per_cell_candidates,
             ..Terms::default()
         };
         total.add_scaled(&ray, f64::from(workload.rays));
@@ -695,6 +796,7 @@ fn axes_of<const D: usize>(
             filled: (extent * summary.spread(axis)).max(f64::MIN_POSITIVE),
             width,
             query: (width * scale).min(extent),
+            pairs: pair_distances(summary.positions.get(axis)),
         }
     })
 }
@@ -962,4 +1064,105 @@ fn root(x: f64, d: usize) -> f64 {
         y = next;
     }
     y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator for test scenes (no `std` here).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    /// SPD balls' shape: 800 small spheres in a clump 6 wide and 1.3 high standing on a
+    /// floor polygon 24 × 24 (one flat box spanning the scene).
+    fn floor_and_clump() -> [Aabb<3>; 801] {
+        let mut rng = Lcg(3);
+        let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); 801];
+        boxes[0] = Aabb::new([0.0, 0.0, 0.0], [24.0, 24.0, 0.0]);
+        for b in boxes.iter_mut().skip(1) {
+            let r = 0.02 + 0.08 * rng.next();
+            let c = [
+                9.0 + 6.0 * rng.next(),
+                9.0 + 6.0 * rng.next(),
+                r + (1.3 - 2.0 * r) * rng.next(),
+            ];
+            *b = Aabb::new(c.map(|x| x - r), c.map(|x| x + r));
+        }
+        boxes
+    }
+
+    #[test]
+    fn rays_floor_and_objects_do_not_slice_the_flat_axis_finely() {
+        // A ray crosses the thin axis' slices in a few steps of the wide axes': the old
+        // model gave SPD balls 96×96×48 slices (48 cells a ray, 2.1× slower to render
+        // than 48×48×3).
+        let boxes = floor_and_clump();
+        let summary = SceneSummary::from_boxes(&boxes);
+        let c = choose(&summary, &Workload::RAYS);
+        assert!(c.slices[2] <= 8, "{c}");
+        assert!(c.slices[2] * 6 <= c.slices[0].min(c.slices[1]), "{c}");
+        assert!(c.slices[0] >= 16 && c.slices[1] >= 16, "{c}");
+        assert!(c.grid().is_ok());
+    }
+
+    #[test]
+    fn rays_layers_on_the_thin_axis_are_told_apart() {
+        // SPD gears' shape: 3,000 small plates in three layers of a 4 × 4 × 1 scene. The
+        // mean density over the filled extent saw no gain in slicing the thin axis (one
+        // slice: 2× slower to render than 8); the pair distances of the position
+        // histogram see the layers.
+        let mut rng = Lcg(7);
+        let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); 3000];
+        for (i, b) in boxes.iter_mut().enumerate() {
+            let z = [0.05, 0.45, 0.85][i % 3];
+            let lo = [4.0 * rng.next(), 4.0 * rng.next(), z + 0.05 * rng.next()];
+            *b = Aabb::new(lo, [lo[0] + 0.03, lo[1] + 0.03, lo[2] + 0.05]);
+        }
+        let summary = SceneSummary::from_boxes(&boxes);
+        let c = choose(&summary, &Workload::RAYS);
+        assert!(c.slices[2] >= 2, "{c}");
+        assert!(
+            c.slices[2] < c.slices[0] && c.slices[2] < c.slices[1],
+            "{c}"
+        );
+        // The old model's 192×192×48 for gears: more than twice the ray's cost.
+        let fine = cost_of(&summary, &[192, 192, 48], &c.options);
+        assert!(fine > 2.0 * c.estimated_ns, "{c}: {fine}");
+    }
+
+    fn cost_of(summary: &SceneSummary<3>, slices: &[u32; 3], options: &Options) -> f64 {
+        terms(summary, &Workload::RAYS, slices, options).ns(&COST)
+    }
+
+    #[test]
+    fn rays_uniform_cube_unchanged_in_shape() {
+        // Uniform centres: every axis gets the same slices, and the pair distances give
+        // the uniform share.
+        let mut rng = Lcg(11);
+        let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); 2000];
+        for b in boxes.iter_mut() {
+            let lo = [rng.next(), rng.next(), rng.next()];
+            *b = Aabb::new(lo, lo.map(|x| x + 0.01));
+        }
+        let summary = SceneSummary::from_boxes(&boxes);
+        let c = choose(&summary, &Workload::RAYS);
+        let (lo, hi) = (
+            *c.slices.iter().min().unwrap_or(&0),
+            *c.slices.iter().max().unwrap_or(&0),
+        );
+        assert!(lo >= 4 && hi <= lo + lo / 2, "{c}");
+        let a = axes_of(&summary, &domain_of(&summary), &Workload::RAYS);
+        let share = a[0].share_within(0.25 * a[0].extent);
+        assert!((share - 0.25).abs() < 0.05, "{share}");
+    }
 }
