@@ -76,14 +76,19 @@ fn case<const D: usize>(name: &str, boxes: Vec<Aabb<D>>, queries: usize, rays: u
         .collect();
     let rays = (0..rays)
         .filter_map(|_| {
-            // From a random point of the bounds towards another: rays that cross the scene.
-            let mut point = || -> [f32; D] {
-                core::array::from_fn(|a| {
-                    bounds.lo[a] + rng.next_f32() * (bounds.hi[a] - bounds.lo[a])
-                })
+            // From a random point of the bounds in a direction uniform on the sphere (by
+            // rejection from the cube), as camera and shadow rays are: not squashed by the
+            // scene's aspect the way a line between two random points of a flat scene is.
+            let from: [f32; D] = core::array::from_fn(|a| {
+                bounds.lo[a] + rng.next_f32() * (bounds.hi[a] - bounds.lo[a])
+            });
+            let dir = loop {
+                let d: [f32; D] = core::array::from_fn(|_| 2.0 * rng.next_f32() - 1.0);
+                let len2: f32 = d.iter().map(|x| x * x).sum();
+                if len2 > 1e-4 && len2 <= 1.0 {
+                    break d;
+                }
             };
-            let (from, to) = (point(), point());
-            let dir = core::array::from_fn(|a| to[a] - from[a]);
             Ray::new(from, dir).ok()
         })
         .collect();
@@ -294,6 +299,22 @@ struct Row {
     best: String,
     best_ns: f64,
     tried: usize,
+    /// Configurations of `tried` left untimed after the answer check (see [`SCREEN`]).
+    screened: usize,
+}
+
+/// A configuration whose answer check (one cold pass) takes over this many times the
+/// fastest time so far is not timed further.
+const SCREEN: f64 = 4.0;
+
+/// Questions of one timed pass: box queries, one pair pass, rays.
+fn per_question<const D: usize>(case: &Case<D>, q: Question) -> usize {
+    match q {
+        Question::Boxes => case.queries.len(),
+        Question::Pairs => 1,
+        Question::Rays => case.rays.len(),
+    }
+    .max(1)
 }
 
 fn measure<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>, q: Question) -> f64 {
@@ -333,20 +354,34 @@ fn auto_vs_hand<const D: usize>(case: &Case<D>, q: Question, rows: &mut Vec<Row>
     let chosen_ns = measure(&index(&chosen, &case.boxes), case, q);
     let configs = hand_configs(&chosen, case.boxes.len(), q);
     let mut timed: Vec<(f64, &Config<D>)> = Vec::new();
+    let mut screened = 0usize;
     for c in &configs {
         if config::bytes_of(case.boxes.len() as f64, &c.slices, &c.options) > 400 << 20 {
             continue;
         }
         let idx = index(c, &case.boxes);
+        let start = Instant::now();
+        let answered = answers(&idx, case, q);
+        let first_ns = start.elapsed().as_nanos() as f64 / per_question(case, q) as f64;
         assert_eq!(
-            answers(&idx, case, q),
+            answered,
             reference,
             "{} {}: {} answers differently from the chosen configuration",
             case.name,
             q.name(),
             describe(c)
         );
-        let ns = measure(&idx, case, q);
+        // The answer check is one cold pass (and does more: it collects and sorts the
+        // hits). A configuration whose check took over SCREEN× the fastest time so far
+        // cannot be the fastest: it keeps that time and is not timed further (what keeps
+        // the large and slow questions of the suite within the hour).
+        let fastest = timed.iter().map(|t| t.0).fold(chosen_ns, f64::min);
+        let ns = if first_ns > SCREEN * fastest {
+            screened += 1;
+            first_ns
+        } else {
+            measure(&idx, case, q)
+        };
         if std::env::var_os("AUTO_VERBOSE").is_some() {
             eprintln!("  {} {}: {} {ns:.0} ns", case.name, q.name(), describe(c));
         }
@@ -381,6 +416,7 @@ fn auto_vs_hand<const D: usize>(case: &Case<D>, q: Question, rows: &mut Vec<Row>
         best: best.1,
         best_ns: best.0,
         tried: configs.len(),
+        screened,
     };
     eprintln!(
         "auto {} {} p={}: chosen {} {:.0} ns, best {} {:.0} ns ({:.2}×)",
@@ -625,10 +661,13 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
          192}} (p ≥ 100,000; no prefix/suffix for pairs there; for pairs above 20,000 objects \
          only the options with summaries or sweep order), M the same on every axis or \
          scaled by each axis' share of the largest extent; configurations over 400 MB skipped. \
-         The search's three fastest and the chosen configuration are then timed again, twice \
+         Each configuration's answers are checked in one cold pass first; one whose check took \
+         over {SCREEN}× the fastest time so far (chosen included) cannot be the fastest and keeps \
+         that time untimed (\"screened\" in the tried column). The search's three fastest and the chosen configuration are then timed again, twice \
          alternately, each keeping its fastest. Box queries: edge twice the median object size, exact \
          test included; pairs: one full self-pair pass with the exact test; rays: closest hit \
-         (slab test on the boxes) of rays between random points of the scene's bounds. Ratio = \
+         (slab test on the boxes) of rays from random points of the scene's bounds in directions \
+         uniform on the sphere. Ratio = \
          chosen / best: at most 1.25 is the target.\n",
         header(),
         rounds()
@@ -651,7 +690,7 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {}{:.2} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {}{:.2}{} |",
             r.scene,
             r.p,
             r.question.name(),
@@ -659,9 +698,14 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
             unit(r.chosen_ns),
             r.best,
             unit(r.best_ns),
-            r.tried,
+            if r.screened > 0 {
+                format!("{} ({} screened)", r.tried, r.screened)
+            } else {
+                r.tried.to_string()
+            },
             if ratio > 1.25 { "**" } else { "" },
-            ratio
+            ratio,
+            if ratio > 1.25 { "**" } else { "" }
         );
     }
     let _ = writeln!(
