@@ -261,8 +261,7 @@ pub struct CostModel {
 /// `ray_cell` and `ray_candidate` were fitted on rays (least squares on relative error,
 /// with a free per-ray constant for shading): `slicemask render` of the four SPD scenes
 /// at 320×240 (primary and shadow rays, one thread) at each `-m` of 4..400, time per ray
-/// against the model's cells and per-cell candidates (20.6 ns per cell, 5.84 ns per
-/// candidate of an occupied cell); the box-query constants price too little per cell
+/// against the model's cells and candidates (20.6 ns per cell, 5.73 ns per candidate); the box-query constants price too little per cell
 /// (the old ray model, 18 ns per cell and 4.7 ns per candidate with the candidates of
 /// every cell walked, gave SPD balls 96×96×48 and rendered it 2.1× slower than the best).
 pub const COST: CostModel = CostModel {
@@ -274,7 +273,7 @@ pub const COST: CostModel = CostModel {
     bit: 1.0,
     reorder_object: 370.0,
     ray_cell: 20.6,
-    ray_candidate: 5.84,
+    ray_candidate: 5.73,
     cache_bytes: 16.0 * 1024.0 * 1024.0,
 };
 
@@ -543,7 +542,8 @@ pub struct Terms {
     pub bits: f64,
     /// Grid cells walked by rays (weighted by the words a cell reads with random ids).
     pub ray_cells: f64,
-    /// Objects of one occupied cell, summed over rays (a ray tests a share of them).
+    /// Objects rays test: those of a first occupied cell and of the occupied cells walked
+    /// before the hit.
     pub ray_candidates: f64,
 }
 
@@ -629,7 +629,7 @@ fn model_terms<const D: usize>(
             let h = a.extent / m;
             let q = edge(a);
             let reach = a.width + q + 2.0 * h;
-            candidates *= (reach / a.filled).min(1.0);
+            candidates *= a.share_within(reach);
             survivors *= ((reach + word_share * a.filled) / a.filled).min(1.0);
             masks += if prefix { 2.0 } else { (q / h + 1.0).min(m) };
         }
@@ -725,6 +725,37 @@ fn model_terms<const D: usize>(
             let h = a.extent / f64::from(m);
             per_cell_candidates *= a.share_within(a.width + h);
         }
+        // A ray also tests the objects of the occupied cells it walks before its hit: it
+        // hits within a free path (domain volume over objects times their mean projected
+        // area, a quarter of a box's surface), and of the cells it walks the share the
+        // spread of the centres fills is occupied. Dense uniform scenes walk many full
+        // cells (the auto bench's 65,536 boxes: 48 slices per axis 1.5× faster than 16),
+        // SPD scenes mostly empty ones.
+        let volume: f64 = axes.iter().map(|a| a.extent).product();
+        let projected = 0.5
+            * (0..D)
+                .map(|skip| {
+                    axes.iter()
+                        .enumerate()
+                        .filter(|&(axis, _)| axis != skip)
+                        .map(|(_, a)| a.width)
+                        .product::<f64>()
+                })
+                .sum::<f64>();
+        let travel = 1.0 / inverse.max(f64::MIN_POSITIVE);
+        let free_path = if projected > 0.0 && n > 0.0 {
+            volume / (n * projected)
+        } else {
+            f64::INFINITY
+        };
+        let to_hit = 1.0 / (1.0 / travel + 1.0 / free_path);
+        let occupied: f64 = axes.iter().map(|a| a.filled / a.extent).product();
+        let walked: f64 = axes
+            .iter()
+            .zip(slices.iter())
+            .map(|(a, &m)| f64::from(m) * to_hit / a.extent)
+            .sum();
+        let tested = per_cell_candidates * (1.0 + occupied.min(1.0) * walked);
         // Ray summaries find a cell's words in a few reads when ids follow the curve;
         // with random ids a cell's objects are spread over its slices' words (the auto
         // bench measured 2.7-5.8× slower rays).
@@ -736,7 +767,7 @@ fn model_terms<const D: usize>(
         let ray = Terms {
             queries: 1.0,
             ray_cells: cells * per_cell,
-            ray_candidates: per_cell_candidates,
+            ray_candidates: tested,
             ..Terms::default()
         };
         total.add_scaled(&ray, f64::from(workload.rays));
