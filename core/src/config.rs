@@ -748,6 +748,12 @@ fn model_terms<const D: usize>(
         } else {
             f64::INFINITY
         };
+        // Huge extents in many dimensions overflow both products (inf / inf): no hit.
+        let free_path = if free_path.is_nan() {
+            f64::INFINITY
+        } else {
+            free_path
+        };
         let to_hit = 1.0 / (1.0 / travel + 1.0 / free_path);
         let occupied: f64 = axes.iter().map(|a| a.filled / a.extent).product();
         let walked: f64 = axes
@@ -1173,6 +1179,22 @@ mod tests {
 
     fn cost_of(summary: &SceneSummary<3>, slices: &[u32; 3], options: &Options) -> f64 {
         terms(summary, &Workload::RAYS, slices, options).ns(&COST)
+    }
+
+    #[test]
+    fn rays_in_huge_twelve_dimensional_scenes_are_priced() {
+        // Volume and projected area both overflow to infinity here.
+        let boxes = [
+            Aabb::new([-3.0e38; 12], [-1.0e38; 12]),
+            Aabb::new([1.0e38; 12], [3.0e38; 12]),
+            Aabb::new([-1.0e37; 12], [1.0e37; 12]),
+        ];
+        let summary = SceneSummary::from_boxes(&boxes);
+        for w in [Workload::RAYS, Workload::BOXES, Workload::PAIRS] {
+            let c = choose(&summary, &w);
+            assert!(!c.estimated_ns.is_nan(), "{c}");
+            assert!(c.grid().is_ok(), "{c}");
+        }
     }
 
     #[test]
