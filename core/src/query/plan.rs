@@ -17,8 +17,10 @@ use crate::layout::Layout;
 use crate::{BinaryMasks, CellRange, Storage};
 
 /// Words evaluated per step of a chunked query: two stack buffers of this many words.
-/// 32 keeps the frame of a chunked query under 1 KiB (firmware stacks are small).
-const CHUNK: usize = 32;
+/// On bare-metal targets 32 keeps the frame of a chunked query under 1 KiB (firmware
+/// stacks are small); elsewhere 64 halves the per-chunk overhead (the compare bench
+/// measured box queries at 10^5 objects 1.3-1.6x slower with 32).
+const CHUNK: usize = if cfg!(target_os = "none") { 32 } else { 64 };
 
 /// Levels of at most this many words are evaluated inline, word by word.
 const INLINE_WORDS: usize = 4;
@@ -237,11 +239,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let acc = &mut acc[..n];
             for (k, term) in plan.iter().enumerate() {
                 let out: &mut [u64] = if k == 0 { acc } else { &mut tmp[..n] };
-                // A short source (only a corrupt plan makes one) leaves zeros behind.
-                out.fill(0);
-                out.iter_mut()
-                    .zip(mask(term.first))
-                    .for_each(|(o, &x)| *o = x);
+                let first = mask(term.first);
+                if first.len() < out.len() {
+                    // A short source (only a corrupt plan makes one) leaves zeros behind.
+                    out.fill(0);
+                }
+                out.iter_mut().zip(first).for_each(|(o, &x)| *o = x);
                 for m in term.first + 1..term.first + term.count {
                     self.kernel.or_into(out, mask(m));
                 }
