@@ -29,7 +29,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// `a`'s, so every pair is found once. Stops at the first `Break`.
     fn visit_pairs(
         &self,
-        visit: &mut dyn FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         if let Some(done) = self.small_pairs(None::<&&[Aabb<D>]>, &mut |a, b| visit(a, b)) {
             return done;
