@@ -268,7 +268,8 @@ impl<'a, const D: usize> Harness<'a, D> {
                 let touched: u64 = self.live().map(|(_, b)| self.range(b).cell_count()).sum();
                 let want = touched as f64 / self.grid.cell_count() as f64;
                 assert_eq!(
-                    r.objects_per_cell(), want,
+                    r.objects_per_cell(),
+                    want,
                     "{name}: memory_report().objects_per_cell"
                 );
             }
