@@ -501,12 +501,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 .enumerate()
                 .fold(0u64, gather)
         };
-        if bits == 0 {
-            return (0, 0);
-        }
-        let lo = bits.trailing_zeros();
-        let run = (bits >> lo).trailing_ones();
-        (lo, lo.saturating_add(run).saturating_sub(1))
+        first_run(bits)
     }
 
     /// `ColumnRead::Search` (plain layout): the object's bit of each mask, every `w`-th
@@ -580,6 +575,18 @@ pub(crate) fn set_bit(words: &mut [u64], i: usize, on: bool) {
             *w &= !m;
         }
     }
+}
+
+/// The first and last slice of the first run of set bits in `bits` (bit `s`: the object
+/// is in slice `s`'s mask); `(0, 0)` when none is set.
+#[inline(always)]
+pub(crate) fn first_run(bits: u64) -> (u32, u32) {
+    if bits == 0 {
+        return (0, 0);
+    }
+    let lo = bits.trailing_zeros();
+    let run = (bits >> lo).trailing_ones();
+    (lo, lo.saturating_add(run).saturating_sub(1))
 }
 
 /// How `cells_of_live` reads an object's slices (see `BinaryMasks::column_read`).

@@ -218,12 +218,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let low_first = self.low_mask_index(axis, 0);
         if self.options.layout == Layout::Slices {
             let low = self.rewrite_bits(low_first, m, id, |s| lo <= s && s <= hi);
-            if low == 0 {
-                return (0, 0);
-            }
-            let first = low.trailing_zeros();
-            let run = (low >> first).trailing_ones();
-            return (first, first.saturating_add(run).saturating_sub(1));
+            return super::first_run(low);
         }
         // L[s] holds the object iff s >= lo, H[s] iff s <= hi.
         let low = self.rewrite_bits(low_first, m, id, |s| lo <= s);

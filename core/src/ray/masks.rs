@@ -81,16 +81,8 @@ const fn bit(i: usize) -> u64 {
 #[derive(Clone, Debug)]
 pub struct RayMasks<'i, 'b, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
-    /// Level-1 rows (`l1` words each), level-2 rows (`l2` words each), prefix rows (`l1`
-    /// words each: the position in `words` of the first packed word of each level-1
-    /// word's range), one row per slice, axis 0 first; then the packed words.
-    words: &'b [u64],
-    l1: usize,
-    l2: usize,
-    /// Row of slice 0 of each axis.
-    row_base: [usize; D],
-    l2_start: usize,
-    prefix_start: usize,
+    /// The packed slice sets, in the caller's buffer.
+    packed: Packed<'b, D>,
     /// A box said to hold every object: the walk stops at it (see [`CellWalk::within`]).
     bounds: Option<Aabb<D>>,
 }
@@ -153,15 +145,9 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
 
     /// Builds the packed slice sets of `index` in `buf` ([`RayMasks::words_needed`] words).
     pub fn new(index: &'i BinaryMasks<D, S, K>, buf: &'b mut [u64]) -> Result<Self, Error> {
-        let p = pack(&index.read_view(), buf)?;
         Ok(Self {
             index,
-            words: p.words,
-            l1: p.l1,
-            l2: p.l2,
-            row_base: p.row_base,
-            l2_start: p.l2_start,
-            prefix_start: p.prefix_start,
+            packed: pack(&index.read_view(), buf)?,
             bounds: None,
         })
     }
@@ -190,21 +176,27 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
     /// The row of `axis`'s slice `s` (`s` below that axis's slice count).
     #[inline(always)]
     fn row(&self, axis: usize, s: u32) -> usize {
-        self.row_base.get(axis).map_or(0, |&b| b + s as usize)
+        self.packed
+            .row_base
+            .get(axis)
+            .map_or(0, |&b| b + s as usize)
     }
 
     /// Position of level-1 word `k` of `axis`'s slice `s` (its prefix word is at the same
     /// offset past `prefix_start`).
     #[inline(always)]
     fn level1_at(&self, axis: usize, s: u32, k: usize) -> usize {
-        self.row(axis, s) * self.l1 + k
+        self.row(axis, s) * self.packed.l1 + k
     }
 
     /// The level-2 row of `axis`'s slice `s`.
     #[inline(always)]
     fn level2_row(&self, axis: usize, s: u32) -> &[u64] {
-        let start = self.l2_start + self.row(axis, s) * self.l2;
-        self.words.get(start..start + self.l2).unwrap_or(&[])
+        let start = self.packed.l2_start + self.row(axis, s) * self.packed.l2;
+        self.packed
+            .words
+            .get(start..start + self.packed.l2)
+            .unwrap_or(&[])
     }
 
     /// Word 0 of the level-2 row (the whole row when `l2 == 1`).
@@ -215,7 +207,7 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
 
     #[inline(always)]
     fn word(&self, at: usize) -> u64 {
-        self.words.get(at).copied().unwrap_or(0)
+        self.packed.words.get(at).copied().unwrap_or(0)
     }
 
     /// The nearest hit in the ray's range, by the exact test `test` (the `t` it returns
@@ -355,7 +347,7 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
         let (c, a) = (cell.cell, cell.changed);
         let reuse = cache.take(a);
         let slice = |b: usize| c.get(b).copied().unwrap_or(0);
-        if self.l2 == 1 {
+        if self.packed.l2 == 1 {
             let others = |skip: usize| {
                 (0..D)
                     .filter(|&b| b != skip)
@@ -373,7 +365,7 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
             cache.top[0] = word;
             return &cache.top;
         }
-        let l2 = self.l2;
+        let l2 = self.packed.l2;
         match partial.get_mut(a * l2..(a + 1) * l2) {
             None => {
                 current.fill(!0);
@@ -448,7 +440,7 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
             };
             let mut word = !*seen;
             for (&at, &row) in at.iter().zip(&rows) {
-                let packed = self.word(self.prefix_start + at) as usize
+                let packed = self.word(self.packed.prefix_start + at) as usize
                     + (row & below).count_ones() as usize;
                 word &= self.word(packed);
             }
@@ -489,10 +481,15 @@ fn packed_words<const D: usize, K: Kernel>(index: &BinaryMasks<D, RomStorage<'_>
 }
 
 /// The packed slice sets [`RayMasks::new`] builds in `buf`, and where their parts start.
+#[derive(Clone, Debug)]
 struct Packed<'b, const D: usize> {
+    /// Level-1 rows (`l1` words each), level-2 rows (`l2` words each), prefix rows (`l1`
+    /// words each: the position in `words` of the first packed word of each level-1
+    /// word's range), one row per slice, axis 0 first; then the packed words.
     words: &'b [u64],
     l1: usize,
     l2: usize,
+    /// Row of slice 0 of each axis.
     row_base: [usize; D],
     l2_start: usize,
     prefix_start: usize,
