@@ -125,6 +125,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         out
     }
 
+    /// The number of candidates in `range`, by a query plan (large indexes).
+    #[inline(never)]
+    pub(crate) fn count_planned(&self, range: &CellRange<D>) -> usize {
+        let mut count = Count(0);
+        let _ = self.run_plan(&self.plan(range), 0, &mut count);
+        count.0 as usize
+    }
+
     /// The masks and `W`, when `W <= SMALL_WORDS` (the small paths), else `None`.
     #[inline(always)]
     fn small_masks(&self) -> Option<(&[u64], usize)> {
@@ -333,14 +341,17 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// Number of candidates.
     #[inline(always)]
     pub fn count(&self) -> usize {
-        if let Some(small) = &self.small {
-            return small.count();
+        match &self.small {
+            Some(small) => small.count(),
+            None => {
+                // A copy, borrowed on this path only: borrowing the field itself kept the
+                // whole query value in memory on the small path too, where the copy of the
+                // range's 4-byte fields in wider words stalled store forwarding (a cell
+                // count of a growable index measured 7.7 ns against 3.0 ns with the copy).
+                let range = self.range;
+                self.index.count_planned(&range)
+            }
         }
-        let mut count = Count(0);
-        let _ = self
-            .index
-            .run_plan(&self.index.plan(&self.range), 0, &mut count);
-        count.0 as usize
     }
 
     /// Whether there is any candidate; stops at the first non-zero word.
@@ -349,8 +360,9 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
         if let Some(small) = &self.small {
             return small.words.iter().any(|&w| w != 0);
         }
+        let range = self.range; // see `count`
         self.index
-            .run_plan(&self.index.plan(&self.range), 0, &mut Any)
+            .run_plan(&self.index.plan(&range), 0, &mut Any)
             .is_break()
     }
 
@@ -365,7 +377,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
             return Ok(());
         }
         dst.fill(0);
-        let plan = self.index.plan(&self.range);
+        let range = self.range; // see `count`
+        let plan = self.index.plan(&range);
         let _ = self.index.run_plan(&plan, 0, &mut CopyInto(dst));
         Ok(())
     }
