@@ -96,16 +96,17 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             if self.covers_exactly(axis, slot, is) {
                 continue; // the common small move: nothing changes on this axis
             }
+            let on_sweep_axis = sweep_axis == Some(axis);
             let was = if self.small_column(axis) {
-                self.rewrite_small_column(axis, slot, is)
+                self.rewrite_small_column(axis, slot, is, on_sweep_axis)
             } else {
                 let was = self.slices_of_live(axis, slot);
                 if was != is {
                     self.update_axis(axis, slot, Some(was), Some(is));
                 }
-                was
+                Some(was)
             };
-            moved_on_sweep_axis |= sweep_axis == Some(axis) && was.0 != is.0;
+            moved_on_sweep_axis |= on_sweep_axis && was.is_some_and(|was| was.0 != is.0);
         }
         self.sweep_exact = false;
         self.tiling = None;
@@ -209,45 +210,61 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// Sets object `id`'s bit in every mask of `axis` to whether the object covers `new`
-    /// there, in one pass that also reads the old bits: returns the slices it covered
-    /// before (the first run, as `slices_of_live` reads them). Summaries stay exact.
-    /// Needs `small_column(axis)`.
-    fn rewrite_small_column(&mut self, axis: usize, id: ObjectId, new: (u32, u32)) -> (u32, u32) {
+    /// there, in one pass; with `read_old`, the pass also reads the old bits and returns the
+    /// slices the object covered before (the first run, as `slices_of_live` reads them).
+    /// Summaries stay exact. Needs `small_column(axis)`.
+    fn rewrite_small_column(
+        &mut self,
+        axis: usize,
+        id: ObjectId,
+        new: (u32, u32),
+        read_old: bool,
+    ) -> Option<(u32, u32)> {
         let m = self.grid.slices().get(axis).copied().unwrap_or(0);
-        let (lo, hi) = new;
+        // `lo <= hi < m <= 64`: every shift below is in range.
+        let (lo, hi) = (new.0 & 63, new.1 & 63);
+        let (from_lo, to_hi) = (!0u64 << lo, !0u64 >> (63 - hi));
         let low_first = self.low_mask_index(axis, 0);
         if self.options.layout == Layout::Slices {
-            let low = self.rewrite_bits(low_first, m, id, |s| lo <= s && s <= hi);
-            return super::first_run(low);
+            let low = self.rewrite_bits(low_first, m, id, from_lo & to_hi, read_old);
+            return read_old.then(|| super::first_run(low));
         }
         // L[s] holds the object iff s >= lo, H[s] iff s <= hi.
-        let low = self.rewrite_bits(low_first, m, id, |s| lo <= s);
-        let high = self.rewrite_bits(self.high_mask_index(axis, 0), m, id, |s| s <= hi);
+        let low = self.rewrite_bits(low_first, m, id, from_lo, read_old);
+        let high = self.rewrite_bits(self.high_mask_index(axis, 0), m, id, to_hi, read_old);
         let first = low.trailing_zeros().min(m.saturating_sub(1));
         let last = high.trailing_ones().saturating_sub(1);
-        (first, last.max(first))
+        read_old.then_some((first, last.max(first)))
     }
 
-    /// Sets bit `id` of masks `first..first + m` (`m <= 64`) to `want(s)` for the `s`-th of
-    /// them, keeping summaries exact; returns the old bits (bit `s`: mask `first + s` had it).
+    /// Sets bit `id` of masks `first..first + m` (`m <= 64`) to bit `s` of `want` for the
+    /// `s`-th of them, keeping summaries exact. Returns the old bits (bit `s`: mask
+    /// `first + s` had it) when `read_old` or summaries need them, else 0: without them the
+    /// pass is a plain read-modify-write of each word, which the compiler vectorises (a
+    /// move at p = 64, M = 7 measured 43 ns with the old bits always read, 34 ns without).
     #[inline(always)]
     fn rewrite_bits(
         &mut self,
         first: usize,
         m: u32,
         id: ObjectId,
-        want: impl Fn(u32) -> bool,
+        want: u64,
+        read_old: bool,
     ) -> u64 {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let read_old = read_old || sw > 0;
         let (word, shift) = (id as usize / 64, id % 64);
         let parts = self.storage.parts_mut();
         let start = first.saturating_mul(w);
         let end = start.saturating_add((m as usize).saturating_mul(w));
         let column = parts.masks.get_mut(start..end).unwrap_or_default();
+        let bit = 1u64 << shift;
         let mut before = 0u64;
         let mut rewrite = |s: usize, x: &mut u64| {
-            before |= (*x >> shift & 1) << (s & 63);
-            *x = *x & !(1 << shift) | u64::from(want(s as u32)) << shift;
+            if read_old {
+                before |= (*x >> shift & 1) << (s & 63);
+            }
+            *x = *x & !bit | (want >> (s & 63) & 1) << shift;
         };
         if w == 1 {
             column
@@ -261,8 +278,8 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
         if sw > 0 {
             // Only the masks whose bit changed can change their summary bit.
-            let mut changed =
-                before ^ (0..m).fold(0u64, |acc, s| acc | u64::from(want(s)) << (s & 63));
+            let in_range = (!0u64).checked_shr(64 - m.min(64)).unwrap_or(0);
+            let mut changed = (before ^ want) & in_range;
             while changed != 0 {
                 let s = changed.trailing_zeros() as usize;
                 changed &= changed - 1;
