@@ -186,8 +186,13 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     #[inline(always)]
     fn covers_exactly(&self, axis: usize, id: ObjectId, (lo, hi): (u32, u32)) -> bool {
         let m = self.grid.slices().get(axis).copied().unwrap_or(0);
-        let id = id as usize;
-        let has = |mask: usize| super::bit(self.mask(mask), id);
+        let (w, word, shift) = (self.words_per_mask(), id as usize / 64, id % 64);
+        let masks = self.storage.parts().masks;
+        // One bounds check per word read (a mask's block first cost as much again).
+        let has = |mask: usize| {
+            let x = masks.get(mask.wrapping_mul(w).wrapping_add(word));
+            x.is_some_and(|x| x >> shift & 1 == 1)
+        };
         let (first, last) = match self.options.layout {
             Layout::Slices => (self.low_mask_index(axis, 0), self.low_mask_index(axis, 0)),
             // L[s] holds the object iff s >= lo, H[s] iff s <= hi.
