@@ -1,9 +1,12 @@
-//! Self pairs of a small index (`W <= 4`), bit-parallel: for each live object `a`, the
-//! candidate words of its own slice ranges (the same words a box query over them gives),
-//! masked to the slots above `a` so every pair is found once, and, with boxes, narrowed by
-//! the exact test before a single pair is visited: with the index's stored boxes a word at
-//! a time, from the `f32` lanes beside the masks. No sweep order, scratch or plan is needed:
-//! at this size one object's candidates are at most four words.
+//! Self pairs of a small index (`W <= 4`), bit-parallel over 64 objects at a time: for
+//! each slot word of objects and each slot word of partners at or above it, one pass up
+//! and one down the slices of every axis finds every object's partner word on that axis
+//! at once (see `chunk_partners`), the AND over the axes is the candidate word of each
+//! object (what a box query over its own slices gives, masked to the slots above it), and
+//! with boxes the exact test narrows it before a single pair is visited: with the index's
+//! stored boxes a word at a time, from the `f32` lanes beside the masks. No object's
+//! slices are read back one by one, no box is re-covered, and no sweep order, scratch or
+//! plan is needed.
 //!
 //! [`Pairs`](super::Pairs) and [`ExactPairs`](super::ExactPairs) take this path whenever
 //! `W <= 4`; larger indexes use the sweep or the region queries of
@@ -11,10 +14,22 @@
 
 use core::ops::ControlFlow;
 
-use super::candidates::{BoxSource, SmallWords, SMALL_WORDS};
+use super::boxes::StoredBoxes;
+use super::candidates::{BoxSource, SMALL_WORDS};
 use crate::index::ObjectId;
 use crate::kernel::Kernel;
-use crate::{Aabb, BinaryMasks, CellRange, Storage};
+use crate::layout::Layout;
+use crate::{BinaryMasks, Storage};
+
+/// ANDs `value` into `out[j]` for every set bit `j` of `objects`.
+#[inline(always)]
+fn and_into(out: &mut [u64; 64], mut objects: u64, value: u64) {
+    while objects != 0 {
+        let j = objects.trailing_zeros() as usize & 63;
+        objects &= objects - 1;
+        out[j] &= value;
+    }
+}
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Whether self pairs take the bit-parallel small path.
@@ -23,57 +38,125 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.words_per_mask() <= SMALL_WORDS
     }
 
-    /// The partners of live slot `a` above it: the candidate words of its slices (from
-    /// its box when `boxes` has one, which measured faster than reading them back from the
-    /// masks, else from the masks), masked to slots `> a`,
-    /// then exact-tested against `a`'s box when `boxes` is given. `None`: `boxes` has no
-    /// box for `a` (it pairs with nothing), or the index is not small.
-    #[inline(always)]
-    fn small_partners<B: BoxSource<D>>(&self, a: usize, boxes: Option<&B>) -> Option<SmallWords> {
-        let stored = boxes.and_then(|source| source.stored());
-        let own: Option<Aabb<D>> = match (boxes, &stored) {
-            // The index's own boxes: read by slot, no id lookup.
-            (_, Some(stored)) => Some(stored.slot_box(a)?),
-            (Some(source), None) => Some(source.get(self.id_at(a))?),
-            (None, None) => None,
-        };
-        let range: CellRange<D> = match own.map(|b| self.grid.cover(&b)) {
-            Some(Ok(range)) => range,
-            Some(Err(_)) => return None,
-            None => self.cells_of_live(a as ObjectId),
-        };
-        let mut words = self.small_words(&range)?;
-        let (word, bit) = (a / 64, a % 64);
-        for (i, w) in words.words.iter_mut().enumerate() {
-            if i < word {
-                *w = 0;
-            } else if i == word {
-                *w &= !1u64 << bit;
-            }
+    /// The candidate partners of the objects of slot word `chunk` among the slots of slot
+    /// word `word` (`word >= chunk`): `out[j]` for slot `64 · chunk + j`, only live slots
+    /// above it, 0 for a dead slot. Two objects are candidates iff their slice runs meet
+    /// on every axis: `b.lo <= a.hi` and `b.hi >= a.lo`. Going up an axis, the slots that
+    /// start at or below `s` are ANDed into the objects whose run ends at `s`; going down,
+    /// those that end at or above `s` into the objects that start there. Each object's
+    /// run has one end and one start, so an axis costs `2·M` word reads plus two ANDs per
+    /// object, for 64 objects at once.
+    fn chunk_partners(&self, chunk: usize, word: usize, out: &mut [u64; 64]) {
+        let w = self.words_per_mask();
+        let live = self.live_mask();
+        let (live_chunk, live_word) = (
+            live.get(chunk).copied().unwrap_or(0),
+            live.get(word).copied().unwrap_or(0),
+        );
+        for (j, x) in out.iter_mut().enumerate() {
+            let above = if word == chunk { !1u64 << j } else { !0 };
+            *x = (0u64.wrapping_sub(live_chunk >> j & 1)) & live_word & above;
         }
-        let (Some(source), Some(own)) = (boxes, own) else {
-            return Some(words);
+        let masks = self.storage.parts().masks;
+        let read = |mask: usize, i: usize| {
+            let x = masks.get(mask.wrapping_mul(w).wrapping_add(i));
+            x.copied().unwrap_or(0)
         };
-        match stored {
-            Some(stored) => {
-                for (i, w) in words.words.iter_mut().enumerate().take(words.len) {
-                    *w = stored.filter_word(*w, i, &own);
+        for axis in 0..D {
+            let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+            let low = |s: u32, i: usize| read(self.low_mask_index(axis, s), i);
+            match self.options.layout {
+                Layout::Slices => {
+                    let mut reach = 0u64;
+                    let mut here = low(0, chunk);
+                    for s in 0..m {
+                        let next = if s + 1 < m { low(s + 1, chunk) } else { 0 };
+                        reach |= low(s, word);
+                        and_into(out, here & !next, reach);
+                        here = next;
+                    }
+                    let mut reach = 0u64;
+                    let mut here = low(m.saturating_sub(1), chunk);
+                    for s in (0..m).rev() {
+                        let prev = if s > 0 { low(s - 1, chunk) } else { 0 };
+                        reach |= low(s, word);
+                        and_into(out, here & !prev, reach);
+                        here = prev;
+                    }
                 }
-            }
-            None => {
-                for (i, w) in words.words.iter_mut().enumerate().take(words.len) {
-                    let mut bits = *w;
-                    while bits != 0 {
-                        let b = bits.trailing_zeros();
-                        if !source.overlaps(self.id_at(64 * i + b as usize), &own) {
-                            *w &= !(1u64 << b);
-                        }
-                        bits &= bits - 1;
+                Layout::PrefixSuffix => {
+                    // L[s]: the slots with `lo <= s`; H[s]: those with `hi >= s`.
+                    let high = |s: u32, i: usize| read(self.high_mask_index(axis, s), i);
+                    for s in 0..m {
+                        let next_high = if s + 1 < m { high(s + 1, chunk) } else { 0 };
+                        let prev_low = if s > 0 { low(s - 1, chunk) } else { 0 };
+                        and_into(out, high(s, chunk) & !next_high, low(s, word));
+                        and_into(out, low(s, chunk) & !prev_low, high(s, word));
                     }
                 }
             }
         }
-        Some(words)
+    }
+
+    /// `partners` (slot word `word`) of slot `a`, narrowed to the slots whose box overlaps
+    /// `a`'s when `boxes` is given; `None` when `boxes` has no box for `a` (it pairs with
+    /// nothing).
+    #[inline(always)]
+    fn exact_partners<B: BoxSource<D>>(
+        &self,
+        a: usize,
+        word: usize,
+        partners: u64,
+        boxes: Option<&B>,
+        stored: Option<&StoredBoxes<'_, D>>,
+    ) -> Option<u64> {
+        let Some(source) = boxes else {
+            return Some(partners);
+        };
+        if let Some(stored) = stored {
+            // The index's own boxes: read by slot, no id lookup.
+            return Some(stored.filter_word(partners, word, &stored.slot_box(a)?));
+        }
+        let own = source.get(self.id_at(a))?;
+        let mut out = partners;
+        let mut bits = partners;
+        while bits != 0 {
+            let b = bits.trailing_zeros();
+            bits &= bits - 1;
+            if !source.overlaps(self.id_at(64 * word + b as usize), &own) {
+                out &= !(1u64 << b);
+            }
+        }
+        Some(out)
+    }
+
+    /// Calls `visit(a, word, partners)` for every live slot `a` with a non-zero word of
+    /// partners in slot word `word` (exact-tested when `boxes` is given), until `Break`.
+    #[inline(always)]
+    fn visit_partner_words<R, B: BoxSource<D>>(
+        &self,
+        boxes: Option<&B>,
+        mut visit: impl FnMut(usize, usize, u64) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        let stored = boxes.and_then(|source| source.stored());
+        let w = self.words_per_mask().min(SMALL_WORDS);
+        let mut partners = [0u64; 64];
+        for chunk in 0..w {
+            for word in chunk..w {
+                self.chunk_partners(chunk, word, &mut partners);
+                for (j, &found) in partners.iter().enumerate() {
+                    if found == 0 {
+                        continue;
+                    }
+                    let a = 64 * chunk + j;
+                    match self.exact_partners(a, word, found, boxes, stored.as_ref()) {
+                        Some(0) | None => {}
+                        Some(exact) => visit(a, word, exact)?,
+                    }
+                }
+            }
+        }
+        ControlFlow::Continue(())
     }
 
     /// Every pair `(a, b)`, `a < b` as ids, of a small index: candidate pairs without
@@ -86,27 +169,19 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.small_pairs_apply() {
             return None;
         }
-        for a in self.slots() {
-            let Some(partners) = self.small_partners(a, boxes) else {
-                continue;
-            };
+        Some(self.visit_partner_words(boxes, |a, word, partners| {
             let id_a = self.id_at(a);
-            for (i, &w) in partners.words().iter().enumerate() {
-                let mut bits = w;
-                while bits != 0 {
-                    let id_b = self.id_at(64 * i + bits.trailing_zeros() as usize);
-                    bits &= bits - 1;
-                    // Two slots with one id: only a corrupt reopened map does that.
-                    if id_b == id_a {
-                        continue;
-                    }
-                    if let ControlFlow::Break(r) = visit(id_a.min(id_b), id_a.max(id_b)) {
-                        return Some(ControlFlow::Break(r));
-                    }
+            let mut bits = partners;
+            while bits != 0 {
+                let id_b = self.id_at(64 * word + bits.trailing_zeros() as usize);
+                bits &= bits - 1;
+                // Two slots with one id: only a corrupt reopened map does that.
+                if id_b != id_a {
+                    visit(id_a.min(id_b), id_a.max(id_b))?;
                 }
             }
-        }
-        Some(ControlFlow::Continue(()))
+            ControlFlow::Continue(())
+        }))
     }
 
     /// The number of pairs [`Self::small_pairs`] visits, by popcount (through the ids
@@ -115,19 +190,18 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.small_pairs_apply() {
             return None;
         }
+        let mut n = 0usize;
         if self.options.curve_ids {
-            let mut n = 0usize;
             let _ = self.small_pairs(boxes, &mut |_, _| -> ControlFlow<()> {
                 n += 1;
                 ControlFlow::Continue(())
             });
             return Some(n);
         }
-        Some(
-            self.slots()
-                .filter_map(|a| self.small_partners(a, boxes))
-                .map(|words| words.count())
-                .sum(),
-        )
+        let _ = self.visit_partner_words(boxes, |_, _, partners| -> ControlFlow<()> {
+            n += partners.count_ones() as usize;
+            ControlFlow::Continue(())
+        });
+        Some(n)
     }
 }
