@@ -254,6 +254,20 @@ fn time_bm<S: StorageMut, K: Kernel>(
     want: &Truth,
     rows: &mut [Row; 6],
 ) {
+    time_bm_on(name, bm, c, want, rows, true);
+}
+
+/// `time_bm`, with the cell workloads only when `bm` is over the case's grid (`same_grid`):
+/// an automatically configured index has a grid of its own, and the case's cells name
+/// cells of the case's grid.
+fn time_bm_on<S: StorageMut, K: Kernel>(
+    name: &str,
+    bm: &mut BinaryMasks<3, S, K>,
+    c: &Case,
+    want: &Truth,
+    rows: &mut [Row; 6],
+    same_grid: bool,
+) {
     let boxes = c.boxes.as_slice();
     let stored = bm.keeps_boxes();
     // Check every answer first.
@@ -276,22 +290,24 @@ fn time_bm<S: StorageMut, K: Kernel>(
         bm.pairs().exact(boxes).count()
     };
     assert_eq!(pairs, want.pairs, "{name}: pairs");
-    let cells: usize = c.cells.iter().map(|&x| bm.cell(x).unwrap().count()).sum();
-    assert_eq!(cells, want.cell_count, "{name}: cell count");
     let mut buf = vec![0u32; c.p];
-    let by_iter: usize = c
-        .cells
-        .iter()
-        .map(|&x| {
-            let mut k = 0;
-            for id in bm.cell(x).unwrap().iter() {
-                buf[k] = id;
-                k += 1;
-            }
-            k
-        })
-        .sum();
-    assert_eq!(by_iter, want.cell_count, "{name}: cell ids (iter)");
+    if same_grid {
+        let cells: usize = c.cells.iter().map(|&x| bm.cell(x).unwrap().count()).sum();
+        assert_eq!(cells, want.cell_count, "{name}: cell count");
+        let by_iter: usize = c
+            .cells
+            .iter()
+            .map(|&x| {
+                let mut k = 0;
+                for id in bm.cell(x).unwrap().iter() {
+                    buf[k] = id;
+                    k += 1;
+                }
+                k
+            })
+            .sum();
+        assert_eq!(by_iter, want.cell_count, "{name}: cell ids (iter)");
+    }
 
     let nq = c.queries.len();
     let box_time = if stored {
@@ -322,58 +338,60 @@ fn time_bm<S: StorageMut, K: Kernel>(
         time(1, || bm.pairs().exact(boxes).count())
     };
     rows[1].times.push((name.into(), pairs_time));
-    let nc = c.cells.len();
-    rows[2].times.push((
-        name.into(),
-        time(nc, || {
-            let mut n = 0;
-            for &x in &c.cells {
-                n += bm.cell(black_box(x)).map_or(0, |x| x.count());
-            }
-            n
-        }),
-    ));
-    rows[3].times.push((
-        name.into(),
-        time(nc, || {
-            let mut n = 0;
-            for &x in &c.cells {
-                if let Ok(cands) = bm.cell(black_box(x)) {
-                    let mut k = 0;
-                    for id in cands.iter() {
-                        if let Some(slot) = buf.get_mut(k) {
-                            *slot = id;
+    if same_grid {
+        let nc = c.cells.len();
+        rows[2].times.push((
+            name.into(),
+            time(nc, || {
+                let mut n = 0;
+                for &x in &c.cells {
+                    n += bm.cell(black_box(x)).map_or(0, |x| x.count());
+                }
+                n
+            }),
+        ));
+        rows[3].times.push((
+            name.into(),
+            time(nc, || {
+                let mut n = 0;
+                for &x in &c.cells {
+                    if let Ok(cands) = bm.cell(black_box(x)) {
+                        let mut k = 0;
+                        for id in cands.iter() {
+                            if let Some(slot) = buf.get_mut(k) {
+                                *slot = id;
+                            }
+                            k += 1;
                         }
-                        k += 1;
+                        n += k;
                     }
-                    n += k;
                 }
-            }
-            black_box(&buf);
-            n
-        }),
-    ));
-    rows[4].times.push((
-        name.into(),
-        time(nc, || {
-            let mut n = 0;
-            for &x in &c.cells {
-                if let Ok(cands) = bm.cell(black_box(x)) {
-                    let mut k = 0;
-                    let _ = cands.for_each(|id| {
-                        if let Some(slot) = buf.get_mut(k) {
-                            *slot = id;
-                        }
-                        k += 1;
-                        ControlFlow::<()>::Continue(())
-                    });
-                    n += k;
+                black_box(&buf);
+                n
+            }),
+        ));
+        rows[4].times.push((
+            name.into(),
+            time(nc, || {
+                let mut n = 0;
+                for &x in &c.cells {
+                    if let Ok(cands) = bm.cell(black_box(x)) {
+                        let mut k = 0;
+                        let _ = cands.for_each(|id| {
+                            if let Some(slot) = buf.get_mut(k) {
+                                *slot = id;
+                            }
+                            k += 1;
+                            ControlFlow::<()>::Continue(())
+                        });
+                        n += k;
+                    }
                 }
-            }
-            black_box(&buf);
-            n
-        }),
-    ));
+                black_box(&buf);
+                n
+            }),
+        ));
+    }
     let nm = 2 * c.moves.len();
     rows[5].times.push((
         name.into(),
@@ -574,6 +592,11 @@ fn slicemask_rows(c: &Case, want: &Truth, rows: &mut [Row; 6]) {
         let mut bm = g.as_inner().clone();
         time_bm(name, &mut bm, c, want, rows);
     }
+    // What a user gets without tuning: the chooser's grid and options for box queries
+    // (its own grid, so the cell workloads are left out).
+    let g = GrowableMasks::auto(&c.boxes).expect("auto");
+    let mut bm = g.as_inner().clone();
+    time_bm_on("growable, auto", &mut bm, c, want, rows, false);
     // A caller's buffers (W known only at run time) with stored boxes and the dispatched
     // kernel: the growable index does not offer stored boxes yet.
     let o = Options::PLAIN.with_stored_boxes(true);
@@ -607,7 +630,9 @@ fn table(rows: &[Row]) -> String {
          W a constant); `growable` is slicemask-std's index with the dispatched SIMD kernel; \
          `buffer` is the core over a caller's buffers (W known at run time) with the \
          dispatched kernel. `stored boxes`: the exact tests read the boxes the index keeps \
-         (`.exact(index.boxes()?)`), the others the caller's `&[Aabb]`. \
+         (`.exact(index.boxes()?)`), the others the caller's `&[Aabb]`. `growable, auto` \
+         is what a user gets without tuning: `GrowableMasks::auto(&boxes)`, the chooser's \
+         grid and options for box queries (its grid is its own, so it has no cell rows). \
          Every answer was checked equal to brute force before timing. Generated by \
          `cargo bench -p slicemask-benches --bench small`.\n",
         header()
