@@ -6,7 +6,7 @@
 use core::ops::ControlFlow;
 
 use super::boxes::StoredBoxes;
-use super::plan::{Any, CopyInto, Count, Visit};
+use super::plan::{Any, CopyInto, Count, Visit, WordBatch};
 use crate::index::{set_bit, ObjectId};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
@@ -96,35 +96,6 @@ fn mask_word(masks: &[u64], w: usize, m: usize, i: usize) -> u64 {
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
-    /// Word `i` of the AND over the axes of `range`'s slice sets, read from one level of
-    /// flat words (`len` per mask): the masks (`len = W`) or the summaries.
-    #[inline(always)]
-    pub(crate) fn range_word(
-        &self,
-        range: &CellRange<D>,
-        words: &[u64],
-        len: usize,
-        i: usize,
-    ) -> u64 {
-        let word = |m: usize| words.get(m * len + i).copied().unwrap_or(0);
-        let mut out = !0u64;
-        for axis in 0..D {
-            let (lo, hi) = (range.lo[axis], range.hi[axis]);
-            out &= match self.options.layout {
-                Layout::Slices => {
-                    let (first, last) =
-                        (self.low_mask_index(axis, lo), self.low_mask_index(axis, hi));
-                    // An exclusive range: `..=` keeps an extra flag that costs in this loop.
-                    (first..last + 1).fold(0u64, |any, m| any | word(m))
-                }
-                Layout::PrefixSuffix => {
-                    word(self.high_mask_index(axis, lo)) & word(self.low_mask_index(axis, hi))
-                }
-            };
-        }
-        out
-    }
-
     /// The number of candidates in `range`, by a query plan (large indexes).
     #[inline(never)]
     pub(crate) fn count_planned(&self, range: &CellRange<D>) -> usize {
@@ -545,8 +516,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
 
 /// The ids of [`Candidates`], as an iterator. A small index (`W <= 4`) carries its few
 /// candidate words along and shifts the next one in when the current one is used up, so
-/// the state stays in registers; a larger one computes one result word at a time from the
-/// masks (with summaries, only the words they allow).
+/// the state stays in registers; a larger one takes the non-zero result words a batch at
+/// a time from the evaluation the visitor runs (kernel, chunks, summaries).
 #[derive(Clone, Debug)]
 pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
@@ -557,26 +528,16 @@ pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     /// them there are (0 for a large index).
     rest: [u64; SMALL_WORDS - 1],
     rest_len: usize,
-    /// A large index's plan, evaluated word by word.
+    /// A large index's result words, a batch at a time.
     plan: Option<PlanWords<'i, D, S, K>>,
 }
 
+/// A large index's result words, a batch at a time (see [`WordBatch`]).
 #[derive(Debug)]
 struct PlanWords<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
     range: CellRange<D>,
-    masks: &'i [u64],
-    /// Words per mask.
-    w: usize,
-    /// The summaries, when the index keeps them and `W > 1` (else empty).
-    summaries: &'i [u64],
-    /// Summary words per mask (0 without summaries).
-    sw: usize,
-    /// The next word to compute: a mask word, or with summaries a summary word.
-    next: usize,
-    /// Surviving summary bits not yet expanded, and the word index of bit 0.
-    pending: u64,
-    pending_base: usize,
+    batch: WordBatch,
 }
 
 // By hand: a derive would ask `S: Copy` and `K: Copy`, and only references are held.
@@ -587,43 +548,6 @@ impl<const D: usize, S: Storage, K: Kernel> Clone for PlanWords<'_, D, S, K> {
 }
 
 impl<const D: usize, S: Storage, K: Kernel> Copy for PlanWords<'_, D, S, K> {}
-
-impl<const D: usize, S: Storage, K: Kernel> PlanWords<'_, D, S, K> {
-    /// The next non-zero result word and its index, if any.
-    #[inline]
-    fn next_word(&mut self) -> Option<(u64, usize)> {
-        loop {
-            let i = if self.sw == 0 {
-                if self.next >= self.w {
-                    return None;
-                }
-                self.next += 1;
-                self.next - 1
-            } else {
-                while self.pending == 0 {
-                    if self.next >= self.sw {
-                        return None;
-                    }
-                    self.pending =
-                        self.index
-                            .range_word(&self.range, self.summaries, self.sw, self.next);
-                    self.pending_base = 64 * self.next;
-                    self.next += 1;
-                }
-                let i = self.pending_base + self.pending.trailing_zeros() as usize;
-                self.pending &= self.pending - 1;
-                if i >= self.w {
-                    continue;
-                }
-                i
-            };
-            let word = self.index.range_word(&self.range, self.masks, self.w, i);
-            if word != 0 {
-                return Some((word, i));
-            }
-        }
-    }
-}
 
 impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
     #[inline(always)]
@@ -643,23 +567,10 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
                 plan: None,
             };
         }
-        let w = index.words_per_mask();
-        let parts = index.storage.parts();
-        let (summaries, sw) = if index.options.summaries && w > 1 {
-            (parts.summaries, index.summary_words_per_mask())
-        } else {
-            (&[][..], 0)
-        };
         let plan = PlanWords {
             index,
             range: *range,
-            masks: parts.masks,
-            w,
-            summaries,
-            sw,
-            next: 0,
-            pending: 0,
-            pending_base: 0,
+            batch: WordBatch::START,
         };
         Self {
             index,
@@ -689,28 +600,34 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
         let Some(plan) = &mut self.plan else {
             return false;
         };
-        // The refill works on a copy: a pointer into `self` handed to an out-of-line
-        // call would pin the whole iterator to memory, the small path included.
-        let mut words = *plan;
-        let next = next_plan_word(&mut words);
-        *plan = words;
-        match next {
-            Some((word, i)) => {
+        loop {
+            if let Some((word, i)) = plan.batch.take() {
                 self.word = word;
                 self.base = 64 * i;
-                true
+                return true;
             }
-            None => false,
+            let Some(from) = plan.batch.resume else {
+                return false;
+            };
+            // By value: a pointer into `self` handed to an out-of-line call would pin the
+            // whole iterator to memory, the small path included.
+            plan.batch = next_batch(plan.index, plan.range, from);
         }
     }
 }
 
-/// The next word of a large index's plan, out of line so the small path stays short.
+/// The next batch of a large index's result words from word `from` on, by the plan
+/// evaluation the visitor uses; out of line so the small path stays short.
 #[inline(never)]
-fn next_plan_word<const D: usize, S: Storage, K: Kernel>(
-    plan: &mut PlanWords<'_, D, S, K>,
-) -> Option<(u64, usize)> {
-    plan.next_word()
+fn next_batch<const D: usize, S: Storage, K: Kernel>(
+    index: &BinaryMasks<D, S, K>,
+    range: CellRange<D>,
+    from: usize,
+) -> WordBatch {
+    let mut batch = WordBatch::START;
+    batch.resume = None;
+    let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
+    batch
 }
 
 impl<const D: usize, S: Storage, K: Kernel> Iterator for CandidateIds<'_, D, S, K> {

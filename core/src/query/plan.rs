@@ -109,6 +109,85 @@ impl<K: Kernel> Sink<K> for CopyInto<'_> {
     }
 }
 
+/// Non-zero result words per batch of a large index's candidate iterator.
+pub(crate) const BATCH: usize = 8;
+
+/// Keeps the first [`BATCH`] non-zero result words from where the evaluation starts, in
+/// order, and where to resume after them: the iterator's refill, so that it evaluates the
+/// plan exactly as the visitor does (kernel, chunks, summaries) instead of word by word.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WordBatch {
+    words: [u64; BATCH],
+    /// The word index of each word.
+    at: [usize; BATCH],
+    len: usize,
+    /// The word to evaluate from next; `None` once the plan is used up.
+    pub(crate) resume: Option<usize>,
+}
+
+impl WordBatch {
+    /// An empty batch that resumes at word 0.
+    pub(crate) const START: Self = Self {
+        words: [0; BATCH],
+        at: [0; BATCH],
+        len: 0,
+        resume: Some(0),
+    };
+
+    /// Takes the first word and its index. A shift of fixed arrays, never an index by a
+    /// variable, so the batch can stay in registers.
+    #[inline(always)]
+    pub(crate) fn take(&mut self) -> Option<(u64, usize)> {
+        if self.len == 0 {
+            return None;
+        }
+        let ([word, words @ ..], [at, ats @ ..]) = (self.words, self.at);
+        self.words = core::array::from_fn(|k| words.get(k).copied().unwrap_or(0));
+        self.at = core::array::from_fn(|k| ats.get(k).copied().unwrap_or(0));
+        self.len -= 1;
+        Some((word, at))
+    }
+
+    /// Adds word `i` if it is non-zero; a full batch stops the evaluation there.
+    #[inline(always)]
+    fn push(&mut self, word: u64, i: usize) -> ControlFlow<()> {
+        if word == 0 {
+            return ControlFlow::Continue(());
+        }
+        let (Some(w), Some(at)) = (self.words.get_mut(self.len), self.at.get_mut(self.len)) else {
+            self.resume = Some(i);
+            return ControlFlow::Break(());
+        };
+        (*w, *at) = (word, i);
+        self.len += 1;
+        ControlFlow::Continue(())
+    }
+}
+
+impl<K: Kernel> Sink<K> for WordBatch {
+    fn words(&mut self, _: K, words: &[u64], base: usize) -> ControlFlow<()> {
+        for (k, &word) in words.iter().enumerate() {
+            self.push(word, base / 64 + k)?;
+        }
+        ControlFlow::Continue(())
+    }
+    fn fused(&mut self, kernel: K, srcs: &[&[u64]], base: usize) -> ControlFlow<()> {
+        // The fused AND hands out bits in increasing order: a word is complete when a bit
+        // of a later word arrives (or at the end). (Writing the AND a chunk at a time and
+        // scanning it measured slower: the kernel skips zero words faster.)
+        let (mut word, mut at) = (0u64, 0usize);
+        kernel.and_many_for_each(srcs, base, &mut |id| {
+            if id / 64 != at {
+                self.push(word, at)?;
+                (word, at) = (0, id / 64);
+            }
+            word |= 1 << (id % 64);
+            ControlFlow::Continue(())
+        })?;
+        self.push(word, at)
+    }
+}
+
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The plan of the objects covering some cell of `range` (all in the grid).
     pub(crate) fn plan(&self, range: &CellRange<D>) -> Plan {
