@@ -184,8 +184,13 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 #[derive(Debug)]
 pub struct Candidates<'i, const D: usize, S: Storage, K: Kernel> {
     pub(super) index: &'i BinaryMasks<D, S, K>,
-    /// The slices of the query on every axis (all in the grid).
-    pub(super) range: CellRange<D>,
+    /// The slices of the query on every axis (all in the grid): the two faces of a
+    /// [`CellRange`] as fields of their own, not one, so that a cell query stores each
+    /// as it was given (a `CellRange` value built and then copied into place was read
+    /// back across its 4-byte stores, stalling store forwarding: a growable index's cell
+    /// count measured 7.7 ns against 3 ns).
+    pub(super) lo: [u32; D],
+    pub(super) hi: [u32; D],
     /// The query box; `None` for a cell, whose box is computed only if asked for.
     pub(super) query: Option<Aabb<D>>,
     /// The candidate words, for a small index.
@@ -202,6 +207,15 @@ impl<const D: usize, S: Storage, K: Kernel> Clone for Candidates<'_, D, S, K> {
 impl<const D: usize, S: Storage, K: Kernel> Copy for Candidates<'_, D, S, K> {}
 
 impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
+    /// The slices of the query.
+    #[inline(always)]
+    fn range(&self) -> CellRange<D> {
+        CellRange {
+            lo: self.lo,
+            hi: self.hi,
+        }
+    }
+
     /// The candidates of box `query`, whose slices `range` are in the grid.
     #[inline(always)]
     pub(super) fn of_box(
@@ -211,7 +225,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     ) -> Self {
         Self {
             index,
-            range,
+            lo: range.lo,
+            hi: range.hi,
             query: Some(query),
             small: index.small_words(&range),
         }
@@ -222,7 +237,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     pub(super) fn of_cell(index: &'i BinaryMasks<D, S, K>, cell: [u32; D]) -> Self {
         Self {
             index,
-            range: CellRange { lo: cell, hi: cell },
+            lo: cell,
+            hi: cell,
             query: None,
             small: index.small_cell_words(&cell),
         }
@@ -296,7 +312,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// are on).
     #[inline(always)]
     pub fn iter(&self) -> CandidateIds<'i, D, S, K> {
-        CandidateIds::new(self.index, &self.range, self.small)
+        CandidateIds::new(self.index, &self.range(), self.small)
     }
 
     /// Calls `visit` with every candidate id, in the order of [`Candidates::iter`], until it
@@ -304,7 +320,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     #[inline]
     pub fn for_each<B>(&self, mut visit: impl FnMut(ObjectId) -> ControlFlow<B>) -> ControlFlow<B> {
         let index = self.index;
-        visit_slots(index, &self.range, self.small.as_ref(), 0, |slot| {
+        visit_slots(index, &self.range(), self.small.as_ref(), 0, |slot| {
             visit(index.id_at(slot))
         })
     }
@@ -319,7 +335,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
                 // whole query value in memory on the small path too, where the copy of the
                 // range's 4-byte fields in wider words stalled store forwarding (a cell
                 // count of a growable index measured 7.7 ns against 3.0 ns with the copy).
-                let range = self.range;
+                let range = self.range();
                 self.index.count_planned(&range)
             }
         }
@@ -331,7 +347,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
         if let Some(small) = &self.small {
             return small.words.iter().any(|&w| w != 0);
         }
-        let range = self.range; // see `count`
+        let range = self.range(); // see `count`
         self.index
             .run_plan(&self.index.plan(&range), 0, &mut Any)
             .is_break()
@@ -348,7 +364,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
             return Ok(());
         }
         dst.fill(0);
-        let range = self.range; // see `count`
+        let range = self.range(); // see `count`
         let plan = self.index.plan(&range);
         let _ = self.index.run_plan(&plan, 0, &mut CopyInto(dst));
         Ok(())
@@ -357,12 +373,12 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// The box the candidates are for: the query box, or the cell's box.
     pub fn query(&self) -> Aabb<D> {
         self.query
-            .unwrap_or_else(|| self.index.grid.cell_box(self.range.lo))
+            .unwrap_or_else(|| self.index.grid.cell_box(self.lo))
     }
 
     /// The slices of the query on every axis.
     pub fn slices(&self) -> CellRange<D> {
-        self.range
+        self.range()
     }
 
     /// The exact answer: the candidates whose box, as `boxes` holds it, overlaps the query
@@ -440,7 +456,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         let index = self.candidates.index;
         let (ids, test) = match self.stored_words() {
             Some(words) => (
-                CandidateIds::new(index, &self.candidates.range, Some(words)),
+                CandidateIds::new(index, &self.candidates.range(), Some(words)),
                 false,
             ),
             None => (self.candidates.iter(), true),
@@ -457,7 +473,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
             return visit_small(&words, 0, |slot| visit(index.id_at(slot)));
         }
         let small = self.candidates.small.as_ref();
-        visit_slots(index, &self.candidates.range, small, 0, |slot| {
+        visit_slots(index, &self.candidates.range(), small, 0, |slot| {
             if self.keeps_slot(slot) {
                 visit(index.id_at(slot))
             } else {
@@ -500,7 +516,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         dst.fill(0);
         let _ = visit_slots(
             index,
-            &self.candidates.range,
+            &self.candidates.range(),
             self.candidates.small.as_ref(),
             0,
             |slot| -> ControlFlow<()> {
