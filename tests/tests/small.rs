@@ -120,12 +120,21 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
             }
         }
     }
-    let mut got = BTreeSet::new();
+    let mut in_order = Vec::new();
     let _ = bm.pairs().for_each(|a, b| {
-        got.insert((a, b));
+        in_order.push((a, b));
         ControlFlow::<()>::Continue(())
     });
+    let got: BTreeSet<_> = in_order.iter().copied().collect();
     assert_eq!(got, want, "pairs");
+    if !bm.options().curve_ids {
+        // Slots are ids: pairs come in increasing order, `a` first (the fuzz harness and
+        // early stops rely on it), whatever the number of words.
+        assert!(
+            in_order.windows(2).all(|p| p[0] < p[1]),
+            "pairs out of order: {in_order:?}"
+        );
+    }
     assert_eq!(bm.pairs().count(), want.len(), "pair count");
     let mut want_exact = BTreeSet::new();
     for &(a, b) in &want {

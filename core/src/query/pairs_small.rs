@@ -1,5 +1,5 @@
-//! Self pairs of a small index (`W <= 4`), bit-parallel over 64 objects at a time: for
-//! each slot word of objects and each slot word of partners at or above it, one pass up
+//! Self pairs of a small index (`W <= 4`), bit-parallel over up to 64 objects at a time:
+//! for each group of objects and each slot word of partners at or above them, one pass up
 //! and one down the slices of every axis finds every object's partner word on that axis
 //! at once (see `chunk_partners`), the AND over the axes is the candidate word of each
 //! object (what a box query over its own slices gives, masked to the slots above it), and
@@ -21,13 +21,46 @@ use crate::kernel::Kernel;
 use crate::layout::Layout;
 use crate::{BinaryMasks, Storage};
 
-/// ANDs `value` into `out[j]` for every set bit `j` of `objects`.
+/// Which objects of a slot word one pass of `chunk_partners` serves, and where their
+/// partner words go: object `j` (bits `first..first + len` of the word) writes word `k` of
+/// its `span` partner words at `out[(j - first) · span + k]`. Several partner words per
+/// object are kept so that pairs come in increasing order (`a`, then `b`) from a buffer of
+/// 64 words: a whole slot word of objects with one partner word each, or fewer objects
+/// with up to four.
+#[derive(Clone, Copy)]
+struct Group {
+    first: usize,
+    len: usize,
+    span: usize,
+    k: usize,
+}
+
+impl Group {
+    /// The bits of the group's objects in their slot word.
+    fn bits(&self) -> u64 {
+        let ones = (!0u64).checked_shr(64u32.saturating_sub(self.len as u32));
+        ones.unwrap_or(0) << (self.first & 63)
+    }
+
+    /// Where object `j`'s partner word goes.
+    #[inline(always)]
+    fn at(&self, j: usize) -> usize {
+        j.wrapping_sub(self.first)
+            .wrapping_mul(self.span)
+            .wrapping_add(self.k)
+    }
+}
+
+/// ANDs `value` into the partner word of every object (set bit) of `objects`.
 #[inline(always)]
-fn and_into(out: &mut [u64; 64], mut objects: u64, value: u64) {
+fn and_into(out: &mut [u64; 64], group: Group, mut objects: u64, value: u64) {
+    objects &= group.bits();
     while objects != 0 {
-        let j = objects.trailing_zeros() as usize & 63;
+        let j = objects.trailing_zeros() as usize;
         objects &= objects - 1;
-        out[j] &= value;
+        if let Some(x) = out.get_mut(group.at(j)) {
+            *x &= value;
+        }
     }
 }
 
@@ -38,24 +71,31 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         self.words_per_mask() <= SMALL_WORDS
     }
 
-    /// The candidate partners of the objects of slot word `chunk` among the slots of slot
-    /// word `word` (`word >= chunk`): `out[j]` for slot `64 · chunk + j`, only live slots
-    /// above it, 0 for a dead slot. Two objects are candidates iff their slice runs meet
-    /// on every axis: `b.lo <= a.hi` and `b.hi >= a.lo`. Going up an axis, the slots that
-    /// start at or below `s` are ANDed into the objects whose run ends at `s`; going down,
-    /// those that end at or above `s` into the objects that start there. Each object's
-    /// run has one end and one start, so an axis costs `2·M` word reads plus two ANDs per
-    /// object, for 64 objects at once.
-    fn chunk_partners(&self, chunk: usize, word: usize, out: &mut [u64; 64]) {
+    /// The candidate partners of the objects of `group` in slot word `chunk` among the
+    /// slots of slot word `word` (`word >= chunk`), written where `group` says: only live
+    /// slots above the object, 0 for a dead slot. Two objects are candidates iff their slice
+    /// runs meet on every axis: `b.lo <= a.hi` and `b.hi >= a.lo`. Going up an axis, the
+    /// slots that start at or below `s` are ANDed into the objects whose run ends at `s`;
+    /// going down, those that end at or above `s` into the objects that start there. Each
+    /// object's run has one end and one start, so an axis costs `2·M` word reads plus two
+    /// ANDs per object, for the whole group at once.
+    fn chunk_partners(&self, chunk: usize, word: usize, group: Group, out: &mut [u64; 64]) {
         let w = self.words_per_mask();
         let live = self.live_mask();
         let (live_chunk, live_word) = (
             live.get(chunk).copied().unwrap_or(0),
             live.get(word).copied().unwrap_or(0),
         );
-        for (j, x) in out.iter_mut().enumerate() {
-            let above = if word == chunk { !1u64 << j } else { !0 };
-            *x = (0u64.wrapping_sub(live_chunk >> j & 1)) & live_word & above;
+        for j in group.first..group.first + group.len {
+            let above = if word == chunk {
+                (!1u64).checked_shl(j as u32).unwrap_or(0)
+            } else {
+                !0
+            };
+            let is_live = 0u64.wrapping_sub(live_chunk.checked_shr(j as u32).unwrap_or(0) & 1);
+            if let Some(x) = out.get_mut(group.at(j)) {
+                *x = is_live & live_word & above;
+            }
         }
         let masks = self.storage.parts().masks;
         let read = |mask: usize, i: usize| {
@@ -72,7 +112,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     for s in 0..m {
                         let next = if s + 1 < m { low(s + 1, chunk) } else { 0 };
                         reach |= low(s, word);
-                        and_into(out, here & !next, reach);
+                        and_into(out, group, here & !next, reach);
                         here = next;
                     }
                     let mut reach = 0u64;
@@ -80,7 +120,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     for s in (0..m).rev() {
                         let prev = if s > 0 { low(s - 1, chunk) } else { 0 };
                         reach |= low(s, word);
-                        and_into(out, here & !prev, reach);
+                        and_into(out, group, here & !prev, reach);
                         here = prev;
                     }
                 }
@@ -90,8 +130,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                     for s in 0..m {
                         let next_high = if s + 1 < m { high(s + 1, chunk) } else { 0 };
                         let prev_low = if s > 0 { low(s - 1, chunk) } else { 0 };
-                        and_into(out, high(s, chunk) & !next_high, low(s, word));
-                        and_into(out, low(s, chunk) & !prev_low, high(s, word));
+                        and_into(out, group, high(s, chunk) & !next_high, low(s, word));
+                        and_into(out, group, low(s, chunk) & !prev_low, high(s, word));
                     }
                 }
             }
@@ -131,7 +171,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// Calls `visit(a, word, partners)` for every live slot `a` with a non-zero word of
-    /// partners in slot word `word` (exact-tested when `boxes` is given), until `Break`.
+    /// partners in slot word `word` (exact-tested when `boxes` is given), in increasing
+    /// order of `a` and then `word`, until `Break`.
     #[inline(always)]
     fn visit_partner_words<R, B: BoxSource<D>>(
         &self,
@@ -140,18 +181,38 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     ) -> ControlFlow<R> {
         let stored = boxes.and_then(|source| source.stored());
         let w = self.words_per_mask().min(SMALL_WORDS);
+        let live = self.live_mask();
         let mut partners = [0u64; 64];
         for chunk in 0..w {
-            for word in chunk..w {
-                self.chunk_partners(chunk, word, &mut partners);
-                for (j, &found) in partners.iter().enumerate() {
-                    if found == 0 {
-                        continue;
-                    }
+            // `span` partner words per object, `len` objects per group: `len · span <= 64`.
+            let span = w - chunk;
+            let len = 64 >> span.next_power_of_two().trailing_zeros();
+            for first in (0..64).step_by(len.max(1)) {
+                let group = Group {
+                    first,
+                    len,
+                    span,
+                    k: 0,
+                };
+                if live.get(chunk).copied().unwrap_or(0) & group.bits() == 0 {
+                    continue;
+                }
+                for k in 0..span {
+                    self.chunk_partners(chunk, chunk + k, Group { k, ..group }, &mut partners);
+                }
+                for j in first..first + len {
                     let a = 64 * chunk + j;
-                    match self.exact_partners(a, word, found, boxes, stored.as_ref()) {
-                        Some(0) | None => {}
-                        Some(exact) => visit(a, word, exact)?,
+                    for k in 0..span {
+                        let at = Group { k, ..group }.at(j);
+                        let found = partners.get(at).copied().unwrap_or(0);
+                        if found == 0 {
+                            continue;
+                        }
+                        let word = chunk + k;
+                        match self.exact_partners(a, word, found, boxes, stored.as_ref()) {
+                            Some(0) | None => {}
+                            Some(exact) => visit(a, word, exact)?,
+                        }
                     }
                 }
             }
