@@ -560,6 +560,16 @@ fn partition_point(n: u32, pred: impl Fn(u32) -> bool) -> u32 {
     lo
 }
 
+/// Word `i` of mask `m` (masks of `w` words each): one bounds check per word read; a bad
+/// mask number (never for a sound index) reads as zero.
+#[inline(always)]
+pub(crate) fn mask_word(masks: &[u64], w: usize, m: usize, i: usize) -> u64 {
+    masks
+        .get(m.wrapping_mul(w).wrapping_add(i))
+        .copied()
+        .unwrap_or(0)
+}
+
 #[inline(always)]
 pub(crate) fn bit(words: &[u64], i: usize) -> bool {
     words.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)

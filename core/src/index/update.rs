@@ -189,10 +189,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let (w, word, shift) = (self.words_per_mask(), id as usize / 64, id % 64);
         let masks = self.storage.parts().masks;
         // One bounds check per word read (a mask's block first cost as much again).
-        let has = |mask: usize| {
-            let x = masks.get(mask.wrapping_mul(w).wrapping_add(word));
-            x.is_some_and(|x| x >> shift & 1 == 1)
-        };
+        let has = |mask: usize| super::mask_word(masks, w, mask, word) >> shift & 1 == 1;
         let (first, last) = match self.options.layout {
             Layout::Slices => (self.low_mask_index(axis, 0), self.low_mask_index(axis, 0)),
             // L[s] holds the object iff s >= lo, H[s] iff s <= hi.

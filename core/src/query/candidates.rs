@@ -7,7 +7,7 @@ use core::ops::ControlFlow;
 
 use super::boxes::StoredBoxes;
 use super::plan::{Any, CopyInto, Count, Visit, WordBatch};
-use crate::index::{set_bit, ObjectId};
+use crate::index::{mask_word, set_bit, ObjectId};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
 use crate::{Aabb, BinaryMasks, CellRange, Error, Storage};
@@ -83,16 +83,6 @@ impl SmallWords {
     pub(crate) fn count(&self) -> usize {
         self.words().iter().map(|w| w.count_ones() as usize).sum()
     }
-}
-
-/// Word `i` of mask `m` (masks of `w` words each): one bounds check per word read; a bad
-/// mask number (never for a sound index) reads as zero.
-#[inline(always)]
-fn mask_word(masks: &[u64], w: usize, m: usize, i: usize) -> u64 {
-    masks
-        .get(m.wrapping_mul(w).wrapping_add(i))
-        .copied()
-        .unwrap_or(0)
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
@@ -330,14 +320,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     pub fn count(&self) -> usize {
         match &self.small {
             Some(small) => small.count(),
-            None => {
-                // A copy, borrowed on this path only: borrowing the field itself kept the
-                // whole query value in memory on the small path too, where the copy of the
-                // range's 4-byte fields in wider words stalled store forwarding (a cell
-                // count of a growable index measured 7.7 ns against 3.0 ns with the copy).
-                let range = self.range();
-                self.index.count_planned(&range)
-            }
+            None => self.index.count_planned(&self.range()),
         }
     }
 
@@ -347,9 +330,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
         if let Some(small) = &self.small {
             return small.words.iter().any(|&w| w != 0);
         }
-        let range = self.range(); // see `count`
         self.index
-            .run_plan(&self.index.plan(&range), 0, &mut Any)
+            .run_plan(&self.index.plan(&self.range()), 0, &mut Any)
             .is_break()
     }
 
@@ -364,8 +346,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
             return Ok(());
         }
         dst.fill(0);
-        let range = self.range(); // see `count`
-        let plan = self.index.plan(&range);
+        let plan = self.index.plan(&self.range());
         let _ = self.index.run_plan(&plan, 0, &mut CopyInto(dst));
         Ok(())
     }
@@ -640,8 +621,7 @@ fn next_batch<const D: usize, S: Storage, K: Kernel>(
     range: CellRange<D>,
     from: usize,
 ) -> WordBatch {
-    let mut batch = WordBatch::START;
-    batch.resume = None;
+    let mut batch = WordBatch::DONE;
     let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
     batch
 }

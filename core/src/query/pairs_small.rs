@@ -16,7 +16,7 @@ use core::ops::ControlFlow;
 
 use super::boxes::StoredBoxes;
 use super::candidates::{BoxSource, SMALL_WORDS};
-use crate::index::ObjectId;
+use crate::index::{mask_word, ObjectId};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
 use crate::{BinaryMasks, Storage};
@@ -98,10 +98,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             }
         }
         let masks = self.storage.parts().masks;
-        let read = |mask: usize, i: usize| {
-            let x = masks.get(mask.wrapping_mul(w).wrapping_add(i));
-            x.copied().unwrap_or(0)
-        };
+        let read = |mask: usize, i: usize| mask_word(masks, w, mask, i);
         for axis in 0..D {
             let m = self.grid.slices().get(axis).copied().unwrap_or(0);
             let low = |s: u32, i: usize| read(self.low_mask_index(axis, s), i);

@@ -134,6 +134,12 @@ impl WordBatch {
         resume: Some(0),
     };
 
+    /// An empty batch with nothing to resume: what an evaluation that never fills it leaves.
+    pub(crate) const DONE: Self = Self {
+        resume: None,
+        ..Self::START
+    };
+
     /// Takes the first word and its index. A shift of fixed arrays, never an index by a
     /// variable, so the batch can stay in registers.
     #[inline(always)]
