@@ -42,4 +42,8 @@ if [ -n "$(git status --porcelain)" ]; then
   git status --porcelain
   dirty=(--allow-dirty)
 fi
+# Cargo unpacks the crates of that registry under $CARGO_HOME/registry/src/-<hash of its path>/
+# and reuses a copy already unpacked there: a later run in the same folder (CI clones into one
+# fixed path) would verify against an earlier run's sources. Remove those copies first.
+rm -rf "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/slicemask*
 cargo publish --dry-run --locked --workspace "${dirty[@]}"
