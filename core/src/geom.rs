@@ -50,14 +50,16 @@ impl<const D: usize> Aabb<D> {
         Ok(())
     }
 
-    /// The exact closed-box overlap test (the paper's `DET_TEST` for boxes).
+    /// The exact closed-box overlap test (the paper's `DET_TEST` for boxes). Every
+    /// comparison is made (`&`, not `&&`): one branch per test instead of up to `2·D`,
+    /// so a scan of candidates whose boxes miss the cache overlaps their loads.
     #[inline]
     pub fn intersects(&self, other: &Self) -> bool {
-        self.lo
-            .iter()
-            .zip(&self.hi)
-            .zip(other.lo.iter().zip(&other.hi))
-            .all(|((lo, hi), (other_lo, other_hi))| lo <= other_hi && other_lo <= hi)
+        let mut hit = true;
+        for axis in 0..D {
+            hit &= (self.lo[axis] <= other.hi[axis]) & (other.lo[axis] <= self.hi[axis]);
+        }
+        hit
     }
 
     /// The box's centre.

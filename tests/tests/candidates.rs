@@ -111,6 +111,25 @@ fn check_candidates<S: Storage, K: Kernel>(
         ControlFlow::<()>::Continue(())
     });
     assert_eq!(exact_iter, exact_visited, "{what}: exact iter vs for_each");
+    // The exact visit tests a batch of words ahead of the visitor: stopping at the k-th
+    // id still returns exactly that id, for a k in the first word, a later one and the last.
+    for k in [1, 3, 70, exact_iter.len()] {
+        let mut seen = 0;
+        let stopped = exact.for_each(|id| {
+            seen += 1;
+            if seen == k {
+                ControlFlow::Break(id)
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
+        assert_eq!(
+            stopped.break_value(),
+            exact_iter.get(k.wrapping_sub(1)).copied(),
+            "{what}: exact break at {k}"
+        );
+        assert_eq!(seen, k.min(exact_iter.len()), "{what}: visits before break at {k}");
+    }
     assert_eq!(
         exact_iter.iter().copied().collect::<BTreeSet<_>>(),
         exact_want,

@@ -6,7 +6,7 @@
 use core::ops::ControlFlow;
 
 use super::boxes::StoredBoxes;
-use super::plan::{Any, CopyInto, Count, Visit, WordBatch};
+use super::plan::{Any, CopyInto, Count, Visit, VisitKept, WordBatch};
 use crate::index::{mask_word, set_bit, ObjectId};
 use crate::kernel::Kernel;
 use crate::layout::Layout;
@@ -297,6 +297,35 @@ fn visit_plan<const D: usize, S: Storage, K: Kernel, B>(
     stopped.map_or(ControlFlow::Continue(()), ControlFlow::Break)
 }
 
+/// The large-index half of [`ExactCandidates`]' visits: the plan evaluated into
+/// [`VisitKept`], which narrows each result word by `keep` before its slots are visited.
+#[inline(never)]
+fn visit_kept_plan<const D: usize, S: Storage, K: Kernel, B>(
+    index: &BinaryMasks<D, S, K>,
+    range: &CellRange<D>,
+    keep: &mut dyn FnMut(u64, usize) -> u64,
+    visit: &mut impl FnMut(usize) -> ControlFlow<B>,
+) -> ControlFlow<B> {
+    let mut stopped = None;
+    let mut on_slot = |slot: usize| match visit(slot) {
+        ControlFlow::Continue(()) => ControlFlow::Continue(()),
+        ControlFlow::Break(b) => {
+            stopped = Some(b);
+            ControlFlow::Break(())
+        }
+    };
+    let mut sink = VisitKept {
+        keep,
+        visit: &mut on_slot,
+        batch: WordBatch::DONE,
+    };
+    let _ = index
+        .run_plan(&index.plan(range), 0, &mut sink)
+        .is_continue()
+        && sink.flush().is_continue();
+    stopped.map_or(ControlFlow::Continue(()), ControlFlow::Break)
+}
+
 impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// The candidates' ids, in increasing slot order (increasing id order unless curve ids
     /// are on).
@@ -421,28 +450,62 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         Some(small.filtered(&self.boxes.stored()?, &self.query))
     }
 
-    /// Whether slot `slot` (a candidate) is in the exact answer.
+    /// The bits of candidate word `word` (word `i`: slots `64 · i ..`) in the exact
+    /// answer. Every candidate is tested before the result is used, without a branch on
+    /// any outcome, so their box loads overlap.
     #[inline(always)]
-    fn keeps_slot(&self, slot: usize) -> bool {
-        match self.boxes.stored() {
-            Some(stored) => stored.slot_overlaps(slot, &self.query),
-            None => self
-                .boxes
-                .overlaps(self.candidates.index.id_at(slot), &self.query),
+    fn keep_word(&self, word: u64, i: usize) -> u64 {
+        if let Some(stored) = self.boxes.stored() {
+            return stored.filter_word(word, i, &self.query);
         }
+        let index = self.candidates.index;
+        let (mut out, mut bits) = (0u64, word);
+        while bits != 0 {
+            let bit = bits.trailing_zeros() as usize;
+            let hit = self.boxes.overlaps(index.id_at(64 * i + bit), &self.query);
+            out |= u64::from(hit) << bit;
+            bits &= bits - 1;
+        }
+        out
     }
 
-    /// The ids, in the order of [`Candidates::iter`].
-    pub fn iter(&self) -> impl Iterator<Item = ObjectId> + '_ {
+    /// Runs `visit` on every slot of the exact answer, large index or small.
+    #[inline(always)]
+    fn visit_kept<R>(&self, mut visit: impl FnMut(usize) -> ControlFlow<R>) -> ControlFlow<R> {
         let index = self.candidates.index;
-        let (ids, test) = match self.stored_words() {
-            Some(words) => (
-                CandidateIds::new(index, &self.candidates.range(), Some(words)),
-                false,
-            ),
-            None => (self.candidates.iter(), true),
-        };
-        ids.filter(move |&id| !test || self.boxes.overlaps(id, &self.query))
+        if let Some(small) = self.candidates.small.as_ref() {
+            let mut kept = *small;
+            for (i, w) in kept.words.iter_mut().enumerate().take(small.len) {
+                *w = self.keep_word(*w, i);
+            }
+            return visit_small(&kept, 0, visit);
+        }
+        visit_kept_plan(
+            index,
+            &self.candidates.range(),
+            &mut |w, i| self.keep_word(w, i),
+            &mut visit,
+        )
+    }
+
+    /// The ids, in the order of [`Candidates::iter`]. The exact test runs on whole result
+    /// words as the iterator takes them in (all of a small index's words at the start, a
+    /// large one's a batch at a time), not id by id.
+    pub fn iter(&self) -> CandidateIds<'_, D, S, K> {
+        let index = self.candidates.index;
+        let range = self.candidates.range();
+        if let Some(small) = &self.candidates.small {
+            let mut kept = *small;
+            for (i, w) in kept.words.iter_mut().enumerate().take(small.len) {
+                *w = self.keep_word(*w, i);
+            }
+            return CandidateIds::new(index, &range, Some(kept));
+        }
+        let mut ids = CandidateIds::new(index, &range, None);
+        if let Some(plan) = &mut ids.plan {
+            plan.keep = Some(self);
+        }
+        ids
     }
 
     /// Calls `visit` with every id until it returns `Break(b)`; returns that `Break(b)`,
@@ -450,17 +513,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     #[inline]
     pub fn for_each<R>(&self, mut visit: impl FnMut(ObjectId) -> ControlFlow<R>) -> ControlFlow<R> {
         let index = self.candidates.index;
-        if let Some(words) = self.stored_words() {
-            return visit_small(&words, 0, |slot| visit(index.id_at(slot)));
-        }
-        let small = self.candidates.small.as_ref();
-        visit_slots(index, &self.candidates.range(), small, 0, |slot| {
-            if self.keeps_slot(slot) {
-                visit(index.id_at(slot))
-            } else {
-                ControlFlow::Continue(())
-            }
-        })
+        self.visit_kept(|slot| visit(index.id_at(slot)))
     }
 
     /// Number of objects whose box overlaps the query.
@@ -495,18 +548,10 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
             return Ok(());
         }
         dst.fill(0);
-        let _ = visit_slots(
-            index,
-            &self.candidates.range(),
-            self.candidates.small.as_ref(),
-            0,
-            |slot| -> ControlFlow<()> {
-                if self.keeps_slot(slot) {
-                    set_bit(dst, slot, true);
-                }
-                ControlFlow::Continue(())
-            },
-        );
+        let _ = self.visit_kept(|slot| -> ControlFlow<()> {
+            set_bit(dst, slot, true);
+            ControlFlow::Continue(())
+        });
         Ok(())
     }
 }
@@ -529,12 +574,38 @@ pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     plan: Option<PlanWords<'i, D, S, K>>,
 }
 
-/// A large index's result words, a batch at a time (see [`WordBatch`]).
-#[derive(Debug)]
+/// A large index's result words, a batch at a time (see [`WordBatch`]), narrowed by
+/// `keep` (the exact test) if there is one.
 struct PlanWords<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
     range: CellRange<D>,
     batch: WordBatch,
+    keep: Option<&'i dyn KeepWord>,
+}
+
+/// What narrows result words to an exact answer: [`ExactCandidates::keep_word`].
+trait KeepWord {
+    fn keep_word(&self, word: u64, i: usize) -> u64;
+}
+
+impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> KeepWord
+    for ExactCandidates<'_, D, S, K, B>
+{
+    #[inline]
+    fn keep_word(&self, word: u64, i: usize) -> u64 {
+        ExactCandidates::keep_word(self, word, i)
+    }
+}
+
+// By hand: the exact test has no `Debug`.
+impl<const D: usize, S: Storage, K: Kernel> core::fmt::Debug for PlanWords<'_, D, S, K> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("PlanWords")
+            .field("range", &self.range)
+            .field("batch", &self.batch)
+            .field("exact", &self.keep.is_some())
+            .finish_non_exhaustive()
+    }
 }
 
 // By hand: a derive would ask `S: Copy` and `K: Copy`, and only references are held.
@@ -568,6 +639,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             index,
             range: *range,
             batch: WordBatch::START,
+            keep: None,
         };
         Self {
             index,
@@ -599,6 +671,9 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
         };
         loop {
             if let Some((word, i)) = plan.batch.take() {
+                if word == 0 {
+                    continue; // none of its candidates passed the exact test
+                }
                 self.word = word;
                 self.base = 64 * i;
                 return true;
@@ -609,6 +684,9 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             // By value: a pointer into `self` handed to an out-of-line call would pin the
             // whole iterator to memory, the small path included.
             plan.batch = next_batch(plan.index, plan.range, from);
+            if let Some(keep) = plan.keep {
+                plan.batch.narrow(|word, i| keep.keep_word(word, i));
+            }
         }
     }
 }

@@ -58,6 +58,62 @@ impl<K: Kernel> Sink<K> for Visit<'_, '_> {
     }
 }
 
+/// Calls a visitor with the ids of every result word after `keep` narrowed the word (the
+/// exact test). The non-zero words are gathered [`BATCH`] at a time and `keep(word, i)`
+/// runs on all of them before any id is visited: tested one by one between visits, each
+/// candidate's box load waited for the previous test's branch; a batch at a time, the
+/// loads of several words' candidates overlap.
+pub(crate) struct VisitKept<'a, 'b, F> {
+    pub(crate) keep: F,
+    pub(crate) visit: &'a mut BitVisitor<'b>,
+    pub(crate) batch: WordBatch,
+}
+
+impl<F: FnMut(u64, usize) -> u64> VisitKept<'_, '_, F> {
+    #[inline(always)]
+    fn word(&mut self, word: u64, i: usize) -> ControlFlow<()> {
+        if self.batch.push(word, i).is_break() {
+            self.flush()?;
+            let _ = self.batch.push(word, i);
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Narrows and visits the gathered words.
+    #[inline(always)]
+    pub(crate) fn flush(&mut self) -> ControlFlow<()> {
+        let len = self.batch.len;
+        self.batch.narrow(&mut self.keep);
+        self.batch.len = 0;
+        for k in 0..len.min(BATCH) {
+            visit_word(self.batch.words[k], 64 * self.batch.at[k], self.visit)?;
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+impl<K: Kernel, F: FnMut(u64, usize) -> u64> Sink<K> for VisitKept<'_, '_, F> {
+    fn words(&mut self, _: K, words: &[u64], base: usize) -> ControlFlow<()> {
+        for (k, &word) in words.iter().enumerate() {
+            self.word(word, base / 64 + k)?;
+        }
+        ControlFlow::Continue(())
+    }
+    fn fused(&mut self, kernel: K, srcs: &[&[u64]], base: usize) -> ControlFlow<()> {
+        // As `WordBatch::fused`: a word is complete when a bit of a later word arrives.
+        let (mut word, mut at) = (0u64, 0usize);
+        kernel.and_many_for_each(srcs, base, &mut |id| {
+            if id / 64 != at {
+                self.word(word, at)?;
+                (word, at) = (0, id / 64);
+            }
+            word |= 1 << (id % 64);
+            ControlFlow::Continue(())
+        })?;
+        self.word(word, at)
+    }
+}
+
 /// Counts the ids.
 pub(crate) struct Count(pub u64);
 
@@ -152,6 +208,15 @@ impl WordBatch {
         self.at = core::array::from_fn(|k| ats.get(k).copied().unwrap_or(0));
         self.len -= 1;
         Some((word, at))
+    }
+
+    /// Replaces every word by `keep(word, its index)` (the exact test), all of them before
+    /// any is used, so their candidates' box loads overlap.
+    #[inline(always)]
+    pub(crate) fn narrow(&mut self, mut keep: impl FnMut(u64, usize) -> u64) {
+        for k in 0..self.len.min(BATCH) {
+            self.words[k] = keep(self.words[k], self.at[k]);
+        }
     }
 
     /// Adds word `i` if it is non-zero; a full batch stops the evaluation there.
@@ -250,9 +315,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 first_word,
                 head_mask,
                 inner: sink,
+                pending: [0; PENDING],
+                len: 0,
             };
             let head = !0u64 << (first_word % 64);
-            return self.run_level(plan, summaries, sw, first_word / 64, head, &mut expand);
+            self.run_level(plan, summaries, sw, first_word / 64, head, &mut expand)?;
+            return expand.flush(self.kernel);
         }
         self.run_level(plan, masks, w, first_word, head_mask, sink)
     }
@@ -347,8 +415,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 }
 
+/// Surviving summary bits gathered before their mask words are read.
+const PENDING: usize = 16;
+
 /// The sink of the summary level: every surviving summary bit names a mask word, which is
-/// computed and, if non-zero, handed to the inner sink.
+/// computed and, if non-zero, handed to the inner sink. The bits are gathered
+/// [`PENDING`] at a time and all their words computed before any is tested: in a large
+/// index each word is a few cache misses, and a branch on one word's value before the
+/// next word's loads would make them wait for each other.
 struct Expand<'a, S> {
     plan: &'a Plan,
     masks: &'a [u64],
@@ -356,9 +430,12 @@ struct Expand<'a, S> {
     first_word: usize,
     head_mask: u64,
     inner: &'a mut S,
+    pending: [usize; PENDING],
+    len: usize,
 }
 
 impl<S> Expand<'_, S> {
+    #[inline(always)]
     fn word<K: Kernel>(&mut self, kernel: K, i: usize) -> ControlFlow<()>
     where
         S: Sink<K>,
@@ -366,14 +443,35 @@ impl<S> Expand<'_, S> {
         if i < self.first_word || i >= self.w {
             return ControlFlow::Continue(());
         }
-        let mut word = plan_word(self.plan, self.masks, self.w, i);
-        if i == self.first_word {
-            word &= self.head_mask;
+        if self.len == PENDING {
+            self.flush(kernel)?;
         }
-        if word == 0 {
-            return ControlFlow::Continue(());
+        if let Some(slot) = self.pending.get_mut(self.len) {
+            *slot = i;
+            self.len += 1;
         }
-        self.inner.words(kernel, &[word], 64 * i)
+        ControlFlow::Continue(())
+    }
+
+    /// Computes the gathered words and hands the non-zero ones, in order, to the inner sink.
+    fn flush<K: Kernel>(&mut self, kernel: K) -> ControlFlow<()>
+    where
+        S: Sink<K>,
+    {
+        let len = core::mem::take(&mut self.len).min(PENDING);
+        let mut words = [0u64; PENDING];
+        for (word, &i) in words.iter_mut().zip(&self.pending).take(len) {
+            *word = plan_word(self.plan, self.masks, self.w, i);
+            if i == self.first_word {
+                *word &= self.head_mask;
+            }
+        }
+        for (&word, &i) in words.iter().zip(&self.pending).take(len) {
+            if word != 0 {
+                self.inner.words(kernel, &[word], 64 * i)?;
+            }
+        }
+        ControlFlow::Continue(())
     }
 }
 
