@@ -128,7 +128,11 @@ fn check_candidates<S: Storage, K: Kernel>(
             exact_iter.get(k.wrapping_sub(1)).copied(),
             "{what}: exact break at {k}"
         );
-        assert_eq!(seen, k.min(exact_iter.len()), "{what}: visits before break at {k}");
+        assert_eq!(
+            seen,
+            k.min(exact_iter.len()),
+            "{what}: visits before break at {k}"
+        );
     }
     assert_eq!(
         exact_iter.iter().copied().collect::<BTreeSet<_>>(),

@@ -683,24 +683,26 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             };
             // By value: a pointer into `self` handed to an out-of-line call would pin the
             // whole iterator to memory, the small path included.
-            plan.batch = next_batch(plan.index, plan.range, from);
-            if let Some(keep) = plan.keep {
-                plan.batch.narrow(|word, i| keep.keep_word(word, i));
-            }
+            plan.batch = next_batch(plan.index, plan.range, from, plan.keep);
         }
     }
 }
 
 /// The next batch of a large index's result words from word `from` on, by the plan
-/// evaluation the visitor uses; out of line so the small path stays short.
+/// evaluation the visitor uses, narrowed by `keep` if there is one; out of line so the
+/// small path stays short.
 #[inline(never)]
 fn next_batch<const D: usize, S: Storage, K: Kernel>(
     index: &BinaryMasks<D, S, K>,
     range: CellRange<D>,
     from: usize,
+    keep: Option<&dyn KeepWord>,
 ) -> WordBatch {
     let mut batch = WordBatch::DONE;
     let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
+    if let Some(keep) = keep {
+        batch.narrow(|word, i| keep.keep_word(word, i));
+    }
     batch
 }
 
