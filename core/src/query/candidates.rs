@@ -450,9 +450,23 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         Some(small.filtered(&self.boxes.stored()?, &self.query))
     }
 
+    /// Whether slot `slot` (a candidate of a small index) is in the exact answer. A small
+    /// index's boxes are in cache: testing each candidate as it is visited measured faster
+    /// there than narrowing its words first.
+    #[inline(always)]
+    fn keeps_slot(&self, slot: usize) -> bool {
+        match self.boxes.stored() {
+            Some(stored) => stored.slot_overlaps(slot, &self.query),
+            None => self
+                .boxes
+                .overlaps(self.candidates.index.id_at(slot), &self.query),
+        }
+    }
+
     /// The bits of candidate word `word` (word `i`: slots `64 · i ..`) in the exact
-    /// answer. Every candidate is tested before the result is used, without a branch on
-    /// any outcome, so their box loads overlap.
+    /// answer, for a large index. Every candidate is tested before the result is used,
+    /// without a branch on any outcome, so their box loads (cache misses, in a large
+    /// scene) overlap.
     #[inline(always)]
     fn keep_word(&self, word: u64, i: usize) -> u64 {
         if let Some(stored) = self.boxes.stored() {
@@ -469,16 +483,22 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         out
     }
 
-    /// Runs `visit` on every slot of the exact answer, large index or small.
+    /// Runs `visit` on every slot of the exact answer: a small index's candidates tested
+    /// one by one, a large index's a batch of words at a time ([`Self::keep_word`]).
     #[inline(always)]
     fn visit_kept<R>(&self, mut visit: impl FnMut(usize) -> ControlFlow<R>) -> ControlFlow<R> {
         let index = self.candidates.index;
+        if let Some(words) = self.stored_words() {
+            return visit_small(&words, 0, visit);
+        }
         if let Some(small) = self.candidates.small.as_ref() {
-            let mut kept = *small;
-            for (i, w) in kept.words.iter_mut().enumerate().take(small.len) {
-                *w = self.keep_word(*w, i);
-            }
-            return visit_small(&kept, 0, visit);
+            return visit_small(small, 0, |slot| {
+                if self.keeps_slot(slot) {
+                    visit(slot)
+                } else {
+                    ControlFlow::Continue(())
+                }
+            });
         }
         visit_kept_plan(
             index,
@@ -488,24 +508,17 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         )
     }
 
-    /// The ids, in the order of [`Candidates::iter`]. The exact test runs on whole result
-    /// words as the iterator takes them in (all of a small index's words at the start, a
-    /// large one's a batch at a time), not id by id.
-    pub fn iter(&self) -> CandidateIds<'_, D, S, K> {
+    /// The ids, in the order of [`Candidates::iter`]. (Each candidate is tested as the
+    /// iterator reaches it: narrowing a large index's words a batch at a time, as
+    /// [`Self::for_each`] does, measured slower for an iterator at 4,096 objects.)
+    pub fn iter(&self) -> impl Iterator<Item = ObjectId> + '_ {
         let index = self.candidates.index;
         let range = self.candidates.range();
-        if let Some(small) = &self.candidates.small {
-            let mut kept = *small;
-            for (i, w) in kept.words.iter_mut().enumerate().take(small.len) {
-                *w = self.keep_word(*w, i);
-            }
-            return CandidateIds::new(index, &range, Some(kept));
-        }
-        let mut ids = CandidateIds::new(index, &range, None);
-        if let Some(plan) = &mut ids.plan {
-            plan.keep = Some(self);
-        }
-        ids
+        let (ids, test) = match self.stored_words() {
+            Some(words) => (CandidateIds::new(index, &range, Some(words)), false),
+            None => (self.candidates.iter(), true),
+        };
+        ids.filter(move |&id| !test || self.boxes.overlaps(id, &self.query))
     }
 
     /// Calls `visit` with every id until it returns `Break(b)`; returns that `Break(b)`,
@@ -574,38 +587,12 @@ pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     plan: Option<PlanWords<'i, D, S, K>>,
 }
 
-/// A large index's result words, a batch at a time (see [`WordBatch`]), narrowed by
-/// `keep` (the exact test) if there is one.
+/// A large index's result words, a batch at a time (see [`WordBatch`]).
+#[derive(Debug)]
 struct PlanWords<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
     range: CellRange<D>,
     batch: WordBatch,
-    keep: Option<&'i dyn KeepWord>,
-}
-
-/// What narrows result words to an exact answer: [`ExactCandidates::keep_word`].
-trait KeepWord {
-    fn keep_word(&self, word: u64, i: usize) -> u64;
-}
-
-impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> KeepWord
-    for ExactCandidates<'_, D, S, K, B>
-{
-    #[inline]
-    fn keep_word(&self, word: u64, i: usize) -> u64 {
-        ExactCandidates::keep_word(self, word, i)
-    }
-}
-
-// By hand: the exact test has no `Debug`.
-impl<const D: usize, S: Storage, K: Kernel> core::fmt::Debug for PlanWords<'_, D, S, K> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("PlanWords")
-            .field("range", &self.range)
-            .field("batch", &self.batch)
-            .field("exact", &self.keep.is_some())
-            .finish_non_exhaustive()
-    }
 }
 
 // By hand: a derive would ask `S: Copy` and `K: Copy`, and only references are held.
@@ -639,7 +626,6 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             index,
             range: *range,
             batch: WordBatch::START,
-            keep: None,
         };
         Self {
             index,
@@ -671,9 +657,6 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
         };
         loop {
             if let Some((word, i)) = plan.batch.take() {
-                if word == 0 {
-                    continue; // none of its candidates passed the exact test
-                }
                 self.word = word;
                 self.base = 64 * i;
                 return true;
@@ -683,26 +666,21 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             };
             // By value: a pointer into `self` handed to an out-of-line call would pin the
             // whole iterator to memory, the small path included.
-            plan.batch = next_batch(plan.index, plan.range, from, plan.keep);
+            plan.batch = next_batch(plan.index, plan.range, from);
         }
     }
 }
 
 /// The next batch of a large index's result words from word `from` on, by the plan
-/// evaluation the visitor uses, narrowed by `keep` if there is one; out of line so the
-/// small path stays short.
+/// evaluation the visitor uses; out of line so the small path stays short.
 #[inline(never)]
 fn next_batch<const D: usize, S: Storage, K: Kernel>(
     index: &BinaryMasks<D, S, K>,
     range: CellRange<D>,
     from: usize,
-    keep: Option<&dyn KeepWord>,
 ) -> WordBatch {
     let mut batch = WordBatch::DONE;
     let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
-    if let Some(keep) = keep {
-        batch.narrow(|word, i| keep.keep_word(word, i));
-    }
     batch
 }
 

@@ -315,12 +315,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 first_word,
                 head_mask,
                 inner: sink,
-                pending: [0; PENDING],
-                len: 0,
             };
             let head = !0u64 << (first_word % 64);
-            self.run_level(plan, summaries, sw, first_word / 64, head, &mut expand)?;
-            return expand.flush(self.kernel);
+            return self.run_level(plan, summaries, sw, first_word / 64, head, &mut expand);
         }
         self.run_level(plan, masks, w, first_word, head_mask, sink)
     }
@@ -415,14 +412,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 }
 
-/// Surviving summary bits gathered before their mask words are read.
-const PENDING: usize = 16;
-
 /// The sink of the summary level: every surviving summary bit names a mask word, which is
-/// computed and, if non-zero, handed to the inner sink. The bits are gathered
-/// [`PENDING`] at a time and all their words computed before any is tested: in a large
-/// index each word is a few cache misses, and a branch on one word's value before the
-/// next word's loads would make them wait for each other.
+/// computed and, if non-zero, handed to the inner sink.
 struct Expand<'a, S> {
     plan: &'a Plan,
     masks: &'a [u64],
@@ -430,12 +421,9 @@ struct Expand<'a, S> {
     first_word: usize,
     head_mask: u64,
     inner: &'a mut S,
-    pending: [usize; PENDING],
-    len: usize,
 }
 
 impl<S> Expand<'_, S> {
-    #[inline(always)]
     fn word<K: Kernel>(&mut self, kernel: K, i: usize) -> ControlFlow<()>
     where
         S: Sink<K>,
@@ -443,35 +431,14 @@ impl<S> Expand<'_, S> {
         if i < self.first_word || i >= self.w {
             return ControlFlow::Continue(());
         }
-        if self.len == PENDING {
-            self.flush(kernel)?;
+        let mut word = plan_word(self.plan, self.masks, self.w, i);
+        if i == self.first_word {
+            word &= self.head_mask;
         }
-        if let Some(slot) = self.pending.get_mut(self.len) {
-            *slot = i;
-            self.len += 1;
+        if word == 0 {
+            return ControlFlow::Continue(());
         }
-        ControlFlow::Continue(())
-    }
-
-    /// Computes the gathered words and hands the non-zero ones, in order, to the inner sink.
-    fn flush<K: Kernel>(&mut self, kernel: K) -> ControlFlow<()>
-    where
-        S: Sink<K>,
-    {
-        let len = core::mem::take(&mut self.len).min(PENDING);
-        let mut words = [0u64; PENDING];
-        for (word, &i) in words.iter_mut().zip(&self.pending).take(len) {
-            *word = plan_word(self.plan, self.masks, self.w, i);
-            if i == self.first_word {
-                *word &= self.head_mask;
-            }
-        }
-        for (&word, &i) in words.iter().zip(&self.pending).take(len) {
-            if word != 0 {
-                self.inner.words(kernel, &[word], 64 * i)?;
-            }
-        }
-        ControlFlow::Continue(())
+        self.inner.words(kernel, &[word], 64 * i)
     }
 }
 
