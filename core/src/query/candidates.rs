@@ -450,23 +450,9 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         Some(small.filtered(&self.boxes.stored()?, &self.query))
     }
 
-    /// Whether slot `slot` (a candidate of a small index) is in the exact answer. A small
-    /// index's boxes are in cache: testing each candidate as it is visited measured faster
-    /// there than narrowing its words first.
-    #[inline(always)]
-    fn keeps_slot(&self, slot: usize) -> bool {
-        match self.boxes.stored() {
-            Some(stored) => stored.slot_overlaps(slot, &self.query),
-            None => self
-                .boxes
-                .overlaps(self.candidates.index.id_at(slot), &self.query),
-        }
-    }
-
     /// The bits of candidate word `word` (word `i`: slots `64 · i ..`) in the exact
-    /// answer, for a large index. Every candidate is tested before the result is used,
-    /// without a branch on any outcome, so their box loads (cache misses, in a large
-    /// scene) overlap.
+    /// answer. Every candidate is tested before the result is used, without a branch on
+    /// any outcome, so their box loads (cache misses, in a large scene) overlap.
     #[inline(always)]
     fn keep_word(&self, word: u64, i: usize) -> u64 {
         if let Some(stored) = self.boxes.stored() {
@@ -483,8 +469,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         out
     }
 
-    /// Runs `visit` on every slot of the exact answer: a small index's candidates tested
-    /// one by one, a large index's a batch of words at a time ([`Self::keep_word`]).
+    /// Runs `visit` on every slot of the exact answer: a small index's words narrowed one
+    /// at a time, a large index's a batch of words at a time ([`Self::keep_word`]).
     #[inline(always)]
     fn visit_kept<R>(&self, mut visit: impl FnMut(usize) -> ControlFlow<R>) -> ControlFlow<R> {
         let index = self.candidates.index;
@@ -492,13 +478,19 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
             return visit_small(&words, 0, visit);
         }
         if let Some(small) = self.candidates.small.as_ref() {
-            return visit_small(small, 0, |slot| {
-                if self.keeps_slot(slot) {
-                    visit(slot)
-                } else {
-                    ControlFlow::Continue(())
+            // Each word narrowed, then visited: in place, not into a copy of `small` (that
+            // copy reads the just-stored words back with wider loads, which stall), and
+            // written out here, not as a closure handed to `visit_small` (which some
+            // callers left out of line). Tested one by one between visits instead, the
+            // small bench measured 45 -> 57 ns for the growable index at p = 64.
+            for (i, &word) in small.words().iter().enumerate() {
+                let mut bits = self.keep_word(word, i);
+                while bits != 0 {
+                    visit(64 * i + bits.trailing_zeros() as usize)?;
+                    bits &= bits - 1;
                 }
-            });
+            }
+            return ControlFlow::Continue(());
         }
         visit_kept_plan(
             index,
@@ -530,7 +522,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     }
 
     /// Number of objects whose box overlaps the query.
-    #[inline]
+    #[inline(always)]
     pub fn count(&self) -> usize {
         if let Some(words) = self.stored_words() {
             return words.count();
