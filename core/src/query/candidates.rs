@@ -8,7 +8,7 @@ use core::ops::ControlFlow;
 use super::boxes::StoredBoxes;
 use super::plan::{Any, CopyInto, Count, Visit, VisitKept, WordBatch};
 use crate::index::{mask_word, set_bit, ObjectId};
-use crate::kernel::Kernel;
+use crate::kernel::{BitVisitor, Kernel};
 use crate::layout::Layout;
 use crate::{Aabb, BinaryMasks, CellRange, Error, Storage};
 
@@ -284,6 +284,18 @@ fn visit_plan<const D: usize, S: Storage, K: Kernel, B>(
     first_slot: usize,
     visit: &mut impl FnMut(usize) -> ControlFlow<B>,
 ) -> ControlFlow<B> {
+    carrying_break(visit, |on_slot| {
+        let _ = index.run_plan(&index.plan(range), first_slot, &mut Visit(on_slot));
+    })
+}
+
+/// Runs `evaluate` with a slot visitor that calls `visit` and turns its `Break(b)` into
+/// the evaluator's `Break(())`; returns that `Break(b)`, or `Continue(())`.
+#[inline(always)]
+fn carrying_break<B>(
+    visit: &mut impl FnMut(usize) -> ControlFlow<B>,
+    evaluate: impl FnOnce(&mut BitVisitor<'_>),
+) -> ControlFlow<B> {
     let mut stopped = None;
     let mut on_slot = |slot: usize| match visit(slot) {
         ControlFlow::Continue(()) => ControlFlow::Continue(()),
@@ -292,8 +304,7 @@ fn visit_plan<const D: usize, S: Storage, K: Kernel, B>(
             ControlFlow::Break(())
         }
     };
-    let plan = index.plan(range);
-    let _ = index.run_plan(&plan, first_slot, &mut Visit(&mut on_slot));
+    evaluate(&mut on_slot);
     stopped.map_or(ControlFlow::Continue(()), ControlFlow::Break)
 }
 
@@ -306,24 +317,17 @@ fn visit_kept_plan<const D: usize, S: Storage, K: Kernel, B>(
     keep: &mut dyn FnMut(u64, usize) -> u64,
     visit: &mut impl FnMut(usize) -> ControlFlow<B>,
 ) -> ControlFlow<B> {
-    let mut stopped = None;
-    let mut on_slot = |slot: usize| match visit(slot) {
-        ControlFlow::Continue(()) => ControlFlow::Continue(()),
-        ControlFlow::Break(b) => {
-            stopped = Some(b);
-            ControlFlow::Break(())
-        }
-    };
-    let mut sink = VisitKept {
-        keep,
-        visit: &mut on_slot,
-        batch: WordBatch::DONE,
-    };
-    let _ = index
-        .run_plan(&index.plan(range), 0, &mut sink)
-        .is_continue()
-        && sink.flush().is_continue();
-    stopped.map_or(ControlFlow::Continue(()), ControlFlow::Break)
+    carrying_break(visit, |on_slot| {
+        let mut sink = VisitKept {
+            keep,
+            visit: on_slot,
+            batch: WordBatch::DONE,
+        };
+        let _ = index
+            .run_plan(&index.plan(range), 0, &mut sink)
+            .is_continue()
+            && sink.flush().is_continue();
+    })
 }
 
 impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {

@@ -100,17 +100,7 @@ impl<K: Kernel, F: FnMut(u64, usize) -> u64> Sink<K> for VisitKept<'_, '_, F> {
         ControlFlow::Continue(())
     }
     fn fused(&mut self, kernel: K, srcs: &[&[u64]], base: usize) -> ControlFlow<()> {
-        // As `WordBatch::fused`: a word is complete when a bit of a later word arrives.
-        let (mut word, mut at) = (0u64, 0usize);
-        kernel.and_many_for_each(srcs, base, &mut |id| {
-            if id / 64 != at {
-                self.word(word, at)?;
-                (word, at) = (0, id / 64);
-            }
-            word |= 1 << (id % 64);
-            ControlFlow::Continue(())
-        })?;
-        self.word(word, at)
+        fused_words(kernel, srcs, base, |word, i| self.word(word, i))
     }
 }
 
@@ -243,20 +233,32 @@ impl<K: Kernel> Sink<K> for WordBatch {
         ControlFlow::Continue(())
     }
     fn fused(&mut self, kernel: K, srcs: &[&[u64]], base: usize) -> ControlFlow<()> {
-        // The fused AND hands out bits in increasing order: a word is complete when a bit
-        // of a later word arrives (or at the end). (Writing the AND a chunk at a time and
-        // scanning it measured slower: the kernel skips zero words faster.)
-        let (mut word, mut at) = (0u64, 0usize);
-        kernel.and_many_for_each(srcs, base, &mut |id| {
-            if id / 64 != at {
-                self.push(word, at)?;
-                (word, at) = (0, id / 64);
-            }
-            word |= 1 << (id % 64);
-            ControlFlow::Continue(())
-        })?;
-        self.push(word, at)
+        fused_words(kernel, srcs, base, |word, i| self.push(word, i))
     }
+}
+
+/// The fused AND of `srcs` handed to `on_word` a result word at a time (`on_word(word, i)`
+/// for word `i`, in increasing order; zero words may be skipped). The kernel hands out bits
+/// in increasing order, so a word is complete when a bit of a later word arrives, or at the
+/// end. (Writing the AND a chunk at a time and scanning it measured slower: the kernel
+/// skips zero words faster.)
+#[inline(always)]
+fn fused_words<K: Kernel>(
+    kernel: K,
+    srcs: &[&[u64]],
+    base: usize,
+    mut on_word: impl FnMut(u64, usize) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let (mut word, mut at) = (0u64, 0usize);
+    kernel.and_many_for_each(srcs, base, &mut |id| {
+        if id / 64 != at {
+            on_word(word, at)?;
+            (word, at) = (0, id / 64);
+        }
+        word |= 1 << (id % 64);
+        ControlFlow::Continue(())
+    })?;
+    on_word(word, at)
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
