@@ -173,6 +173,16 @@ impl<const D: usize> Grid<D> {
         Some(boundary_search(lo, hi, guess, &reached))
     }
 
+    /// Whether box `b` lies inside the domain (faces on its boundary included).
+    #[inline]
+    pub fn holds(&self, b: &Aabb<D>) -> bool {
+        let mut inside = true;
+        for axis in 0..D {
+            inside &= (self.domain.lo[axis] <= b.lo[axis]) & (b.hi[axis] <= self.domain.hi[axis]);
+        }
+        inside
+    }
+
     /// The slices a box covers on every axis (clamped to the edge slices where it lies
     /// outside the domain), or why the box is bad (NaN, infinite, inverted).
     #[inline]

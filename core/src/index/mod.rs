@@ -48,6 +48,11 @@ pub struct BinaryMasks<const D: usize, S: Storage, K: Kernel = Scalar> {
     /// The tiling the slots follow, if `build` or `reorder` left them in tiled order
     /// (cleared by any insert, move or removal).
     pub(crate) tiling: Option<crate::query::tiled::Tiling<D>>,
+    /// Whether every live object's box lies inside the grid's domain, so that a ray need
+    /// not walk the edge cells past it ([`RayMasks`](crate::query::RayMasks) then stops at
+    /// the domain). `false` when not known (words opened as they are); an insert or move
+    /// of a box sticking out clears it, and only emptying or rebuilding sets it again.
+    pub(crate) in_domain: bool,
     pub(crate) storage: S,
     pub(crate) kernel: K,
 }
@@ -147,6 +152,7 @@ impl<const D: usize, S: Storage> BinaryMasks<D, S, Scalar> {
             sweep_axis: None,
             sweep_exact: false,
             tiling: None,
+            in_domain: false,
             storage,
             kernel: Scalar,
         })
@@ -165,6 +171,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             sweep_axis: self.sweep_axis,
             sweep_exact: self.sweep_exact,
             tiling: self.tiling,
+            in_domain: self.in_domain,
             storage: self.storage,
             kernel,
         }
@@ -184,9 +191,21 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             sweep_axis: None,
             sweep_exact: false,
             tiling: None,
+            in_domain: self.in_domain,
             storage: RomStorage::view(self.storage.parts(), self.storage.boxes()),
             kernel: self.kernel,
         }
+    }
+
+    /// Whether every object is known to lie inside the grid's domain: rays then walk only
+    /// the domain ([`RayMasks::new`](crate::query::RayMasks::new)), not the edge cells past
+    /// it. `false` after an insert or move of a box sticking out of the domain, until the
+    /// index is emptied or rebuilt, and for words opened as they are (as a growable index
+    /// that grew reopens its words: its rays then walk their whole range, as exact, and
+    /// [`RayMasks::with_object_bounds`](crate::query::RayMasks::with_object_bounds) bounds
+    /// them again).
+    pub fn objects_in_domain(&self) -> bool {
+        self.in_domain
     }
 
     /// The storage, read-only.

@@ -15,6 +15,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
         let range = self.grid.cover(b)?;
         let slot = self.first_free()?;
+        self.in_domain &= self.grid.holds(b);
         self.sweep_exact = false;
         self.write_slot_box(slot as usize, b);
         self.tiling = None;
@@ -86,6 +87,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     pub fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
         let new = self.grid.cover(b)?;
         let slot = self.check_live(id)? as ObjectId;
+        self.in_domain &= self.grid.holds(b);
         self.write_slot_box(slot as usize, b);
         let sweep_axis = self.known_sweep_axis();
         // Only the sweep axis's first slice is kept (no copy of the whole old range: its
@@ -333,6 +335,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             self.grid.cover(b)?;
         }
         self.clear();
+        self.in_domain = boxes.iter().all(|b| self.grid.holds(b));
         if !self.curve_ids() {
             let mut order = SweepTracker::new();
             for (id, b) in boxes.iter().enumerate() {
@@ -452,9 +455,13 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             })?;
             self.grid.cover(b)?;
         }
+        let in_domain = self
+            .ids()
+            .all(|id| boxes.get(id as usize).is_some_and(|b| self.grid.holds(b)));
         let n = self.ids_map_mut().gather_ids();
         self.clear_masks();
         self.clear_boxes();
+        self.in_domain = in_domain;
         self.place_mapped(boxes, n);
         Ok(())
     }
@@ -569,6 +576,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         self.sweep_axis = Some(0);
         self.sweep_exact = true;
         self.tiling = None;
+        self.in_domain = true;
     }
 }
 

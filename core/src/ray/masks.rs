@@ -144,19 +144,22 @@ impl<'i, 'b, const D: usize, S: Storage, K: Kernel> RayMasks<'i, 'b, D, S, K> {
     }
 
     /// Builds the packed slice sets of `index` in `buf` ([`RayMasks::words_needed`] words).
+    /// When every object lies inside the domain ([`BinaryMasks::objects_in_domain`]) rays
+    /// are walked only inside it, as [`RayMasks::with_object_bounds`] with the domain would.
     pub fn new(index: &'i BinaryMasks<D, S, K>, buf: &'b mut [u64]) -> Result<Self, Error> {
         Ok(Self {
             index,
             packed: pack(&index.read_view(), buf)?,
-            bounds: None,
+            // Every object inside the domain (the index knows): no need to walk past it.
+            bounds: index.in_domain.then(|| *index.grid.domain()),
         })
     }
 
     /// The same, with rays walked only inside `bounds` and the domain: pass a box that
     /// holds every object's box (for a scene, its bounds) to skip the edge cells a ray
-    /// crosses after it has left every object behind. Without it rays walk their whole
-    /// range, which is exact for objects anywhere. A box with NaN, infinite or inverted
-    /// coordinates is an error.
+    /// crosses after it has left every object behind. Without it (and with objects outside
+    /// the domain) rays walk their whole range, which is exact for objects anywhere. A box
+    /// with NaN, infinite or inverted coordinates is an error.
     pub fn with_object_bounds(mut self, bounds: Aabb<D>) -> Result<Self, Error> {
         bounds.check()?;
         self.bounds = Some(bounds);
