@@ -331,11 +331,13 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 capacity: self.capacity(),
             });
         }
+        let mut in_domain = true;
         for b in boxes {
             self.grid.cover(b)?;
+            in_domain &= self.grid.holds(b);
         }
         self.clear();
-        self.in_domain = boxes.iter().all(|b| self.grid.holds(b));
+        self.in_domain = in_domain;
         if !self.curve_ids() {
             let mut order = SweepTracker::new();
             for (id, b) in boxes.iter().enumerate() {
@@ -448,16 +450,15 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         if !self.curve_ids() {
             return Ok(());
         }
+        let mut in_domain = true;
         for id in self.ids() {
             let b = boxes.get(id as usize).ok_or(Error::MissingBox {
                 id,
                 boxes: boxes.len(),
             })?;
             self.grid.cover(b)?;
+            in_domain &= self.grid.holds(b);
         }
-        let in_domain = self
-            .ids()
-            .all(|id| boxes.get(id as usize).is_some_and(|b| self.grid.holds(b)));
         let n = self.ids_map_mut().gather_ids();
         self.clear_masks();
         self.clear_boxes();
