@@ -28,6 +28,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod column_sweep;
 pub mod config;
 pub mod curve;
 mod error;

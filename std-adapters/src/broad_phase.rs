@@ -1,5 +1,11 @@
-//! The broad phase for moving scenes: a frame API reporting the pairs that started and
-//! stopped overlapping, and the core's self pairs on all cores.
+//! The broad phase: every overlapping pair of a set of boxes ([`ColumnPairs`], the fastest
+//! way here, on one core or all), a frame API for moving scenes reporting the pairs that
+//! started and stopped overlapping ([`BroadPhase`]), and the mask index's self pairs on
+//! all cores ([`parallel_pairs`]).
+//!
+//! [`ColumnPairs`] owns the buffers of the core's
+//! [`column_sweep`](slicemask::column_sweep): sweep and prune inside grid columns, each
+//! pair reported once by a reference-point rule, eight boxes tested per block.
 //!
 //! [`BroadPhase`] keeps the index, the boxes and every object's current partners. After a
 //! batch of moves, [`BroadPhase::step`] queries only the moved objects' new boxes and
@@ -12,11 +18,130 @@ use std::ops::ControlFlow;
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
+use slicemask::column_sweep::{ColumnPlan, ColumnSweep};
 use slicemask::{Aabb, Error, Grid, Kernel, ObjectId, Options};
 #[cfg(feature = "parallel")]
 use slicemask::{BinaryMasks, Storage};
 
 use crate::{DefaultKernel, GrowableMasks};
+
+/// Every overlapping pair of a set of boxes by sweep and prune inside grid columns (the
+/// core's [`ColumnSweep`], over buffers kept here and reused by
+/// [`rebuild`](Self::rebuild)). Object `i` is `boxes[i]`; closed boxes (touching faces
+/// overlap).
+///
+/// ```
+/// use slicemask_std::broad_phase::ColumnPairs;
+/// use slicemask_std::Aabb;
+///
+/// let boxes = [
+///     Aabb::new([0.0, 0.0], [1.0, 1.0]),
+///     Aabb::new([1.0, 0.5], [2.0, 2.0]),
+///     Aabb::new([5.0, 5.0], [6.0, 6.0]),
+/// ];
+/// let pairs = ColumnPairs::new(&boxes)?;
+/// assert_eq!(pairs.pairs(), [(0, 1)]);
+/// # Ok::<(), slicemask_std::Error>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct ColumnPairs<const D: usize> {
+    plan: ColumnPlan<D>,
+    floats: Vec<f32>,
+    words: Vec<u32>,
+}
+
+impl<const D: usize> ColumnPairs<D> {
+    /// The structure over `boxes`. Errors: a NaN, infinite or inverted box, or more
+    /// boxes than ids (see [`ColumnPlan::new`]).
+    pub fn new(boxes: &[Aabb<D>]) -> Result<Self, Error> {
+        let mut this = Self {
+            plan: ColumnPlan::new(&[])?,
+            floats: Vec::new(),
+            words: Vec::new(),
+        };
+        this.rebuild(boxes)?;
+        Ok(this)
+    }
+
+    /// Rebuilds over new boxes (a frame of a moving scene), reusing the buffers. On error
+    /// the structure is as it was.
+    pub fn rebuild(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
+        let plan = ColumnPlan::new(boxes)?;
+        let (nf, nw) = (plan.floats_len(), plan.words_len());
+        // Grown, never shrunk: the old structure stays whole until `fill` succeeds (it
+        // checks everything before it writes).
+        if self.floats.len() < nf {
+            self.floats.resize(nf, 0.0);
+        }
+        if self.words.len() < nw {
+            self.words.resize(nw, 0);
+        }
+        let (floats, words) = (&mut self.floats[..nf], &mut self.words[..nw]);
+        plan.fill(boxes, floats, words)?;
+        self.plan = plan;
+        Ok(())
+    }
+
+    /// The plan: sweep axis, columns, entries.
+    pub fn plan(&self) -> &ColumnPlan<D> {
+        &self.plan
+    }
+
+    /// Bytes of the buffers.
+    pub fn heap_bytes(&self) -> usize {
+        self.floats.capacity() * 4 + self.words.capacity() * 4
+    }
+
+    fn sweep(&self) -> ColumnSweep<'_, D> {
+        let (nf, nw) = (self.plan.floats_len(), self.plan.words_len());
+        self.plan
+            .sweep(&self.floats[..nf], &self.words[..nw])
+            .expect("buffers at least as long as the plan needs")
+    }
+
+    /// Calls `visit(a, b)`, `a < b`, for every overlapping pair, until it breaks (in
+    /// column order, not sorted).
+    pub fn for_each_pair<R>(
+        &self,
+        visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        self.sweep().for_each_pair(visit)
+    }
+
+    /// Every overlapping pair, `a < b`, sorted.
+    pub fn pairs(&self) -> Vec<(ObjectId, ObjectId)> {
+        let mut out = Vec::new();
+        let _ = self.for_each_pair(|a, b| {
+            out.push((a, b));
+            ControlFlow::<()>::Continue(())
+        });
+        out.sort_unstable();
+        out
+    }
+
+    /// Every overlapping pair, `a < b`, found on all cores (columns split between them),
+    /// in column order. (Feature `parallel`.)
+    #[cfg(feature = "parallel")]
+    pub fn par_pairs(&self) -> Vec<(ObjectId, ObjectId)> {
+        let sweep = self.sweep();
+        let columns = self.plan.columns();
+        // Several runs per thread so that a dense part of the scene does not hold one back.
+        let runs = (8 * rayon::current_num_threads()).clamp(1, columns.max(1));
+        let step = columns.div_ceil(runs).max(1);
+        let parts: Vec<Vec<(ObjectId, ObjectId)>> = (0..runs)
+            .into_par_iter()
+            .map(|run| {
+                let mut out = Vec::new();
+                let _ = sweep.for_each_pair_in(run * step..(run + 1) * step, |a, b| {
+                    out.push((a, b));
+                    ControlFlow::<()>::Continue(())
+                });
+                out
+            })
+            .collect();
+        parts.concat()
+    }
+}
 
 /// The pairs, `a < b`, whose boxes overlap exactly, found on all cores: the slots are cut
 /// into runs and each run's pairs (those whose lower slot lies in it) found on its own.

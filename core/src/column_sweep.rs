@@ -1,0 +1,583 @@
+//! Self pairs by sweep and prune inside grid columns: `O(p + pairs)` for boxes of similar
+//! size, allocation-free over two caller buffers.
+//!
+//! # The structure
+//! One axis is the *sweep* axis (the one with the most box widths in the scene's extent);
+//! the others are cut into tiles about three mean box widths wide. A *column* is one tile
+//! on every non-sweep axis. Each box is entered in every column it overlaps (on average
+//! under three in 3D with these tiles), and each column's entries are sorted by lower face
+//! on the sweep axis, as structure-of-arrays `f32` lanes beside a word per entry (the
+//! object id and, per non-sweep axis, whether the column holds the box's lower face).
+//!
+//! # The pairs
+//! Within a column, entry `i` meets the entries after it that start on the sweep axis no
+//! later than it ends: a short run, tested eight lanes at a time without a branch per lane
+//! (the comparisons of a block make one bit mask). Two boxes that overlap share every
+//! column holding the lower corner of their intersection, and exactly one column holds it:
+//! the one where, on every non-sweep axis, at least one of the two boxes has its lower face
+//! (the later lower face is the corner's). So each pair is reported once, with no
+//! deduplication pass, and columns are independent (a parallel caller splits them).
+//!
+//! # Why not the mask index
+//! [`BinaryMasks::pairs`](crate::BinaryMasks::pairs) answers from the slice masks, one
+//! region query per object or a sweep over slots; both read words or boxes out of order and
+//! branch on every candidate. Here every read is sequential and the test of a block is a
+//! handful of vector comparisons: 3× parry3d's BVH traversal at 10^4 uniform boxes on the
+//! machine of `benches/results/pairs.md`, where the mask paths are 3× slower than it.
+//!
+//! ```
+//! use core::ops::ControlFlow;
+//! use slicemask::column_sweep::ColumnPlan;
+//! use slicemask::Aabb;
+//!
+//! let boxes = [
+//!     Aabb::new([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]),
+//!     Aabb::new([0.5, 0.5, 0.5], [2.0, 2.0, 2.0]),
+//!     Aabb::new([3.0, 3.0, 3.0], [4.0, 4.0, 4.0]),
+//! ];
+//! let plan = ColumnPlan::new(&boxes)?;
+//! let (mut floats, mut words) = ([0.0f32; 256], [0u32; 64]);
+//! let floats = floats.get_mut(..plan.floats_len()).unwrap();
+//! let words = words.get_mut(..plan.words_len()).unwrap();
+//! let sweep = plan.fill(&boxes, floats, words)?;
+//! let mut pairs = [(0, 0); 4];
+//! let mut n = 0;
+//! let _ = sweep.for_each_pair(|a, b| {
+//!     pairs[n] = (a, b);
+//!     n += 1;
+//!     ControlFlow::<()>::Continue(())
+//! });
+//! assert_eq!(&pairs[..n], &[(0, 1)]);
+//! # Ok::<(), slicemask::Error>(())
+//! ```
+
+use core::ops::{ControlFlow, Range};
+
+use crate::index::ObjectId;
+use crate::{Aabb, Error, MAX_DIMS};
+
+/// Lanes tested together: one bit mask per block of a run.
+const LANES: usize = 8;
+
+/// Tile width on the non-sweep axes, in mean box widths: wider tiles enter fewer boxes
+/// twice, narrower ones make shorter runs. 3 was the fastest of 1, 1.5, 2, 3 and 4 at
+/// 10^4 and 10^5 uniform boxes (`benches/examples`-style probe, see the pairs bench).
+const TILE_WIDTHS: f32 = 3.0;
+
+/// Most entries per box on average: past that the tiles are coarsened (a few very large
+/// boxes would otherwise be entered in a large part of the columns).
+const ENTRIES_PER_BOX: usize = 4;
+
+/// Most tiles on one axis.
+const MAX_TILES: u32 = 1 << 16;
+
+/// How a set of boxes is cut into columns, and the buffer lengths it needs. Made by
+/// [`ColumnPlan::new`], which checks every box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ColumnPlan<const D: usize> {
+    /// The sweep axis.
+    sweep: usize,
+    /// Per axis: origin, tiles per unit length and tile count (1 on the sweep axis).
+    origin: [f32; D],
+    scale: [f32; D],
+    tiles: [u32; D],
+    columns: usize,
+    entries: usize,
+    objects: usize,
+}
+
+impl<const D: usize> ColumnPlan<D> {
+    /// The plan for `boxes` (object `i` is `boxes[i]`). Errors: a box with a NaN or
+    /// infinite coordinate ([`Error::NonFinite`]) or `lo > hi` ([`Error::InvertedBox`]),
+    /// more objects than ids with `D - 1` flag bits can name ([`Error::CapacityExhausted`]).
+    pub fn new(boxes: &[Aabb<D>]) -> Result<Self, Error> {
+        const { assert!(D >= 1 && D <= MAX_DIMS, "1 to MAX_DIMS axes") };
+        let objects = boxes.len();
+        let most = max_objects::<D>();
+        if objects > most {
+            return Err(Error::CapacityExhausted { capacity: most });
+        }
+        let mut lo = [f32::INFINITY; D];
+        let mut hi = [f32::NEG_INFINITY; D];
+        let mut width = [0.0f32; D];
+        for b in boxes {
+            b.check()?;
+            for axis in 0..D {
+                lo[axis] = lo[axis].min(b.lo[axis]);
+                hi[axis] = hi[axis].max(b.hi[axis]);
+                width[axis] += b.hi[axis] - b.lo[axis];
+            }
+        }
+        let mut plan = Self {
+            sweep: 0,
+            origin: [0.0; D],
+            scale: [0.0; D],
+            tiles: [1; D],
+            columns: 1,
+            entries: 0,
+            objects,
+        };
+        if objects == 0 {
+            return Ok(plan);
+        }
+        // Widths per extent on each axis; the sweep axis has the most (the runs along it
+        // are then shortest), the others are tiled.
+        let count = objects as f32;
+        let mut resolution = [0.0f32; D];
+        for axis in 0..D {
+            let extent = hi[axis] - lo[axis];
+            let mean = width[axis] / count;
+            resolution[axis] = if extent > 0.0 && extent.is_finite() {
+                extent / mean.max(extent / MAX_TILES as f32)
+            } else {
+                0.0
+            };
+        }
+        plan.sweep = (0..D).fold(0, |best, axis| {
+            if resolution[axis] > resolution[best] {
+                axis
+            } else {
+                best
+            }
+        });
+        for axis in 0..D {
+            plan.origin[axis] = lo[axis];
+            let extent = hi[axis] - lo[axis];
+            if axis == plan.sweep || resolution[axis] <= 0.0 {
+                continue;
+            }
+            // `as` truncates and saturates; NaN cannot occur (finite, positive operands).
+            let tiles = ((resolution[axis] / TILE_WIDTHS) as u32).clamp(1, MAX_TILES);
+            plan.tiles[axis] = tiles;
+            plan.scale[axis] = tiles as f32 / extent;
+        }
+        // No more columns than boxes, and no more entries than the budget.
+        loop {
+            plan.columns = plan
+                .tiles
+                .iter()
+                .fold(1usize, |n, &t| n.saturating_mul(t as usize));
+            let widest = (0..D).max_by_key(|&a| plan.tiles[a]).unwrap_or(0);
+            if plan.columns > objects && plan.tiles[widest] > 1 {
+                plan.coarsen(widest);
+                continue;
+            }
+            plan.entries = boxes
+                .iter()
+                .fold(0usize, |n, b| n.saturating_add(plan.entry_count(b)));
+            if plan.entries > ENTRIES_PER_BOX * objects && plan.tiles[widest] > 1 {
+                plan.coarsen(widest);
+                continue;
+            }
+            break;
+        }
+        // Entry numbers and column starts are `u32`.
+        let most_entries = (u32::MAX as usize) - LANES;
+        if plan.entries > most_entries {
+            return Err(Error::CapacityExhausted {
+                capacity: most_entries / ENTRIES_PER_BOX,
+            });
+        }
+        Ok(plan)
+    }
+
+    /// Halves the tiles on `axis`.
+    fn coarsen(&mut self, axis: usize) {
+        let tiles = (self.tiles[axis] / 2).max(1);
+        let extent = self.tiles[axis] as f32 / self.scale[axis];
+        self.tiles[axis] = tiles;
+        self.scale[axis] = tiles as f32 / extent;
+    }
+
+    /// The sweep axis.
+    pub fn sweep_axis(&self) -> usize {
+        self.sweep
+    }
+
+    /// Columns: tiles on every non-sweep axis multiplied.
+    pub fn columns(&self) -> usize {
+        self.columns
+    }
+
+    /// Entries: the boxes counted once per column they overlap.
+    pub fn entries(&self) -> usize {
+        self.entries
+    }
+
+    /// The objects the plan was made for.
+    pub fn objects(&self) -> usize {
+        self.objects
+    }
+
+    /// Length of the `f32` buffer [`fill`](Self::fill) needs: `2·D` lanes of
+    /// `entries + 8` floats.
+    pub fn floats_len(&self) -> usize {
+        2 * D * self.stride()
+    }
+
+    /// Length of the `u32` buffer [`fill`](Self::fill) needs: a word per entry, 8 of
+    /// padding, and the `columns + 1` column starts.
+    pub fn words_len(&self) -> usize {
+        self.stride() + self.columns + 1
+    }
+
+    /// Floats per lane: the entries and a block of padding, so a block read never runs
+    /// past the end.
+    fn stride(&self) -> usize {
+        self.entries + LANES
+    }
+
+    /// Tile of coordinate `x` on `axis` (monotone in `x`, clamped to the tiles).
+    #[inline(always)]
+    fn tile(&self, axis: usize, x: f32) -> u32 {
+        // `as` saturates: below the origin is tile 0.
+        (((x - self.origin[axis]) * self.scale[axis]) as u32).min(self.tiles[axis] - 1)
+    }
+
+    /// Columns box `b` overlaps.
+    fn entry_count(&self, b: &Aabb<D>) -> usize {
+        (0..D)
+            .map(|a| (self.tile(a, b.hi[a]) - self.tile(a, b.lo[a]) + 1) as usize)
+            .product()
+    }
+
+    /// Calls `f(column, flags)` for every column box `b` overlaps; bit `n` of `flags` says
+    /// the column holds `b`'s lower face on the `n`-th non-sweep axis.
+    fn for_each_column(&self, b: &Aabb<D>, mut f: impl FnMut(usize, u32)) {
+        let mut first = [0u32; D];
+        let mut last = [0u32; D];
+        for axis in 0..D {
+            first[axis] = self.tile(axis, b.lo[axis]);
+            last[axis] = self.tile(axis, b.hi[axis]);
+        }
+        let mut at = first;
+        loop {
+            let (mut column, mut stride, mut flags, mut bit) = (0usize, 1usize, 0u32, 0);
+            for axis in 0..D {
+                if axis == self.sweep {
+                    continue;
+                }
+                column += at[axis] as usize * stride;
+                stride *= self.tiles[axis] as usize;
+                flags |= u32::from(at[axis] == first[axis]) << bit;
+                bit += 1;
+            }
+            f(column, flags);
+            // Next tile, odometer-wise over the axes.
+            let mut axis = 0;
+            loop {
+                if axis == D {
+                    return;
+                }
+                if at[axis] < last[axis] {
+                    at[axis] += 1;
+                    break;
+                }
+                at[axis] = first[axis];
+                axis += 1;
+            }
+        }
+    }
+
+    /// Fills the buffers for `boxes` (the boxes this plan was made for) and returns the
+    /// sweep over them. `floats` must be [`floats_len`](Self::floats_len) long and `words`
+    /// [`words_len`](Self::words_len) ([`Error::BufferSize`] otherwise); `boxes` must be
+    /// as many as the plan's objects ([`Error::BufferSize`]) and lie in the columns it
+    /// counted ([`Error::BufferSize`] names the entries they would need otherwise).
+    pub fn fill<'a>(
+        &self,
+        boxes: &[Aabb<D>],
+        floats: &'a mut [f32],
+        words: &'a mut [u32],
+    ) -> Result<ColumnSweep<'a, D>, Error> {
+        check_len(self.floats_len(), floats.len())?;
+        check_len(self.words_len(), words.len())?;
+        check_len(self.objects, boxes.len())?;
+        let mut entries = 0usize;
+        for b in boxes {
+            b.check()?;
+            entries = entries.saturating_add(self.entry_count(b));
+        }
+        check_len(self.entries, entries)?;
+        let stride = self.stride();
+        let (ids, starts) = words.split_at_mut(stride);
+        // Column `c`'s count goes to `starts[c + 2]`; after the prefix sums `starts[c + 1]`
+        // is where column `c` starts (the last column's count is not needed for that, and
+        // has no slot).
+        starts.fill(0);
+        for b in boxes {
+            self.for_each_column(b, |c, _| {
+                if let Some(n) = starts.get_mut(c + 2) {
+                    *n += 1;
+                }
+            });
+        }
+        for c in 2..starts.len() {
+            starts[c] += starts[c - 1];
+        }
+        // Scatter the words and the sweep-axis lower faces; `starts[c + 1]` advances to
+        // column `c`'s end, which is where column `c + 1` starts.
+        let (lanes, _) = floats.split_at_mut(stride);
+        let shift = (D - 1) as u32;
+        for (id, b) in boxes.iter().enumerate() {
+            let word = (id as u32) << shift;
+            let face = b.lo[self.sweep];
+            self.for_each_column(b, |c, flags| {
+                if let Some(at) = starts.get_mut(c + 1) {
+                    let e = *at as usize;
+                    *at += 1;
+                    if let (Some(w), Some(l)) = (ids.get_mut(e), lanes.get_mut(e)) {
+                        *w = word | flags;
+                        *l = face;
+                    }
+                }
+            });
+        }
+        // Each column by lower face.
+        for c in 0..self.columns {
+            let (s0, s1) = (starts[c] as usize, starts[c + 1] as usize);
+            if let (Some(l), Some(w)) = (lanes.get_mut(s0..s1), ids.get_mut(s0..s1)) {
+                sort_by_face(l, w);
+            }
+        }
+        // Padding: never read as a candidate (the lane mask stops at the column's end).
+        for e in self.entries..stride {
+            ids[e] = 0;
+            lanes[e] = f32::INFINITY;
+        }
+        // The other lanes: lane `0` is the sweep axis' lower face (done), then the other
+        // axes' lower faces, then the upper faces with the sweep axis first.
+        let order = self.axis_order();
+        for (lane, chunk) in floats.chunks_exact_mut(stride).enumerate().skip(1) {
+            let (side, axis) = (lane / D, order[lane % D]);
+            for (e, x) in chunk.iter_mut().enumerate() {
+                let id = ids.get(e).map_or(0, |w| (w >> shift) as usize);
+                *x = match (e < self.entries, boxes.get(id)) {
+                    (true, Some(b)) if side == 0 => b.lo[axis],
+                    (true, Some(b)) => b.hi[axis],
+                    _ => 0.0,
+                };
+            }
+        }
+        self.sweep(floats, words)
+    }
+
+    /// The axes in lane order: the sweep axis first.
+    fn axis_order(&self) -> [usize; D] {
+        let mut order = [0usize; D];
+        order[0] = self.sweep;
+        for (slot, axis) in order
+            .iter_mut()
+            .skip(1)
+            .zip((0..D).filter(|&a| a != self.sweep))
+        {
+            *slot = axis;
+        }
+        order
+    }
+
+    /// The sweep over buffers that [`fill`](Self::fill) filled for this plan (only their
+    /// lengths are checked: other contents give wrong pairs, never a panic).
+    pub fn sweep<'a>(
+        &self,
+        floats: &'a [f32],
+        words: &'a [u32],
+    ) -> Result<ColumnSweep<'a, D>, Error> {
+        check_len(self.floats_len(), floats.len())?;
+        check_len(self.words_len(), words.len())?;
+        let (ids, starts) = words.split_at(self.stride());
+        Ok(ColumnSweep {
+            plan: *self,
+            floats,
+            ids,
+            starts,
+        })
+    }
+}
+
+/// Most objects: ids share a word with `D - 1` flag bits.
+const fn max_objects<const D: usize>() -> usize {
+    (u32::MAX >> (D - 1)) as usize
+}
+
+fn check_len(expected: usize, got: usize) -> Result<(), Error> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(Error::BufferSize { expected, got })
+    }
+}
+
+/// Sorts `faces` ascending, moving `words` along: insertion sort for short columns (most
+/// of them), heapsort past that (no quadratic worst case).
+fn sort_by_face(faces: &mut [f32], words: &mut [u32]) {
+    let n = faces.len().min(words.len());
+    if n <= 24 {
+        for i in 1..n {
+            let (f, w) = (faces[i], words[i]);
+            let mut j = i;
+            while j > 0 && faces[j - 1] > f {
+                faces[j] = faces[j - 1];
+                words[j] = words[j - 1];
+                j -= 1;
+            }
+            faces[j] = f;
+            words[j] = w;
+        }
+        return;
+    }
+    let swap = |faces: &mut [f32], words: &mut [u32], a: usize, b: usize| {
+        faces.swap(a, b);
+        words.swap(a, b);
+    };
+    let sift = |faces: &mut [f32], words: &mut [u32], mut root: usize, end: usize| loop {
+        let left = 2 * root + 1;
+        if left >= end {
+            return;
+        }
+        let child = if left + 1 < end && faces[left + 1] > faces[left] {
+            left + 1
+        } else {
+            left
+        };
+        if faces[root] >= faces[child] {
+            return;
+        }
+        swap(faces, words, root, child);
+        root = child;
+    };
+    for root in (0..n / 2).rev() {
+        sift(faces, words, root, n);
+    }
+    for end in (1..n).rev() {
+        swap(faces, words, 0, end);
+        sift(faces, words, 0, end);
+    }
+}
+
+/// The filled structure: [`for_each_pair`](Self::for_each_pair) reports every pair of
+/// overlapping boxes (closed boxes: touching faces overlap) once, `a < b`.
+#[derive(Clone, Copy, Debug)]
+pub struct ColumnSweep<'a, const D: usize> {
+    plan: ColumnPlan<D>,
+    floats: &'a [f32],
+    ids: &'a [u32],
+    starts: &'a [u32],
+}
+
+impl<const D: usize> ColumnSweep<'_, D> {
+    /// The plan it was filled for.
+    pub fn plan(&self) -> &ColumnPlan<D> {
+        &self.plan
+    }
+
+    /// Calls `visit(a, b)`, `a < b`, for every overlapping pair, until it breaks.
+    pub fn for_each_pair<R>(
+        &self,
+        visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        self.for_each_pair_in(0..self.plan.columns, visit)
+    }
+
+    /// The pairs reported by the columns in `columns` (of `0..plan().columns()`): the
+    /// columns partition the pairs, so disjoint ranges may run on different threads.
+    pub fn for_each_pair_in<R>(
+        &self,
+        columns: Range<usize>,
+        mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        let stride = self.plan.stride();
+        let lane = |n: usize| {
+            self.floats
+                .get(n * stride..(n + 1) * stride)
+                .unwrap_or_default()
+        };
+        let lo: [&[f32]; D] = core::array::from_fn(lane);
+        let hi: [&[f32]; D] = core::array::from_fn(|axis| lane(D + axis));
+        let shift = (D - 1) as u32;
+        let all = (1u32 << shift) - 1;
+        let end = columns.end.min(self.plan.columns);
+        for c in columns.start..end {
+            let (Some(&s0), Some(&s1)) = (self.starts.get(c), self.starts.get(c + 1)) else {
+                break;
+            };
+            let (s0, s1) = (s0 as usize, (s1 as usize).min(self.plan.entries));
+            for i in s0..s1 {
+                let Some(&wa) = self.ids.get(i) else { break };
+                let mut a_lo = [0.0f32; D];
+                let mut a_hi = [0.0f32; D];
+                for axis in 0..D {
+                    a_lo[axis] = lo[axis].get(i).copied().unwrap_or(0.0);
+                    a_hi[axis] = hi[axis].get(i).copied().unwrap_or(0.0);
+                }
+                let mut from = i + 1;
+                while from < s1 {
+                    let Some(mask) = block_mask(&lo, &hi, self.ids, from, &a_lo, &a_hi, wa, all)
+                    else {
+                        break;
+                    };
+                    let left = s1 - from;
+                    let mut hits = if left < LANES {
+                        mask & ((1u32 << left) - 1)
+                    } else {
+                        mask
+                    };
+                    while hits != 0 {
+                        let k = hits.trailing_zeros() as usize;
+                        hits &= hits - 1;
+                        let b = self.ids.get(from + k).map_or(0, |w| w >> shift);
+                        let a = wa >> shift;
+                        visit(a.min(b), a.max(b))?;
+                    }
+                    // The run goes on past this block only if its last lane still starts
+                    // before `a` ends.
+                    let last = lo[0]
+                        .get(from + LANES - 1)
+                        .copied()
+                        .unwrap_or(f32::INFINITY);
+                    if left <= LANES || last > a_hi[0] {
+                        break;
+                    }
+                    from += LANES;
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Bit `k` set iff entry `from + k` overlaps box `a` (lane 0 the sweep axis, whose lower
+/// faces are sorted: only `lo <= a.hi` is tested there) and their column is the one that
+/// reports them (`flags` OR'd cover every non-sweep axis). `None` past the buffers.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn block_mask<const D: usize>(
+    lo: &[&[f32]; D],
+    hi: &[&[f32]; D],
+    ids: &[u32],
+    from: usize,
+    a_lo: &[f32; D],
+    a_hi: &[f32; D],
+    wa: u32,
+    all: u32,
+) -> Option<u32> {
+    let block = from..from + LANES;
+    let words: &[u32; LANES] = ids.get(block.clone())?.try_into().ok()?;
+    let mut ok = [true; LANES];
+    let sweep_lo: &[f32; LANES] = lo[0].get(block.clone())?.try_into().ok()?;
+    for k in 0..LANES {
+        ok[k] = (sweep_lo[k] <= a_hi[0]) & ((wa | words[k]) & all == all);
+    }
+    for axis in 1..D {
+        let l: &[f32; LANES] = lo[axis].get(block.clone())?.try_into().ok()?;
+        let h: &[f32; LANES] = hi[axis].get(block.clone())?.try_into().ok()?;
+        for k in 0..LANES {
+            ok[k] &= (l[k] <= a_hi[axis]) & (h[k] >= a_lo[axis]);
+        }
+    }
+    let mut mask = 0u32;
+    for (k, &hit) in ok.iter().enumerate() {
+        mask |= u32::from(hit) << k;
+    }
+    Some(mask)
+}
