@@ -1,5 +1,7 @@
 //! Group `pairs`: the broad phase against parry3d's `Bvh` and broccoli, side by side in one
-//! run, every answer checked equal before anything is timed.
+//! run, every answer checked equal before anything is timed. Ours is `ColumnPairs` (the
+//! core's column sweep); the mask index's own pairs (`pairs().exact(..)`, tiled sweep) run
+//! beside it as the previous path.
 //!
 //! - 3D uniform (about two overlaps per box), 10^4 and 10^5: pairs on a prebuilt structure,
 //!   and build + pairs, against parry3d's `Bvh` (binned build, self traversal);
@@ -27,7 +29,7 @@ use slicemask_benches::harness::{self, RunMode};
 use slicemask_benches::peers;
 use slicemask_benches::record;
 use slicemask_benches::scene::{self, Scene};
-use slicemask_std::broad_phase::{parallel_pairs, tiled_order, BroadPhase};
+use slicemask_std::broad_phase::{tiled_order, BroadPhase, ColumnPairs};
 use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
 use slicemask_std::GrowableMasks;
 
@@ -115,8 +117,6 @@ fn pair_grid<const D: usize>(boxes: &[Aabb<D>], cap: usize) -> Grid<D> {
 
 /// The options the broad phase runs with: tiled ids.
 const TILED: Options = Options::PLAIN.with_id_order(IdOrder::Tiled);
-/// The previous algorithm's options: ids sorted along one axis.
-const SWEEP: Options = Options::PLAIN.with_id_order(IdOrder::Sweep);
 
 fn bm_build<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
     let mut ix = GrowableMasks::with_options(grid, boxes.len(), TILED).expect("index");
@@ -133,16 +133,6 @@ fn path_name<const D: usize>(ix: &GrowableMasks<D>, tiled: &str) -> String {
     } else {
         "slicemask global sweep (tiles too coarse)".into()
     }
-}
-
-fn bm_build_sweep<const D: usize>(grid: Grid<D>, boxes: &[Aabb<D>]) -> GrowableMasks<D> {
-    let mut ix = GrowableMasks::with_options(grid, boxes.len(), SWEEP).expect("index");
-    ix.build(boxes).expect("boxes fit");
-    assert!(
-        ix.sweep_axis().is_some(),
-        "sweep order gives the sweep path"
-    );
-    ix
 }
 
 fn bm_pairs<const D: usize>(ix: &GrowableMasks<D>, boxes: &[Aabb<D>], sink: &mut PairSink) {
@@ -209,39 +199,24 @@ fn sorted(sink: &PairSink) -> Vec<(u32, u32)> {
     sink.sorted()
 }
 
-/// The presorted index and the sweep-order index over `boxes`, each checked to give the
-/// pairs `truth`.
-fn presorted_and_sweep<const D: usize>(
-    grid: Grid<D>,
-    boxes: &[Aabb<D>],
-    truth: &[(u32, u32)],
-    label: &str,
-) -> (Presorted<D>, GrowableMasks<D>) {
-    let pre = Presorted::new(grid, boxes);
-    let mut pre_sink = PairSink::collecting();
-    pre.pairs(&mut pre_sink);
-    assert_eq!(
-        sorted(&pre_sink),
-        truth,
-        "{label}: presorted pairs disagree"
-    );
-    let old = bm_build_sweep(grid, boxes);
-    let mut old_sink = PairSink::collecting();
-    bm_pairs(&old, boxes, &mut old_sink);
-    assert_eq!(sorted(&old_sink), truth, "{label}: sweep pairs disagree");
-    (pre, old)
+/// 3D: pairs (prebuilt), build + pairs, and the parallel form, against parry.
+fn column_pairs<const D: usize>(cp: &ColumnPairs<D>, sink: &mut PairSink) {
+    let _ = cp.for_each_pair(|a, b| {
+        sink.hit(a, b);
+        ControlFlow::<()>::Continue(())
+    });
 }
 
-/// 3D: pairs (prebuilt), build + pairs, and the parallel form, against parry.
 fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<Row>, build: bool) {
     let p = boxes.len();
     let sc = scene_of(label, boxes.to_vec());
     let grid = pair_grid(boxes, 256);
     let ix = bm_build(grid, boxes);
+    let cp = ColumnPairs::new(boxes).expect("finite boxes");
     let mut parry = peers::parry_bvh();
     drop(parry.build(&sc));
     let (mut ours_sink, mut peer_sink) = (PairSink::collecting(), PairSink::collecting());
-    bm_pairs(&ix, boxes, &mut ours_sink);
+    column_pairs(&cp, &mut ours_sink);
     parry.pairs(boxes, &mut peer_sink);
     let truth = sorted(&peer_sink);
     assert_eq!(
@@ -249,33 +224,30 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         truth,
         "{label}: slicemask and parry disagree"
     );
-    let mut par = parallel_pairs(ix.as_inner(), boxes);
+    let mut par = cp.par_pairs();
     par.sort_unstable();
     assert_eq!(par, truth, "{label}: parallel pairs disagree");
-    let (pre, old) = presorted_and_sweep(grid, boxes, &truth, label);
+    let mut masks = PairSink::collecting();
+    bm_pairs(&ix, boxes, &mut masks);
+    assert_eq!(sorted(&masks), truth, "{label}: mask index pairs disagree");
     let n = truth.len();
     let target = if label.starts_with("uniform") {
         2.0
     } else {
         1.0
     };
-    let presorted = measure(c, &format!("slicemask-presorted/{label}"), || {
-        count_pairs(|s| pre.pairs(s))
-    });
-    let ours = measure(c, &format!("slicemask/{label}"), || {
-        count_pairs(|s| bm_pairs(&ix, boxes, s))
+    let ours = measure(c, &format!("slicemask-columns/{label}"), || {
+        count_pairs(|s| column_pairs(&cp, s))
     });
     let peer = measure(c, &format!("parry/{label}"), || {
         count_pairs(|s| parry.pairs(boxes, s))
     });
-    let sweep = measure(c, &format!("slicemask-sweep/{label}"), || {
-        count_pairs(|s| bm_pairs(&old, boxes, s))
+    let parallel = measure(c, &format!("slicemask-columns-parallel/{label}"), || {
+        black_box(cp.par_pairs().len());
     });
-    let parallel = measure(c, &format!("slicemask-parallel/{label}"), || {
-        black_box(parallel_pairs(ix.as_inner(), boxes).len());
+    let tiled = measure(c, &format!("slicemask-masks-tiled/{label}"), || {
+        count_pairs(|s| bm_pairs(&ix, boxes, s))
     });
-    let tiled_name = path_name(&ix, "slicemask tiled sweep, IdOrder::Tiled");
-    let presorted_name = path_name(&pre.index, "slicemask tiled sweep, plain ids");
     let row = |scenario: String, ours_name: &str, ours: f64, peer_name: &str, target| Row {
         scenario,
         p,
@@ -287,66 +259,35 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         target,
     };
     rows.push(row(
-        format!("{label}: pairs, structure prebuilt, boxes given in tiled order"),
-        &presorted_name,
-        presorted,
-        "parry3d Bvh",
-        Some(target),
-    ));
-    rows.push(row(
-        format!("{label}: pairs, structure prebuilt, tiled ids (id map)"),
-        &tiled_name,
+        format!("{label}: pairs, structure prebuilt"),
+        "slicemask ColumnPairs",
         ours,
         "parry3d Bvh",
         Some(target),
     ));
     rows.push(row(
         format!(
-            "{label}: pairs, parallel ({} threads), tiled ids",
+            "{label}: pairs, parallel ({} threads), collected",
             rayon_threads()
         ),
-        "slicemask tiled sweep, rayon",
+        "slicemask ColumnPairs::par_pairs",
         parallel,
         "parry3d Bvh (1 thread)",
         None,
     ));
     rows.push(row(
-        format!("{label}: pairs, previous algorithm: one global sweep (IdOrder::Sweep)"),
-        "slicemask sweep (previous)",
-        sweep,
+        format!("{label}: pairs, mask index (previous path)"),
+        &path_name(&ix, "slicemask mask index, tiled sweep, IdOrder::Tiled"),
+        tiled,
         "parry3d Bvh",
         None,
     ));
-    if p <= 10_000 && build {
-        // The algorithm before the sweep, for the record: Morton ids with summaries, one
-        // region query per object over the slots above it.
-        let morton = Options::PLAIN
-            .with_summaries(true)
-            .with_id_order(IdOrder::Morton);
-        let mut old = GrowableMasks::with_options(grid, p, morton).expect("index");
-        old.build(boxes).expect("boxes fit");
-        let mut s = PairSink::collecting();
-        bm_pairs(&old, boxes, &mut s);
-        assert_eq!(sorted(&s), truth, "{label}: Morton region pairs disagree");
-        let region = measure(c, &format!("slicemask-morton-region/{label}"), || {
-            count_pairs(|s| bm_pairs(&old, boxes, s))
-        });
-        rows.push(row(
-            format!("{label}: pairs, Morton ids + summaries, region query per object"),
-            "slicemask Morton (before the sweep)",
-            region,
-            "parry3d Bvh",
-            None,
-        ));
-    }
     if !build {
         return;
     }
-    let ours = measure(c, &format!("slicemask-build/{label}"), || {
-        let ix = bm_build(grid, boxes);
-        let mut s = PairSink::counting();
-        bm_pairs(&ix, boxes, &mut s);
-        black_box(s.count);
+    let ours = measure(c, &format!("slicemask-columns-build/{label}"), || {
+        let cp = ColumnPairs::new(boxes).expect("finite boxes");
+        count_pairs(|s| column_pairs(&cp, s));
     });
     let peer = measure(c, &format!("parry-build/{label}"), || {
         let mut fresh = peers::parry_bvh();
@@ -356,10 +297,10 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         black_box(s.count);
     });
     rows.push(Row {
-        scenario: format!("{label}: build (tiled sort included) + pairs"),
+        scenario: format!("{label}: build + pairs"),
         p,
         pairs: n,
-        ours_name: "slicemask tiled sweep, IdOrder::Tiled".into(),
+        ours_name: "slicemask ColumnPairs::new + pairs".into(),
         ours,
         peer_name: "parry3d Bvh".into(),
         peer,
@@ -387,36 +328,30 @@ fn compare_2d(c: &mut Criterion, label: &str, sc: &Scene<2>, rows: &mut Vec<Row>
         truth,
         "{label}: slicemask and broccoli disagree"
     );
-    let (pre, old) = presorted_and_sweep(grid, boxes, &truth, label);
-    let ours = measure(c, &format!("slicemask/{label}"), || {
+    let cp = ColumnPairs::new(boxes).expect("finite boxes");
+    let mut col = PairSink::collecting();
+    column_pairs(&cp, &mut col);
+    assert_eq!(sorted(&col), truth, "{label}: column pairs disagree");
+    let columns = measure(c, &format!("slicemask-columns/{label}"), || {
+        count_pairs(|s| column_pairs(&cp, s))
+    });
+    let ours = measure(c, &format!("slicemask-masks-tiled/{label}"), || {
         count_pairs(|s| bm_pairs(&ix, boxes, s))
-    });
-    let presorted = measure(c, &format!("slicemask-presorted/{label}"), || {
-        count_pairs(|s| pre.pairs(s))
-    });
-    let sweep = measure(c, &format!("slicemask-sweep/{label}"), || {
-        count_pairs(|s| bm_pairs(&old, boxes, s))
     });
     let peer = measure(c, &format!("broccoli/{label}"), || {
         count_pairs(|s| broc.pairs(boxes, s))
     });
     for (scenario, ours_name, ours, target) in [
         (
-            "boxes given in tiled order",
-            "slicemask tiled sweep, plain ids",
-            presorted,
+            "structure prebuilt",
+            "slicemask ColumnPairs",
+            columns,
             Some(2.0),
         ),
         (
-            "tiled ids (id map)",
-            "slicemask tiled sweep, IdOrder::Tiled",
+            "mask index (previous path)",
+            "slicemask mask index, tiled sweep, IdOrder::Tiled",
             ours,
-            Some(2.0),
-        ),
-        (
-            "previous algorithm: one global sweep",
-            "slicemask sweep (previous)",
-            sweep,
             None,
         ),
     ] {
@@ -518,9 +453,8 @@ fn compare_frames(c: &mut Criterion, p: usize, rows: &mut Vec<Row>) {
     });
 }
 
-/// Time per (pair + object) for the tiled sweep, the previous global sweep (up to 10^5
-/// boxes: at 10^6 one of its passes takes seconds) and parry, from 10^3 to 10^6 boxes.
-/// `NaN`: not measured.
+/// Time per (pair + object) for `ColumnPairs`, the mask index's tiled sweep (the previous
+/// path, boxes in tiled order) and parry, from 10^3 to 10^6 boxes.
 fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64, f64)> {
     let mut out = Vec::new();
     for &p in sizes {
@@ -529,27 +463,23 @@ fn scaling(c: &mut Criterion, sizes: &[usize]) -> Vec<(usize, f64, f64, f64)> {
         let sc = scene_of(&label, boxes.clone());
         let grid = pair_grid(&boxes, 256);
         let pre = Presorted::new(grid, &boxes);
+        let cp = ColumnPairs::new(&boxes).expect("finite boxes");
         let mut parry = peers::parry_bvh();
         drop(parry.build(&sc));
         let mut s = PairSink::counting();
-        pre.pairs(&mut s);
+        column_pairs(&cp, &mut s);
         let mut t = PairSink::counting();
         parry.pairs(&boxes, &mut t);
         assert_eq!(s.count, t.count, "{label}: pair counts differ");
-        let ours = measure(c, &format!("slicemask/{label}"), || {
+        let mut u = PairSink::counting();
+        pre.pairs(&mut u);
+        assert_eq!(u.count, t.count, "{label}: mask index pair count differs");
+        let ours = measure(c, &format!("slicemask-columns/{label}"), || {
+            count_pairs(|s| column_pairs(&cp, s))
+        });
+        let sweep = measure(c, &format!("slicemask-masks-tiled/{label}"), || {
             count_pairs(|s| pre.pairs(s))
         });
-        let sweep = if p <= 100_000 {
-            let old = bm_build_sweep(grid, &boxes);
-            let mut u = PairSink::counting();
-            bm_pairs(&old, &boxes, &mut u);
-            assert_eq!(u.count, t.count, "{label}: sweep pair count differs");
-            measure(c, &format!("slicemask-sweep/{label}"), || {
-                count_pairs(|s| bm_pairs(&old, &boxes, s))
-            })
-        } else {
-            f64::NAN
-        };
         let peer = measure(c, &format!("parry/{label}"), || {
             count_pairs(|s| parry.pairs(&boxes, s))
         });
@@ -680,7 +610,7 @@ fn render_table(rows: &[Row], curve: &[(usize, f64, f64, f64)]) -> String {
          parry\" (ratio ≥ 1).\n\n### Time per (pair + object), 3D uniform, two overlaps per box\n\n",
     );
     out.push_str(
-        "| p | slicemask tiled sweep ns | slicemask global sweep (previous) ns | parry ns |\n\
+        "| p | slicemask ColumnPairs ns | slicemask mask index, tiled sweep (previous path) ns | parry ns |\n\
          |---:|---:|---:|---:|\n",
     );
     for &(p, ours, sweep, peer) in curve {
@@ -696,7 +626,7 @@ fn render_table(rows: &[Row], curve: &[(usize, f64, f64, f64)]) -> String {
         curve.iter().map(|c| c.1).reduce(f64::max),
     ) {
         out.push_str(&format!(
-            "\nThe tiled sweep's spread over the range: {:.2}× (target: within 2×). \
+            "\nColumnPairs' spread over the range: {:.2}× (target: within 2×). \
              Plot: [pairs_time_per_item.svg](../plots/pairs_time_per_item.svg)\n",
             hi / lo
         ));
@@ -733,8 +663,12 @@ fn plot(
         .y_desc("ns per (pair + object)")
         .draw()?;
     for (name, color, pick) in [
-        ("slicemask tiled sweep", BLUE, 0usize),
-        ("slicemask global sweep (previous)", GREEN, 1usize),
+        ("slicemask ColumnPairs", BLUE, 0usize),
+        (
+            "slicemask mask index, tiled sweep (previous)",
+            GREEN,
+            1usize,
+        ),
         ("parry3d Bvh", RED, 2usize),
     ] {
         let points: Vec<(f64, f64)> = curve
