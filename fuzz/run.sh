@@ -3,9 +3,9 @@
 #
 #   fuzz/run.sh [SECONDS] [TARGET...]
 #
-# SECONDS per target (default 60); TARGETs default to all five: kernels, index_ops,
-# hostile_input, scene_readers and rays. Installs the nightly toolchain and cargo-fuzz if
-# missing.
+# SECONDS per target (default 60); TARGETs default to all six: kernels, index_ops,
+# hostile_input, scene_readers, rays and column_pairs. Installs the nightly toolchain and
+# cargo-fuzz if missing.
 # Corpora grow in fuzz/corpus/<target> (only the committed seed-* files are tracked);
 # fuzz/seeds/<target> (committed: the corpora of the long runs, minimised, and past
 # findings) is read as a second corpus and never written.
@@ -20,7 +20,7 @@ seconds="${1:-60}"
 if [ $# -gt 0 ]; then shift; fi
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(kernels index_ops hostile_input scene_readers rays)
+    targets=(kernels index_ops hostile_input scene_readers rays column_pairs)
     build_all=1
 fi
 case "$seconds" in

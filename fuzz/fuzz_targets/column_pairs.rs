@@ -1,0 +1,152 @@
+//! The column sweep (`slicemask::column_sweep`, `ColumnPairs`) on arbitrary boxes: NaN,
+//! infinities, huge and subnormal coordinates, inverted and degenerate boxes, in 1 to 4
+//! dimensions.
+//!
+//! Never a panic. A scene with a bad box is refused with the first bad box's own error
+//! (and `ColumnPairs::rebuild` keeps the previous answer); any other scene gives exactly
+//! the brute-force pairs, each once, `a < b`, also when split into column ranges.
+
+#![no_main]
+
+use std::ops::ControlFlow;
+
+use arbitrary::Arbitrary;
+use libfuzzer_sys::fuzz_target;
+use slicemask::column_sweep::ColumnPlan;
+use slicemask::Aabb;
+use slicemask_std::broad_phase::ColumnPairs;
+
+/// The values that break naive float code, then lattice and free values.
+const SPECIALS: [f32; 12] = [
+    f32::NAN,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    0.0,
+    -0.0,
+    f32::MIN_POSITIVE,
+    f32::from_bits(1),
+    f32::MAX,
+    f32::MIN,
+    1.0e30,
+    -1.0e30,
+    16_777_217.0,
+];
+
+#[derive(Arbitrary, Debug, Clone, Copy)]
+enum F {
+    Special(u8),
+    Bits(u32),
+    Quarter(i8),
+}
+
+impl F {
+    fn value(self) -> f32 {
+        match self {
+            F::Special(i) => SPECIALS[usize::from(i) % SPECIALS.len()],
+            F::Bits(b) => f32::from_bits(b),
+            F::Quarter(k) => f32::from(k) * 0.25,
+        }
+    }
+}
+
+#[derive(Arbitrary, Debug, Clone, Copy)]
+struct FBox {
+    lo: [F; 4],
+    /// Width from `lo` (the usual case) or a free upper corner.
+    hi: [Result<u8, F>; 4],
+}
+
+impl FBox {
+    fn resolve<const D: usize>(&self) -> Aabb<D> {
+        let lo: [f32; D] = core::array::from_fn(|a| self.lo[a].value());
+        let hi = core::array::from_fn(|a| match self.hi[a] {
+            Ok(w) => lo[a] + f32::from(w) * 0.125,
+            Err(f) => f.value(),
+        });
+        Aabb::new(lo, hi)
+    }
+}
+
+#[derive(Arbitrary, Debug)]
+struct Input {
+    dims: u8,
+    boxes: Vec<FBox>,
+    /// Boxes of a second scene for `rebuild`.
+    next: Vec<FBox>,
+}
+
+fn brute<const D: usize>(boxes: &[Aabb<D>]) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for (a, ba) in boxes.iter().enumerate() {
+        for (b, bb) in boxes.iter().enumerate().skip(a + 1) {
+            if ba.intersects(bb) {
+                out.push((a as u32, b as u32));
+            }
+        }
+    }
+    out
+}
+
+/// Checks one scene; returns its pairs if it is a good one.
+fn check<const D: usize>(boxes: &[Aabb<D>]) -> Option<Vec<(u32, u32)>> {
+    let first_bad = boxes.iter().find_map(|b| b.check().err());
+    let plan = match (ColumnPlan::new(boxes), first_bad) {
+        (Err(e), Some(bad)) => {
+            assert_eq!(e, bad, "not the first bad box's error");
+            return None;
+        }
+        (Err(e), None) => panic!("good boxes refused: {e:?}"),
+        (Ok(_), Some(bad)) => panic!("bad box accepted: {bad:?}"),
+        (Ok(plan), None) => plan,
+    };
+    let mut floats = vec![0.0f32; plan.floats_len()];
+    let mut words = vec![0u32; plan.words_len()];
+    let sweep = plan
+        .fill(boxes, &mut floats, &mut words)
+        .expect("planned boxes fill");
+    let mut got = Vec::new();
+    let _ = sweep.for_each_pair(|a, b| {
+        got.push((a, b));
+        ControlFlow::<()>::Continue(())
+    });
+    let mut split = Vec::new();
+    let c = plan.columns();
+    for range in [0..c / 2, c / 2..c] {
+        let _ = sweep.for_each_pair_in(range, |a, b| {
+            split.push((a, b));
+            ControlFlow::<()>::Continue(())
+        });
+    }
+    got.sort_unstable();
+    split.sort_unstable();
+    let truth = brute(boxes);
+    assert_eq!(got, truth, "column sweep vs brute force");
+    assert_eq!(split, truth, "split columns vs brute force");
+    Some(truth)
+}
+
+fn run<const D: usize>(input: &Input) {
+    let boxes: Vec<Aabb<D>> = input.boxes.iter().take(96).map(FBox::resolve).collect();
+    let next: Vec<Aabb<D>> = input.next.iter().take(96).map(FBox::resolve).collect();
+    let first = check(&boxes);
+    let second = check(&next);
+    // The owned form: a refused rebuild keeps the previous answer.
+    if let Some(first) = first {
+        let mut owned = ColumnPairs::new(&boxes).expect("good boxes");
+        assert_eq!(owned.pairs(), first);
+        match (owned.rebuild(&next), second) {
+            (Ok(()), Some(second)) => assert_eq!(owned.pairs(), second),
+            (Err(_), None) => assert_eq!(owned.pairs(), first),
+            (r, s) => panic!("rebuild {r:?} for a scene whose check gave {s:?}"),
+        }
+    }
+}
+
+fuzz_target!(|input: Input| {
+    match input.dims % 4 {
+        0 => run::<1>(&input),
+        1 => run::<2>(&input),
+        2 => run::<3>(&input),
+        _ => run::<4>(&input),
+    }
+});
