@@ -351,7 +351,44 @@ pub fn bm_variants<const D: usize>() -> Vec<Box<dyn Contender<D>>> {
                 .with_curve_ids(true);
             fixed(g, n, options).with_kernel(Dispatched)
         }),
+        Box::new(ColumnSweep::<D>::default()),
     ]
+}
+
+/// The column sweep (`slicemask_std::broad_phase::ColumnPairs`): pairs only, built from
+/// the boxes alone (it needs no grid).
+#[derive(Default)]
+pub struct ColumnSweep<const D: usize> {
+    pairs: Option<slicemask_std::broad_phase::ColumnPairs<D>>,
+}
+
+impl<const D: usize> Contender<D> for ColumnSweep<D> {
+    fn name(&self) -> &'static str {
+        "BM column sweep"
+    }
+    fn kind(&self) -> Kind {
+        Kind::Bm
+    }
+    fn offers(&self, q: Question, _scene: &Scene<D>) -> bool {
+        matches!(q, Question::Build | Question::Pairs)
+    }
+    fn build(&mut self, scene: &Scene<D>) -> Garbage {
+        let fresh = slicemask_std::broad_phase::ColumnPairs::new(&scene.boxes)
+            .expect("scene boxes are finite");
+        Box::new(self.pairs.replace(fresh))
+    }
+    fn box_queries(&mut self, _q: &[Aabb<D>], _b: &[Aabb<D>], _sink: &mut Sink) {
+        unreachable!("the column sweep is measured on pairs")
+    }
+    fn pairs(&mut self, _boxes: &[Aabb<D>], sink: &mut PairSink) {
+        let _ = self.pairs.as_ref().expect("built").for_each_pair(|a, b| {
+            sink.hit(a, b);
+            core::ops::ControlFlow::<()>::Continue(())
+        });
+    }
+    fn self_reported_bytes(&self) -> Option<usize> {
+        self.pairs.as_ref().map(|p| p.heap_bytes())
+    }
 }
 
 impl<const D: usize, I: MaskIndex<D>> Bm<D, I> {
