@@ -10,6 +10,9 @@
 //!   scenes and fits the cost model's constants (least squares, non-negative); writes
 //!   `benches/results/auto-calibration.md`. The constants in `core/src/config.rs` come
 //!   from this table.
+//! - `... --bench auto -- calibrate-rays`: rays on every scene over configurations around
+//!   the chosen one: measured time, cells walked and exact tests per ray beside the model's
+//!   ray terms (`benches/results/auto-ray-calibration.md`), to check the terms' shapes.
 //! - `... --bench auto -- --test` (CI): small scenes, one round, nothing written.
 //!
 //! Times are the minimum over rounds of a batch (the machine is shared: the minimum is the
@@ -841,6 +844,137 @@ fn calibrate() {
     }
 }
 
+/// One ray sample: the case, the configuration, the measured time per ray and walk counts
+/// per ray, and the model's terms.
+struct RaySample {
+    case: String,
+    config: String,
+    ns: f64,
+    cells: f64,
+    tested: f64,
+    model: [f64; 8],
+}
+
+/// Rays on every scene of the suite over a spread of configurations around the chosen
+/// one: measured time and walk counts (cells, exact tests) per ray against the model's
+/// terms, so the ray constants can be fitted and the terms' shapes checked.
+fn ray_samples<const D: usize>(c: &Case<D>, out: &mut Vec<RaySample>) {
+    let summary = Box::new(SceneSummary::from_boxes(&c.boxes));
+    let chosen = config::choose(&summary, &Workload::RAYS);
+    let mut configs = Vec::new();
+    for options in [
+        chosen.options,
+        Options::PLAIN,
+        Options::PLAIN.with_summaries(true).with_curve_ids(true),
+    ] {
+        for f in [0.33f64, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0] {
+            let slices: [u32; D] = core::array::from_fn(|a| {
+                ((f64::from(chosen.slices[a]) * f).round() as u32).clamp(1, 512)
+            });
+            configs.push(Config {
+                slices,
+                options,
+                ..chosen
+            });
+        }
+        for m in [4u32, 8, 16, 32, 64, 128] {
+            configs.push(Config {
+                slices: [m; D],
+                options,
+                ..chosen
+            });
+        }
+    }
+    configs.dedup_by(|a, b| a.slices == b.slices && a.options == b.options);
+    for cfg in configs {
+        if config::bytes_of(c.boxes.len() as f64, &cfg.slices, &cfg.options) > 300 << 20 {
+            continue;
+        }
+        let idx = index(&cfg, &c.boxes);
+        let ns = time_rays(&idx, c);
+        let mut summary_words = vec![0u64; RayMasks::words_needed(idx.as_inner())];
+        let masks = RayMasks::new(idx.as_inner(), &mut summary_words).expect("summary buffer");
+        let mut words = vec![0u64; masks.scratch_words()];
+        let mut scratch = RayScratch::new(&mut words, &masks).expect("scratch");
+        for ray in &c.rays {
+            let _ = masks.closest_hit(ray, &mut scratch, |id, r| {
+                r.clip(&c.boxes[id as usize]).map(|(t, _)| t)
+            });
+        }
+        let stats = scratch.stats();
+        let rays = stats.rays.max(1) as f64;
+        let t = config::terms(&summary, &Workload::RAYS, &cfg.slices, &cfg.options);
+        out.push(RaySample {
+            case: c.name.clone(),
+            config: describe(&cfg),
+            ns,
+            cells: stats.cells as f64 / rays,
+            tested: stats.candidates as f64 / rays,
+            model: t.to_array(),
+        });
+    }
+}
+
+/// `-- calibrate-rays`: the ray samples of every scene as a table (and
+/// `benches/results/auto-ray-calibration.md` on a full run).
+fn calibrate_rays() {
+    let mut samples = Vec::new();
+    let only = std::env::var("AUTO_ONLY").unwrap_or_default();
+    let wanted = |name: &str| only.is_empty() || only.split(',').any(|f| name.contains(f));
+    for p in [1024usize, 4096, 16_384, 65_536] {
+        let c = uniform_case(p);
+        if wanted(&c.name) {
+            ray_samples(&c, &mut samples);
+        }
+    }
+    let s = scene::clustered(65_536);
+    if wanted(&s.name) {
+        ray_samples(&case(&s.name, s.boxes, 10, 300), &mut samples);
+    }
+    let s = scene::sunflower(20_000);
+    if wanted(&s.name) {
+        ray_samples(&case(&s.name, s.boxes, 10, 300), &mut samples);
+    }
+    if let Some(dir) = data_dir() {
+        for (name, file) in [
+            ("bunny", "meshes/bunny-3674.obj"),
+            ("spd-balls", "spd/balls_s3.nff"),
+            ("spd-gears", "spd/gears_default.nff"),
+            ("spd-rings", "spd/rings_s3.nff"),
+            ("spd-tetra", "spd/tetra_s6.nff"),
+            ("dragon-res4", "meshes/dragon_vrip_res4.ply.gz"),
+        ] {
+            if !wanted(name) {
+                continue;
+            }
+            if let Ok(s) = scene::real(&dir, name, "mesh", file) {
+                ray_samples(&case(name, s.boxes, 10, 300), &mut samples);
+            }
+        }
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Ray cost-model samples\n\nGenerated by `cargo bench -p slicemask-benches --bench \
+         auto -- calibrate-rays`; do not edit by hand. {}\n\nClosest hits of 300 rays per scene \
+         (as the auto suite casts them), per configuration: measured time, cells walked and \
+         exact tests per ray, and the model's ray terms.\n\n| scene | configuration | ns/ray \
+         | cells | tested | model cells | model tested |\n|---|---|---:|---:|---:|---:|---:|",
+        header()
+    );
+    for r in &samples {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            r.case, r.config, r.ns, r.cells, r.tested, r.model[6], r.model[7]
+        );
+    }
+    print!("{out}");
+    if only.is_empty() {
+        write_result("auto-ray-calibration.md", &out);
+    }
+}
+
 fn criterion_group_auto(c: &mut Criterion) {
     // The criterion side of the group: the chosen configuration's box queries on one
     // uniform scene (what `--test` runs in CI); the tables come from the side-by-side
@@ -861,6 +995,10 @@ criterion_group!(benches, criterion_group_auto);
 fn main() {
     if calibrating() {
         calibrate();
+        return;
+    }
+    if std::env::args().any(|a| a == "calibrate-rays") {
+        calibrate_rays();
         return;
     }
     if std::env::args().any(|a| a == "peers") {

@@ -770,6 +770,9 @@ fn model_terms<const D: usize>(
         } else {
             1.0 + 0.5 * per_cell_candidates.min(words)
         };
+        // The walk ends at the hit: cells up to it, not the whole chord (a dense scene's
+        // rays stop after a few cells, so the chord made fine grids look dear).
+        let cells = cells.min(1.0 + walked);
         let ray = Terms {
             queries: 1.0,
             ray_cells: cells * per_cell,
