@@ -346,17 +346,24 @@ impl<const D: usize> ColumnPlan<D> {
             lanes[e] = f32::INFINITY;
         }
         // The other lanes: lane `0` is the sweep axis' lower face (done), then the other
-        // axes' lower faces, then the upper faces with the sweep axis first.
+        // axes' lower faces, then the upper faces with the sweep axis first. One pass over
+        // the entries, each box read once.
         let order = self.axis_order();
-        for (lane, chunk) in floats.chunks_exact_mut(stride).enumerate().skip(1) {
-            let (side, axis) = (lane / D, order[lane % D]);
-            for (e, x) in chunk.iter_mut().enumerate() {
-                let id = ids.get(e).map_or(0, |w| (w >> shift) as usize);
-                *x = match (e < self.entries, boxes.get(id)) {
-                    (true, Some(b)) if side == 0 => b.lo[axis],
-                    (true, Some(b)) => b.hi[axis],
-                    _ => 0.0,
-                };
+        for e in 0..stride {
+            let id = ids.get(e).map_or(0, |w| (w >> shift) as usize);
+            let b = match boxes.get(id) {
+                Some(b) if e < self.entries => *b,
+                _ => Aabb::new([0.0; D], [0.0; D]),
+            };
+            for (lane, &axis) in order.iter().enumerate() {
+                if lane > 0 {
+                    if let Some(x) = floats.get_mut(lane * stride + e) {
+                        *x = b.lo[axis];
+                    }
+                }
+                if let Some(x) = floats.get_mut((D + lane) * stride + e) {
+                    *x = b.hi[axis];
+                }
             }
         }
         self.sweep(floats, words)
@@ -408,50 +415,75 @@ fn check_len(expected: usize, got: usize) -> Result<(), Error> {
     }
 }
 
-/// Sorts `faces` ascending, moving `words` along: insertion sort for short columns (most
-/// of them), heapsort past that (no quadratic worst case).
-fn sort_by_face(faces: &mut [f32], words: &mut [u32]) {
-    let n = faces.len().min(words.len());
-    if n <= 24 {
-        for i in 1..n {
-            let (f, w) = (faces[i], words[i]);
-            let mut j = i;
-            while j > 0 && faces[j - 1] > f {
-                faces[j] = faces[j - 1];
-                words[j] = words[j - 1];
+/// Sorts `faces` ascending, moving `words` along: a quicksort (median of three; the
+/// smaller side recursed into, the larger looped on, so the depth stays below `log2 n`)
+/// down to runs of 16, which an insertion sort finishes.
+fn sort_by_face(mut faces: &mut [f32], mut words: &mut [u32]) {
+    loop {
+        let n = faces.len().min(words.len());
+        if n <= 16 {
+            insertion_sort(faces, words);
+            return;
+        }
+        // Median of three to the front as the pivot.
+        let (a, b, c) = (0, n / 2, n - 1);
+        let mid = if (faces[a] <= faces[b]) == (faces[b] <= faces[c]) {
+            b
+        } else if (faces[b] <= faces[a]) == (faces[a] <= faces[c]) {
+            a
+        } else {
+            c
+        };
+        faces.swap(0, mid);
+        words.swap(0, mid);
+        let pivot = faces[0];
+        // Hoare partition of `1..n`: afterwards `faces[1..i] <= pivot <= faces[i..]`.
+        let (mut i, mut j) = (1, n - 1);
+        loop {
+            while i <= j && faces[i] < pivot {
+                i += 1;
+            }
+            while i <= j && faces[j] > pivot {
                 j -= 1;
             }
-            faces[j] = f;
-            words[j] = w;
+            if i >= j {
+                break;
+            }
+            faces.swap(i, j);
+            words.swap(i, j);
+            i += 1;
+            j -= 1;
         }
-        return;
-    }
-    let swap = |faces: &mut [f32], words: &mut [u32], a: usize, b: usize| {
-        faces.swap(a, b);
-        words.swap(a, b);
-    };
-    let sift = |faces: &mut [f32], words: &mut [u32], mut root: usize, end: usize| loop {
-        let left = 2 * root + 1;
-        if left >= end {
-            return;
-        }
-        let child = if left + 1 < end && faces[left + 1] > faces[left] {
-            left + 1
+        // The pivot goes last in the left part; neither part holds it.
+        let split = i - 1;
+        faces.swap(0, split);
+        words.swap(0, split);
+        let (left_f, right_f) = core::mem::take(&mut faces).split_at_mut(split);
+        let (left_w, right_w) = core::mem::take(&mut words).split_at_mut(split);
+        let (right_f, right_w) = (&mut right_f[1..], &mut right_w[1..]);
+        if left_f.len() < right_f.len() {
+            sort_by_face(left_f, left_w);
+            (faces, words) = (right_f, right_w);
         } else {
-            left
-        };
-        if faces[root] >= faces[child] {
-            return;
+            sort_by_face(right_f, right_w);
+            (faces, words) = (left_f, left_w);
         }
-        swap(faces, words, root, child);
-        root = child;
-    };
-    for root in (0..n / 2).rev() {
-        sift(faces, words, root, n);
     }
-    for end in (1..n).rev() {
-        swap(faces, words, 0, end);
-        sift(faces, words, 0, end);
+}
+
+/// Insertion sort of `faces`, moving `words` along (short runs).
+fn insertion_sort(faces: &mut [f32], words: &mut [u32]) {
+    let n = faces.len().min(words.len());
+    for i in 1..n {
+        let (f, w) = (faces[i], words[i]);
+        let mut j = i;
+        while j > 0 && faces[j - 1] > f {
+            faces[j] = faces[j - 1];
+            words[j] = words[j - 1];
+            j -= 1;
+        }
+        faces[j] = f;
+        words[j] = w;
     }
 }
 
