@@ -222,7 +222,9 @@ impl<const D: usize> BroadPhase<D> {
         let mut index = GrowableMasks::with_options(grid, boxes.len(), options)?;
         index.build(boxes)?;
         let mut partners = vec![Vec::new(); boxes.len()];
-        let _ = index.pairs().exact(boxes).for_each(|a, b| {
+        // The first pair set by the column sweep (several times faster than the index's
+        // own pairs); the frames then query the index.
+        let _ = ColumnPairs::new(boxes)?.for_each_pair(|a, b| {
             partners[a as usize].push(b);
             partners[b as usize].push(a);
             ControlFlow::<()>::Continue(())
