@@ -133,13 +133,12 @@ impl<const D: usize> ColumnPlan<D> {
                 0.0
             };
         }
-        plan.sweep = (0..D).fold(0, |best, axis| {
-            if resolution[axis] > resolution[best] {
-                axis
-            } else {
-                best
+        let mut most = 0.0f32;
+        for (axis, &r) in resolution.iter().enumerate() {
+            if r > most {
+                (plan.sweep, most) = (axis, r);
             }
-        });
+        }
         for axis in 0..D {
             plan.origin[axis] = lo[axis];
             let extent = hi[axis] - lo[axis];
@@ -157,16 +156,20 @@ impl<const D: usize> ColumnPlan<D> {
                 .tiles
                 .iter()
                 .fold(1usize, |n, &t| n.saturating_mul(t as usize));
-            let widest = (0..D).max_by_key(|&a| plan.tiles[a]).unwrap_or(0);
-            if plan.columns > objects && plan.tiles[widest] > 1 {
-                plan.coarsen(widest);
+            // The axis with the most tiles, and their number.
+            let (finest, most_tiles) = plan.tiles.iter().enumerate().fold(
+                (0, 1),
+                |best, (a, &t)| if t > best.1 { (a, t) } else { best },
+            );
+            if plan.columns > objects && most_tiles > 1 {
+                plan.coarsen(finest);
                 continue;
             }
             plan.entries = boxes
                 .iter()
                 .fold(0usize, |n, b| n.saturating_add(plan.entry_count(b)));
-            if plan.entries > ENTRIES_PER_BOX * objects && plan.tiles[widest] > 1 {
-                plan.coarsen(widest);
+            if plan.entries > objects.saturating_mul(ENTRIES_PER_BOX) && most_tiles > 1 {
+                plan.coarsen(finest);
                 continue;
             }
             break;
@@ -183,10 +186,11 @@ impl<const D: usize> ColumnPlan<D> {
 
     /// Halves the tiles on `axis`.
     fn coarsen(&mut self, axis: usize) {
-        let tiles = (self.tiles[axis] / 2).max(1);
-        let extent = self.tiles[axis] as f32 / self.scale[axis];
-        self.tiles[axis] = tiles;
-        self.scale[axis] = tiles as f32 / extent;
+        if let (Some(t), Some(s)) = (self.tiles.get_mut(axis), self.scale.get_mut(axis)) {
+            let extent = *t as f32 / *s;
+            *t = (*t / 2).max(1);
+            *s = *t as f32 / extent;
+        }
     }
 
     /// The sweep axis.
@@ -212,19 +216,19 @@ impl<const D: usize> ColumnPlan<D> {
     /// Length of the `f32` buffer [`fill`](Self::fill) needs: `2·D` lanes of
     /// `entries + 8` floats.
     pub fn floats_len(&self) -> usize {
-        2 * D * self.stride()
+        self.stride().saturating_mul(2 * D)
     }
 
     /// Length of the `u32` buffer [`fill`](Self::fill) needs: a word per entry, 8 of
     /// padding, and the `columns + 1` column starts.
     pub fn words_len(&self) -> usize {
-        self.stride() + self.columns + 1
+        self.stride().saturating_add(self.columns).saturating_add(1)
     }
 
     /// Floats per lane: the entries and a block of padding, so a block read never runs
     /// past the end.
     fn stride(&self) -> usize {
-        self.entries + LANES
+        self.entries.saturating_add(LANES)
     }
 
     /// Tile of coordinate `x` on `axis` (monotone in `x`, clamped to the tiles).
@@ -300,7 +304,12 @@ impl<const D: usize> ColumnPlan<D> {
         }
         check_len(self.entries, entries)?;
         let stride = self.stride();
-        let (ids, starts) = words.split_at_mut(stride);
+        let Some((ids, starts)) = words.split_at_mut_checked(stride) else {
+            return Err(Error::BufferSize {
+                expected: self.words_len(),
+                got: 0,
+            });
+        };
         // Column `c`'s count goes to `starts[c + 2]`; after the prefix sums `starts[c + 1]`
         // is where column `c` starts (the last column's count is not needed for that, and
         // has no slot).
@@ -312,16 +321,23 @@ impl<const D: usize> ColumnPlan<D> {
                 }
             });
         }
-        for c in 2..starts.len() {
-            starts[c] += starts[c - 1];
+        let mut sum = 0u32;
+        for n in starts.iter_mut().skip(2) {
+            sum += *n;
+            *n = sum;
         }
         // Scatter the words and the sweep-axis lower faces; `starts[c + 1]` advances to
         // column `c`'s end, which is where column `c + 1` starts.
-        let (lanes, _) = floats.split_at_mut(stride);
+        let Some((lanes, _)) = floats.split_at_mut_checked(stride) else {
+            return Err(Error::BufferSize {
+                expected: self.floats_len(),
+                got: 0,
+            });
+        };
         let shift = (D - 1) as u32;
         for (id, b) in boxes.iter().enumerate() {
             let word = (id as u32) << shift;
-            let face = b.lo[self.sweep];
+            let face = b.lo.get(self.sweep).copied().unwrap_or(0.0);
             self.for_each_column(b, |c, flags| {
                 if let Some(at) = starts.get_mut(c + 1) {
                     let e = *at as usize;
@@ -334,16 +350,18 @@ impl<const D: usize> ColumnPlan<D> {
             });
         }
         // Each column by lower face.
-        for c in 0..self.columns {
-            let (s0, s1) = (starts[c] as usize, starts[c + 1] as usize);
+        for bounds in starts.windows(2) {
+            let [s0, s1] = [bounds.first(), bounds.last()].map(|s| s.map_or(0, |&s| s as usize));
             if let (Some(l), Some(w)) = (lanes.get_mut(s0..s1), ids.get_mut(s0..s1)) {
                 sort_by_face(l, w);
             }
         }
         // Padding: never read as a candidate (the lane mask stops at the column's end).
-        for e in self.entries..stride {
-            ids[e] = 0;
-            lanes[e] = f32::INFINITY;
+        for w in ids.get_mut(self.entries..).unwrap_or_default() {
+            *w = 0;
+        }
+        for l in lanes.get_mut(self.entries..).unwrap_or_default() {
+            *l = f32::INFINITY;
         }
         // The other lanes: lane `0` is the sweep axis' lower face (done), then the other
         // axes' lower faces, then the upper faces with the sweep axis first. One pass over
@@ -356,13 +374,16 @@ impl<const D: usize> ColumnPlan<D> {
                 _ => Aabb::new([0.0; D], [0.0; D]),
             };
             for (lane, &axis) in order.iter().enumerate() {
+                let (Some(&lo), Some(&hi)) = (b.lo.get(axis), b.hi.get(axis)) else {
+                    continue;
+                };
                 if lane > 0 {
                     if let Some(x) = floats.get_mut(lane * stride + e) {
-                        *x = b.lo[axis];
+                        *x = lo;
                     }
                 }
                 if let Some(x) = floats.get_mut((D + lane) * stride + e) {
-                    *x = b.hi[axis];
+                    *x = hi;
                 }
             }
         }
@@ -417,7 +438,8 @@ fn check_len(expected: usize, got: usize) -> Result<(), Error> {
 
 /// Sorts `faces` ascending, moving `words` along: a quicksort (median of three; the
 /// smaller side recursed into, the larger looped on, so the depth stays below `log2 n`)
-/// down to runs of 16, which an insertion sort finishes.
+/// down to runs of 16, which an insertion sort finishes. Every access is checked without
+/// a panic path (the firmware link proves it).
 fn sort_by_face(mut faces: &mut [f32], mut words: &mut [u32]) {
     loop {
         let n = faces.len().min(words.len());
@@ -425,42 +447,46 @@ fn sort_by_face(mut faces: &mut [f32], mut words: &mut [u32]) {
             insertion_sort(faces, words);
             return;
         }
+        let at = |faces: &[f32], i: usize| faces.get(i).copied().unwrap_or(f32::NAN);
         // Median of three to the front as the pivot.
-        let (a, b, c) = (0, n / 2, n - 1);
-        let mid = if (faces[a] <= faces[b]) == (faces[b] <= faces[c]) {
-            b
-        } else if (faces[b] <= faces[a]) == (faces[a] <= faces[c]) {
-            a
+        let (a, b, c) = (at(faces, 0), at(faces, n / 2), at(faces, n - 1));
+        let mid = if (a <= b) == (b <= c) {
+            n / 2
+        } else if (b <= a) == (a <= c) {
+            0
         } else {
-            c
+            n - 1
         };
-        faces.swap(0, mid);
-        words.swap(0, mid);
-        let pivot = faces[0];
+        swap2(faces, words, 0, mid);
+        let pivot = at(faces, 0);
         // Hoare partition of `1..n`: afterwards `faces[1..i] <= pivot <= faces[i..]`.
         let (mut i, mut j) = (1, n - 1);
         loop {
-            while i <= j && faces[i] < pivot {
+            while i <= j && at(faces, i) < pivot {
                 i += 1;
             }
-            while i <= j && faces[j] > pivot {
+            while i <= j && at(faces, j) > pivot {
                 j -= 1;
             }
             if i >= j {
                 break;
             }
-            faces.swap(i, j);
-            words.swap(i, j);
+            swap2(faces, words, i, j);
             i += 1;
             j -= 1;
         }
         // The pivot goes last in the left part; neither part holds it.
         let split = i - 1;
-        faces.swap(0, split);
-        words.swap(0, split);
-        let (left_f, right_f) = core::mem::take(&mut faces).split_at_mut(split);
-        let (left_w, right_w) = core::mem::take(&mut words).split_at_mut(split);
-        let (right_f, right_w) = (&mut right_f[1..], &mut right_w[1..]);
+        swap2(faces, words, 0, split);
+        let (Some((left_f, right_f)), Some((left_w, right_w))) = (
+            core::mem::take(&mut faces).split_at_mut_checked(split),
+            core::mem::take(&mut words).split_at_mut_checked(split),
+        ) else {
+            return;
+        };
+        let (Some(right_f), Some(right_w)) = (right_f.get_mut(1..), right_w.get_mut(1..)) else {
+            return;
+        };
         if left_f.len() < right_f.len() {
             sort_by_face(left_f, left_w);
             (faces, words) = (right_f, right_w);
@@ -471,19 +497,38 @@ fn sort_by_face(mut faces: &mut [f32], mut words: &mut [u32]) {
     }
 }
 
+/// Swaps entries `a` and `b` of both slices, if both are in range.
+#[inline(always)]
+fn swap2(faces: &mut [f32], words: &mut [u32], a: usize, b: usize) {
+    let n = faces.len().min(words.len());
+    if a < n && b < n {
+        faces.swap(a, b);
+        words.swap(a, b);
+    }
+}
+
 /// Insertion sort of `faces`, moving `words` along (short runs).
 fn insertion_sort(faces: &mut [f32], words: &mut [u32]) {
     let n = faces.len().min(words.len());
     for i in 1..n {
-        let (f, w) = (faces[i], words[i]);
+        let (Some(&f), Some(&w)) = (faces.get(i), words.get(i)) else {
+            return;
+        };
         let mut j = i;
-        while j > 0 && faces[j - 1] > f {
-            faces[j] = faces[j - 1];
-            words[j] = words[j - 1];
+        while let (Some(&pf), Some(&pw)) =
+            (faces.get(j.wrapping_sub(1)), words.get(j.wrapping_sub(1)))
+        {
+            if pf <= f {
+                break;
+            }
+            if let (Some(x), Some(y)) = (faces.get_mut(j), words.get_mut(j)) {
+                (*x, *y) = (pf, pw);
+            }
             j -= 1;
         }
-        faces[j] = f;
-        words[j] = w;
+        if let (Some(x), Some(y)) = (faces.get_mut(j), words.get_mut(j)) {
+            (*x, *y) = (f, w);
+        }
     }
 }
 

@@ -3,7 +3,8 @@
 //! reopen; cell, box and exact queries in all their forms; pairs; cells of an object;
 //! validate; the memory report; rays; in both layouts, with and without summaries and
 //! curve ids, in `static` storage (in `.bss`, borrowed in place), in a caller's buffer,
-//! and in read-only words placed in flash at compile time (the ROM index).
+//! and in read-only words placed in flash at compile time (the ROM index); and the
+//! column sweep's pairs over `static` buffers.
 #![no_std]
 #![no_main]
 
@@ -13,6 +14,7 @@ use core::ops::ControlFlow;
 use critical_section::Mutex;
 
 use cortex_m_rt::entry;
+use slicemask::column_sweep::ColumnPlan;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{Hit, Ray};
 use slicemask::storage::{ArrayStorage, BufferStorage, RomStorage};
@@ -40,6 +42,13 @@ const BUFFER_WORDS: usize = WORDS * (3 * SLICES + 1) + 3 * SLICES + 64 * WORDS;
 /// Both storages are all zero, so they land in `.bss`; the index borrows them in place.
 static OWNED: Mutex<RefCell<Owned>> = Mutex::new(RefCell::new(Owned::new()));
 static BUFFER: Mutex<RefCell<[u64; BUFFER_WORDS]>> = Mutex::new(RefCell::new([0; BUFFER_WORDS]));
+
+/// The column sweep's buffers, for up to 4 entries per box (the plan's budget) of
+/// `BUILT` boxes.
+const SWEEP_FLOATS: usize = 6 * (4 * BUILT + 8);
+const SWEEP_WORDS: usize = 4 * BUILT + 8 + BUILT + 1;
+static SWEEP: Mutex<RefCell<([f32; SWEEP_FLOATS], [u32; SWEEP_WORDS])>> =
+    Mutex::new(RefCell::new(([0.0; SWEEP_FLOATS], [0; SWEEP_WORDS])));
 
 // The ROM index: SCENE_WORDS, SCENE_SHAPE and SCENE_OPTIONS, written by build.rs.
 include!(concat!(env!("OUT_DIR"), "/rom_scene.rs"));
@@ -118,6 +127,37 @@ fn run(owned: &mut Owned, words: &mut [u64; BUFFER_WORDS]) -> ! {
     out.done()
 }
 
+/// The column sweep's pairs of `boxes` (every one live in `model`) against brute force.
+fn check_column_sweep(out: &mut Console, model: &Model, boxes: &[Aabb<3>]) {
+    let Ok(plan) = ColumnPlan::new(boxes) else {
+        out.fail("column plan")
+    };
+    let brute = brute_pairs(model);
+    critical_section::with(|cs| {
+        let Ok(mut buffers) = SWEEP.borrow(cs).try_borrow_mut() else {
+            out.fail("column buffers")
+        };
+        let (floats, words) = &mut *buffers;
+        let (Some(floats), Some(words)) = (
+            floats.get_mut(..plan.floats_len()),
+            words.get_mut(..plan.words_len()),
+        ) else {
+            out.fail("column buffers too small")
+        };
+        let Ok(sweep) = plan.fill(boxes, floats, words) else {
+            out.fail("column fill")
+        };
+        let mut pairs = (0u64, 0u64);
+        let _ = sweep.for_each_pair(|a, b| {
+            pairs.0 += 1;
+            pairs.1 = pairs.1.wrapping_add(mix(a, b));
+            ControlFlow::<()>::Continue(())
+        });
+        out.check("column_pairs", pairs.0, brute.2);
+        out.check("column_pairs_ids", pairs.1, brute.3);
+    });
+}
+
 /// Builds, checks, updates, checks, reorders, checks, reopens, clears.
 fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed: u32) {
     let mut rng = Rng::new(seed);
@@ -132,6 +172,7 @@ fn exercise<S: StorageMut>(out: &mut Console, mut index: BinaryMasks<3, S>, seed
         out.fail("build");
     }
     check_all(out, &index, &model, &boxes, WORDS, &mut rng);
+    check_column_sweep(out, &model, &boxes[..BUILT]);
 
     // Updates, mirrored in the model.
     let mut refused = 0;
