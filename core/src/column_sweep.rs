@@ -304,10 +304,11 @@ impl<const D: usize> ColumnPlan<D> {
         }
         check_len(self.entries, entries)?;
         let stride = self.stride();
+        let got = words.len();
         let Some((ids, starts)) = words.split_at_mut_checked(stride) else {
             return Err(Error::BufferSize {
                 expected: self.words_len(),
-                got: 0,
+                got,
             });
         };
         // Column `c`'s count goes to `starts[c + 2]`; after the prefix sums `starts[c + 1]`
@@ -328,10 +329,11 @@ impl<const D: usize> ColumnPlan<D> {
         }
         // Scatter the words and the sweep-axis lower faces; `starts[c + 1]` advances to
         // column `c`'s end, which is where column `c + 1` starts.
+        let got = floats.len();
         let Some((lanes, _)) = floats.split_at_mut_checked(stride) else {
             return Err(Error::BufferSize {
                 expected: self.floats_len(),
-                got: 0,
+                got,
             });
         };
         let shift = (D - 1) as u32;

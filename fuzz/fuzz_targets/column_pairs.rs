@@ -14,40 +14,8 @@ use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use slicemask::column_sweep::ColumnPlan;
 use slicemask::Aabb;
+use slicemask_fuzz::F;
 use slicemask_std::broad_phase::ColumnPairs;
-
-/// The values that break naive float code, then lattice and free values.
-const SPECIALS: [f32; 12] = [
-    f32::NAN,
-    f32::INFINITY,
-    f32::NEG_INFINITY,
-    0.0,
-    -0.0,
-    f32::MIN_POSITIVE,
-    f32::from_bits(1),
-    f32::MAX,
-    f32::MIN,
-    1.0e30,
-    -1.0e30,
-    16_777_217.0,
-];
-
-#[derive(Arbitrary, Debug, Clone, Copy)]
-enum F {
-    Special(u8),
-    Bits(u32),
-    Quarter(i8),
-}
-
-impl F {
-    fn value(self) -> f32 {
-        match self {
-            F::Special(i) => SPECIALS[usize::from(i) % SPECIALS.len()],
-            F::Bits(b) => f32::from_bits(b),
-            F::Quarter(k) => f32::from(k) * 0.25,
-        }
-    }
-}
 
 #[derive(Arbitrary, Debug, Clone, Copy)]
 struct FBox {

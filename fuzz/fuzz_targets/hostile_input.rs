@@ -20,57 +20,10 @@ use slicemask::storage::{ArrayStorage, BufferStorage, Shape, MAX_WORDS};
 use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Layout, ObjectId, Options, MAX_DIMS};
 use slicemask_fuzz::{
     box_problems, cell_problems, check_justified, ids_of_mask, lowest_free, mask_of, visit_box,
-    visit_cell, visit_pairs, Subject,
+    visit_cell, visit_pairs, Subject, F,
 };
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::GrowableMasks;
-
-/// The values that break naive float code.
-const SPECIALS: [f32; 26] = [
-    f32::NAN,
-    -f32::NAN,
-    f32::from_bits(0x7fc0_0001),
-    f32::from_bits(0x7f80_0001),
-    f32::from_bits(0xffff_ffff),
-    f32::INFINITY,
-    f32::NEG_INFINITY,
-    0.0,
-    -0.0,
-    f32::MIN_POSITIVE,
-    -f32::MIN_POSITIVE,
-    f32::from_bits(1),
-    -f32::from_bits(1),
-    f32::from_bits(0x007f_ffff),
-    f32::MAX,
-    f32::MIN,
-    f32::EPSILON,
-    1.0,
-    -1.0,
-    1.0e30,
-    -1.0e30,
-    1.0e-30,
-    16_777_216.0,
-    16_777_217.0,
-    0.1,
-    3.402_823e38,
-];
-
-#[derive(Arbitrary, Debug, Clone, Copy)]
-enum F {
-    Special(u8),
-    Bits(u32),
-    Quarter(i16),
-}
-
-impl F {
-    fn value(self) -> f32 {
-        match self {
-            F::Special(i) => SPECIALS[usize::from(i) % SPECIALS.len()],
-            F::Bits(b) => f32::from_bits(b),
-            F::Quarter(k) => f32::from(k) * 0.25,
-        }
-    }
-}
 
 #[derive(Arbitrary, Debug, Clone, Copy)]
 struct HBox {

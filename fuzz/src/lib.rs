@@ -371,3 +371,58 @@ pub fn check_justified<T: std::fmt::Debug>(
 pub fn range_contains<const D: usize>(range: &CellRange<D>, cell: [u32; D]) -> bool {
     (0..D).all(|a| range.lo[a] <= cell[a] && cell[a] <= range.hi[a])
 }
+
+// ---------------------------------------------------------------------------------------
+// Hostile floats, shared by the targets that feed the core arbitrary coordinates.
+
+/// The values that break naive float code.
+pub const SPECIALS: [f32; 26] = [
+    f32::NAN,
+    -f32::NAN,
+    f32::from_bits(0x7fc0_0001),
+    f32::from_bits(0x7f80_0001),
+    f32::from_bits(0xffff_ffff),
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    0.0,
+    -0.0,
+    f32::MIN_POSITIVE,
+    -f32::MIN_POSITIVE,
+    f32::from_bits(1),
+    -f32::from_bits(1),
+    f32::from_bits(0x007f_ffff),
+    f32::MAX,
+    f32::MIN,
+    f32::EPSILON,
+    1.0,
+    -1.0,
+    1.0e30,
+    -1.0e30,
+    1.0e-30,
+    16_777_216.0,
+    16_777_217.0,
+    0.1,
+    3.402_823e38,
+];
+
+/// A hostile `f32`: one of [`SPECIALS`], any bit pattern, or a multiple of 1/4.
+#[derive(arbitrary::Arbitrary, Debug, Clone, Copy)]
+pub enum F {
+    /// `SPECIALS[i % len]`.
+    Special(u8),
+    /// `f32::from_bits`.
+    Bits(u32),
+    /// `k / 4`.
+    Quarter(i16),
+}
+
+impl F {
+    /// The value.
+    pub fn value(self) -> f32 {
+        match self {
+            F::Special(i) => SPECIALS[usize::from(i) % SPECIALS.len()],
+            F::Bits(b) => f32::from_bits(b),
+            F::Quarter(k) => f32::from(k) * 0.25,
+        }
+    }
+}
