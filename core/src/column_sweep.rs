@@ -11,7 +11,7 @@
 //!
 //! # The pairs
 //! Within a column, entry `i` meets the entries after it that start on the sweep axis no
-//! later than it ends: a short run, tested eight lanes at a time without a branch per lane
+//! later than it ends: a short run, tested sixteen lanes at a time without a branch per lane
 //! (the comparisons of a block make one bit mask). Two boxes that overlap share every
 //! column holding the lower corner of their intersection, and exactly one column holds it:
 //! the one where, on every non-sweep axis, at least one of the two boxes has its lower face
@@ -56,8 +56,10 @@ use core::ops::{ControlFlow, Range};
 use crate::index::ObjectId;
 use crate::{Aabb, Error, MAX_DIMS};
 
-/// Lanes tested together: one bit mask per block of a run.
-const LANES: usize = 8;
+/// Lanes tested together: one bit mask per block of a run. 16 against 8 (AMD EPYC,
+/// probe of the pass alone, one run): dragon res4 1.35×, gears 1.33×, SPD tetra 1.13×
+/// faster, uniform 10^4 the same; 32 was slower on all four (longer blocks past the run).
+const LANES: usize = 16;
 
 /// Tile width on the non-sweep axes, in mean box widths: wider tiles enter fewer boxes
 /// twice, narrower ones make shorter runs. 3 was the fastest of 1, 1.5, 2, 3 and 4 at

@@ -5,7 +5,7 @@
 //!
 //! [`ColumnPairs`] owns the buffers of the core's
 //! [`column_sweep`](slicemask::column_sweep): sweep and prune inside grid columns, each
-//! pair reported once by a reference-point rule, eight boxes tested per block.
+//! pair reported once by a reference-point rule, sixteen boxes tested per block.
 //!
 //! [`BroadPhase`] keeps the index, the boxes and every object's current partners. After a
 //! batch of moves, [`BroadPhase::step`] queries only the moved objects' new boxes and
