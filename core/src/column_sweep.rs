@@ -568,13 +568,6 @@ impl<const D: usize> ColumnSweep<'_, D> {
         mut visit: impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> ControlFlow<R> {
         let stride = self.plan.stride();
-        let lane = |n: usize| {
-            self.floats
-                .get(n * stride..(n + 1) * stride)
-                .unwrap_or_default()
-        };
-        let lo: [&[f32]; D] = core::array::from_fn(lane);
-        let hi: [&[f32]; D] = core::array::from_fn(|axis| lane(D + axis));
         let shift = (D - 1) as u32;
         let all = (1u32 << shift) - 1;
         let end = columns.end.min(self.plan.columns);
@@ -583,82 +576,128 @@ impl<const D: usize> ColumnSweep<'_, D> {
                 break;
             };
             let (s0, s1) = (s0 as usize, (s1 as usize).min(self.plan.entries));
-            for i in s0..s1 {
-                let Some(&wa) = self.ids.get(i) else { break };
-                let mut a_lo = [0.0f32; D];
-                let mut a_hi = [0.0f32; D];
-                for axis in 0..D {
-                    a_lo[axis] = lo[axis].get(i).copied().unwrap_or(0.0);
-                    a_hi[axis] = hi[axis].get(i).copied().unwrap_or(0.0);
-                }
-                let mut from = i + 1;
-                while from < s1 {
-                    let Some(mask) = block_mask(&lo, &hi, self.ids, from, &a_lo, &a_hi, wa, all)
-                    else {
-                        break;
-                    };
-                    let left = s1 - from;
-                    let mut hits = if left < LANES {
-                        mask & ((1u32 << left) - 1)
-                    } else {
-                        mask
-                    };
-                    while hits != 0 {
-                        let k = hits.trailing_zeros() as usize;
-                        hits &= hits - 1;
-                        let b = self.ids.get(from + k).map_or(0, |w| w >> shift);
-                        let a = wa >> shift;
-                        visit(a.min(b), a.max(b))?;
-                    }
-                    // The run goes on past this block only if its last lane still starts
-                    // before `a` ends.
-                    let last = lo[0]
-                        .get(from + LANES - 1)
-                        .copied()
-                        .unwrap_or(f32::INFINITY);
-                    if left <= LANES || last > a_hi[0] {
-                        break;
-                    }
-                    from += LANES;
-                }
-            }
+            // The column's window, a block of padding included (the next column's entries
+            // or the buffer's padding): every block read below stays inside it.
+            let Some(window) = Window::<D>::of(self.floats, self.ids, stride, s0, s1) else {
+                break;
+            };
+            window.for_each_pair(shift, all, &mut visit)?;
         }
         ControlFlow::Continue(())
     }
 }
 
-/// Bit `k` set iff entry `from + k` overlaps box `a` (lane 0 the sweep axis, whose lower
-/// faces are sorted: only `lo <= a.hi` is tested there) and their column is the one that
-/// reports them (`flags` OR'd cover every non-sweep axis). `None` past the buffers.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn block_mask<const D: usize>(
-    lo: &[&[f32]; D],
-    hi: &[&[f32]; D],
-    ids: &[u32],
-    from: usize,
-    a_lo: &[f32; D],
-    a_hi: &[f32; D],
-    wa: u32,
-    all: u32,
-) -> Option<u32> {
-    let block = from..from + LANES;
-    let words: &[u32; LANES] = ids.get(block.clone())?.try_into().ok()?;
-    let mut ok = [true; LANES];
-    let sweep_lo: &[f32; LANES] = lo[0].get(block.clone())?.try_into().ok()?;
-    for k in 0..LANES {
-        ok[k] = (sweep_lo[k] <= a_hi[0]) & ((wa | words[k]) & all == all);
-    }
-    for axis in 1..D {
-        let l: &[f32; LANES] = lo[axis].get(block.clone())?.try_into().ok()?;
-        let h: &[f32; LANES] = hi[axis].get(block.clone())?.try_into().ok()?;
-        for k in 0..LANES {
-            ok[k] &= (l[k] <= a_hi[axis]) & (h[k] >= a_lo[axis]);
+/// One column's lanes, from its first entry to a block past its last.
+struct Window<'a, const D: usize> {
+    /// Lower faces per lane axis (lane 0 the sweep axis), then upper faces.
+    lo: [&'a [f32]; D],
+    hi: [&'a [f32]; D],
+    ids: &'a [u32],
+    /// Entries of the column (the window holds `LANES` more).
+    len: usize,
+}
+
+impl<'a, const D: usize> Window<'a, D> {
+    fn of(floats: &'a [f32], ids: &'a [u32], stride: usize, s0: usize, s1: usize) -> Option<Self> {
+        let span = s0..s1 + LANES;
+        let lane = |n: usize| {
+            floats
+                .get(n * stride..(n + 1) * stride)
+                .and_then(|l| l.get(span.clone()))
+        };
+        let mut lo: [&[f32]; D] = [&[]; D];
+        let mut hi: [&[f32]; D] = [&[]; D];
+        for axis in 0..D {
+            lo[axis] = lane(axis)?;
+            hi[axis] = lane(D + axis)?;
         }
+        Some(Self {
+            lo,
+            hi,
+            ids: ids.get(span)?,
+            len: s1 - s0,
+        })
     }
-    let mut mask = 0u32;
-    for (k, &hit) in ok.iter().enumerate() {
-        mask |= u32::from(hit) << k;
+
+    fn for_each_pair<R>(
+        &self,
+        shift: u32,
+        all: u32,
+        visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
+    ) -> ControlFlow<R> {
+        for i in 0..self.len {
+            let (Some(&wa), Some(a)) = (self.ids.get(i), self.entry(i)) else {
+                break;
+            };
+            let mut from = i + 1;
+            while from < self.len {
+                let Some(mask) = self.block_mask(from, &a, wa, all) else {
+                    break;
+                };
+                let left = self.len - from;
+                let mut hits = if left < LANES {
+                    mask & ((1u32 << left) - 1)
+                } else {
+                    mask
+                };
+                while hits != 0 {
+                    let k = hits.trailing_zeros() as usize;
+                    hits &= hits - 1;
+                    let b = self.ids.get(from + k).map_or(0, |w| w >> shift);
+                    let a = wa >> shift;
+                    visit(a.min(b), a.max(b))?;
+                }
+                // The run goes on past this block only if its last lane still starts
+                // before `a` ends.
+                let last = self.lo[0]
+                    .get(from + LANES - 1)
+                    .copied()
+                    .unwrap_or(f32::INFINITY);
+                if left <= LANES || last > a.1[0] {
+                    break;
+                }
+                from += LANES;
+            }
+        }
+        ControlFlow::Continue(())
     }
-    Some(mask)
+
+    /// Entry `i`'s lower and upper faces, in lane order.
+    #[inline(always)]
+    fn entry(&self, i: usize) -> Option<([f32; D], [f32; D])> {
+        let mut lo = [0.0f32; D];
+        let mut hi = [0.0f32; D];
+        for axis in 0..D {
+            lo[axis] = *self.lo[axis].get(i)?;
+            hi[axis] = *self.hi[axis].get(i)?;
+        }
+        Some((lo, hi))
+    }
+
+    /// Bit `k` set iff entry `from + k` overlaps box `a` (lane 0 the sweep axis, whose
+    /// lower faces are sorted: only `lo <= a.hi` is tested there) and their column is the
+    /// one that reports them (`flags` OR'd cover every non-sweep axis). `None` past the
+    /// window.
+    #[inline(always)]
+    fn block_mask(&self, from: usize, a: &([f32; D], [f32; D]), wa: u32, all: u32) -> Option<u32> {
+        let block = from..from + LANES;
+        let words: &[u32; LANES] = self.ids.get(block.clone())?.try_into().ok()?;
+        let sweep_lo: &[f32; LANES] = self.lo[0].get(block.clone())?.try_into().ok()?;
+        let mut ok = [0u32; LANES];
+        for k in 0..LANES {
+            ok[k] = u32::from(sweep_lo[k] <= a.1[0]) & u32::from((wa | words[k]) & all == all);
+        }
+        for axis in 1..D {
+            let l: &[f32; LANES] = self.lo[axis].get(block.clone())?.try_into().ok()?;
+            let h: &[f32; LANES] = self.hi[axis].get(block.clone())?.try_into().ok()?;
+            for k in 0..LANES {
+                ok[k] &= u32::from(l[k] <= a.1[axis]) & u32::from(h[k] >= a.0[axis]);
+            }
+        }
+        let mut mask = 0u32;
+        for (k, &hit) in ok.iter().enumerate() {
+            mask |= hit << k;
+        }
+        Some(mask)
+    }
 }
