@@ -7,8 +7,9 @@
 //!   and build + pairs, against parry3d's `Bvh` (binned build, self traversal);
 //! - 2D 10^4 uniform and broccoli's sunflower (`dists::fib_iter`) against broccoli's
 //!   `find_colliding_pairs`;
-//! - the per-frame loop, 10^4 boxes, 10% moved per frame: move + pair events against
-//!   parry's refit + traversal;
+//! - the per-frame loop, 10^4 boxes, 10% moved per frame: move + pair events
+//!   (`GridBroadPhase`; the mask index's `BroadPhase` beside it) against parry's refit +
+//!   traversal;
 //! - the real scenes (dragon res4 and res2, gears, tetra) against parry;
 //! - time per (pair + object) from 10^3 to 10^6 boxes, as a plot.
 //!
@@ -29,7 +30,7 @@ use slicemask_benches::harness::{self, RunMode};
 use slicemask_benches::peers;
 use slicemask_benches::record;
 use slicemask_benches::scene::{self, Scene};
-use slicemask_std::broad_phase::{tiled_order, BroadPhase, ColumnPairs};
+use slicemask_std::broad_phase::{tiled_order, BroadPhase, ColumnPairs, GridBroadPhase};
 use slicemask_std::synthetic::{uniform_boxes, unit_domain, SplitMix64};
 use slicemask_std::GrowableMasks;
 
@@ -426,7 +427,20 @@ fn compare_frames(c: &mut Criterion, p: usize, rows: &mut Vec<Row>) {
     assert_eq!(stopped, before.difference(&after).copied().collect());
     world.step(&back).expect("moves");
     parry.move_objects(&ids, &moved, &boxes);
-    let ours = measure(c, &format!("slicemask-frame/{label}"), || {
+    // The grid broad phase: the same frame, the same events.
+    let mut cells = GridBroadPhase::new(&boxes).expect("finite boxes");
+    let grid_events = cells.step(&there).expect("moves");
+    let sorted =
+        |v: &[(ObjectId, ObjectId)]| v.iter().copied().collect::<std::collections::BTreeSet<_>>();
+    assert_eq!(sorted(&cells.pairs()), after);
+    assert_eq!(sorted(&grid_events.started), started);
+    assert_eq!(sorted(&grid_events.stopped), stopped);
+    cells.step(&back).expect("moves");
+    let ours = measure(c, &format!("slicemask-grid-frame/{label}"), || {
+        black_box(cells.step(&there).expect("moves").started.len());
+        black_box(cells.step(&back).expect("moves").started.len());
+    }) / 2.0;
+    let masks = measure(c, &format!("slicemask-frame/{label}"), || {
         black_box(world.step(&there).expect("moves").started.len());
         black_box(world.step(&back).expect("moves").started.len());
     }) / 2.0;
@@ -439,17 +453,27 @@ fn compare_frames(c: &mut Criterion, p: usize, rows: &mut Vec<Row>) {
         parry.pairs(&boxes, &mut s2);
         black_box(s.count + s2.count);
     }) / 2.0;
+    let scenario =
+        format!("per frame, {count} of {p} moved: move + pair events vs refit + traversal");
     rows.push(Row {
-        scenario: format!(
-            "per frame, {count} of {p} moved: move + pair events vs refit + traversal"
-        ),
+        scenario: scenario.clone(),
         p,
         pairs: after.len(),
-        ours_name: "slicemask BroadPhase::step".into(),
+        ours_name: "slicemask GridBroadPhase::step".into(),
         ours,
         peer_name: "parry3d refit + traversal".into(),
         peer,
         target: Some(3.0),
+    });
+    rows.push(Row {
+        scenario: format!("{scenario}, mask index (previous path)"),
+        p,
+        pairs: after.len(),
+        ours_name: "slicemask BroadPhase::step (mask index)".into(),
+        ours: masks,
+        peer_name: "parry3d refit + traversal".into(),
+        peer,
+        target: None,
     });
 }
 

@@ -247,9 +247,13 @@ impl<const D: usize> ColumnPlan<D> {
             .product()
     }
 
-    /// Calls `f(column, flags)` for every column box `b` overlaps; bit `n` of `flags` says
-    /// the column holds `b`'s lower face on the `n`-th non-sweep axis.
-    fn for_each_column(&self, b: &Aabb<D>, mut f: impl FnMut(usize, u32)) {
+    /// Calls `f(column, flags)` for every column box `b` overlaps (columns of boxes
+    /// outside the planned extent are clamped to the edge tiles); bit `n` of `flags` says
+    /// the column holds `b`'s lower face on the `n`-th non-sweep axis. Two overlapping
+    /// boxes meet in exactly one column whose flags, OR'd, have all `D - 1` bits: the
+    /// column holding the lower corner of their intersection (the rule that reports
+    /// each pair once).
+    pub fn for_each_column(&self, b: &Aabb<D>, mut f: impl FnMut(usize, u32)) {
         let mut first = [0u32; D];
         let mut last = [0u32; D];
         for axis in 0..D {

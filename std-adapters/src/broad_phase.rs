@@ -25,6 +25,9 @@ use slicemask::{BinaryMasks, Storage};
 
 use crate::{DefaultKernel, GrowableMasks};
 
+mod grid;
+pub use grid::GridBroadPhase;
+
 /// Every overlapping pair of a set of boxes by sweep and prune inside grid columns (the
 /// core's [`ColumnSweep`], over buffers kept here and reused by
 /// [`rebuild`](Self::rebuild)). Object `i` is `boxes[i]`; closed boxes (touching faces
@@ -207,12 +210,7 @@ pub struct PairEvents {
 pub struct BroadPhase<const D: usize, K: Kernel = DefaultKernel> {
     index: GrowableMasks<D, K>,
     boxes: Vec<Aabb<D>>,
-    /// Every object's partners, sorted by id.
-    partners: Vec<Vec<ObjectId>>,
-    /// Per object: moved in the current frame (scratch kept between frames).
-    moved: Vec<bool>,
-    /// The moved objects' new partners (scratch kept between frames).
-    found: Vec<Vec<ObjectId>>,
+    partners: Partners,
 }
 
 impl<const D: usize> BroadPhase<D> {
@@ -221,21 +219,12 @@ impl<const D: usize> BroadPhase<D> {
     pub fn new(grid: Grid<D>, options: Options, boxes: &[Aabb<D>]) -> Result<Self, Error> {
         let mut index = GrowableMasks::with_options(grid, boxes.len(), options)?;
         index.build(boxes)?;
-        let mut partners = vec![Vec::new(); boxes.len()];
-        // The first pair set by the column sweep (several times faster than the index's
-        // own pairs); the frames then query the index.
-        let _ = ColumnPairs::new(boxes)?.for_each_pair(|a, b| {
-            partners[a as usize].push(b);
-            partners[b as usize].push(a);
-            ControlFlow::<()>::Continue(())
-        });
-        partners.iter_mut().for_each(|p| p.sort_unstable());
         Ok(Self {
             index,
             boxes: boxes.to_vec(),
-            partners,
-            moved: vec![false; boxes.len()],
-            found: Vec::new(),
+            // The first pair set by the column sweep (several times faster than the
+            // index's own pairs); the frames then query the index.
+            partners: Partners::of(&ColumnPairs::new(boxes)?),
         })
     }
 }
@@ -253,17 +242,12 @@ impl<const D: usize, K: Kernel> BroadPhase<D, K> {
 
     /// The partners of object `id` now, sorted (empty for an unknown id).
     pub fn partners(&self, id: ObjectId) -> &[ObjectId] {
-        self.partners.get(id as usize).map_or(&[], Vec::as_slice)
+        self.partners.of_object(id)
     }
 
     /// Every overlapping pair now, `a < b`, sorted.
     pub fn pairs(&self) -> Vec<(ObjectId, ObjectId)> {
-        let mut out = Vec::new();
-        for (a, partners) in self.partners.iter().enumerate() {
-            let a = a as ObjectId;
-            out.extend(partners.iter().filter(|&&b| b > a).map(|&b| (a, b)));
-        }
-        out
+        self.partners.pairs()
     }
 
     /// Restores the sweep order of the slots after many frames of moves (objects keep
@@ -282,37 +266,101 @@ impl<const D: usize, K: Kernel> BroadPhase<D, K> {
             }
             self.index.grid().cover(&b)?;
         }
-        let mut order: Vec<ObjectId> = Vec::with_capacity(moves.len());
         for &(id, b) in moves {
             // Checked above: a known id and a box in the domain.
             self.index.move_to(id, &b)?;
             self.boxes[id as usize] = b;
-            if !std::mem::replace(&mut self.moved[id as usize], true) {
-                order.push(id);
-            }
         }
-        // New partners of every moved object, found before any list changes.
-        self.found.resize_with(order.len(), Vec::new);
-        for (&m, found) in order.iter().zip(self.found.iter_mut()) {
-            found.clear();
-            let query = self.boxes[m as usize];
-            let _ = self
-                .index
-                .overlapping(&query)?
-                .exact(self.boxes.as_slice())
+        // New partners of every moved object, found after every move.
+        self.partners.begin(moves);
+        let (index, boxes) = (&self.index, self.boxes.as_slice());
+        for (&m, found) in self.partners.order.iter().zip(&mut self.partners.found) {
+            let _ = index
+                .overlapping(&boxes[m as usize])?
+                .exact(boxes)
                 .for_each(|b| {
                     if b != m {
                         found.push(b);
                     }
                     ControlFlow::<()>::Continue(())
                 });
-            found.sort_unstable();
         }
+        Ok(self.partners.finish())
+    }
+}
+
+/// Every object's partners, and the scratch of a frame: what both frame APIs share.
+#[derive(Clone, Debug, Default)]
+struct Partners {
+    /// Every object's partners, sorted by id.
+    lists: Vec<Vec<ObjectId>>,
+    /// Per object: its index in `order` if it moved in the current frame, else
+    /// [`Partners::UNMOVED`].
+    moved: Vec<u32>,
+    /// The moved objects' new partners, by index in `order`.
+    found: Vec<Vec<ObjectId>>,
+    /// The moved objects, each once, in first-move order.
+    order: Vec<ObjectId>,
+}
+
+impl Partners {
+    const UNMOVED: u32 = u32::MAX;
+
+    /// The partners of the pairs `columns` finds.
+    fn of<const D: usize>(columns: &ColumnPairs<D>) -> Self {
+        let n = columns.plan().objects();
+        let mut lists = vec![Vec::new(); n];
+        let _ = columns.for_each_pair(|a, b| {
+            lists[a as usize].push(b);
+            lists[b as usize].push(a);
+            ControlFlow::<()>::Continue(())
+        });
+        lists.iter_mut().for_each(|p| p.sort_unstable());
+        Self {
+            lists,
+            moved: vec![Self::UNMOVED; n],
+            found: Vec::new(),
+            order: Vec::new(),
+        }
+    }
+
+    fn of_object(&self, id: ObjectId) -> &[ObjectId] {
+        self.lists.get(id as usize).map_or(&[], Vec::as_slice)
+    }
+
+    fn pairs(&self) -> Vec<(ObjectId, ObjectId)> {
+        let mut out = Vec::new();
+        for (a, partners) in self.lists.iter().enumerate() {
+            let a = a as ObjectId;
+            out.extend(partners.iter().filter(|&&b| b > a).map(|&b| (a, b)));
+        }
+        out
+    }
+
+    /// Starts a frame: marks the objects that `moves` names (every id known), each once
+    /// in first-move order, and empties their `found` lists.
+    fn begin<const D: usize>(&mut self, moves: &[(ObjectId, Aabb<D>)]) {
+        self.order.clear();
+        for &(id, _) in moves {
+            let mark = &mut self.moved[id as usize];
+            if *mark == Self::UNMOVED {
+                *mark = self.order.len() as u32;
+                self.order.push(id);
+            }
+        }
+        self.found.resize_with(self.order.len(), Vec::new);
+        self.found.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Ends a frame whose `found` lists hold every moved object's partners now (any
+    /// order, no duplicates, not itself): updates the lists and reports the difference.
+    fn finish(&mut self) -> PairEvents {
         let mut events = PairEvents::default();
-        for (&m, found) in order.iter().zip(&self.found) {
+        for (&m, found) in self.order.iter().zip(self.found.iter_mut()) {
+            found.sort_unstable();
             // A pair of two moved objects is reported from its lower id only.
-            let reports = |b: ObjectId| !self.moved[b as usize] || m < b;
-            let old = &self.partners[m as usize];
+            let reports = |b: ObjectId| self.moved[b as usize] == Self::UNMOVED || m < b;
+            let old = &self.lists[m as usize];
             for_each_difference(found, old, |b| {
                 if reports(b) {
                     events.started.push((m.min(b), m.max(b)));
@@ -325,10 +373,11 @@ impl<const D: usize, K: Kernel> BroadPhase<D, K> {
             });
         }
         // Unmoved partners learn about the moved objects; moved ones take their new lists.
+        let unmoved = |x: ObjectId, moved: &[u32]| moved[x as usize] == Self::UNMOVED;
         for &(a, b) in &events.started {
             for (x, y) in [(a, b), (b, a)] {
-                if !self.moved[x as usize] {
-                    let list = &mut self.partners[x as usize];
+                if unmoved(x, &self.moved) {
+                    let list = &mut self.lists[x as usize];
                     if let Err(at) = list.binary_search(&y) {
                         list.insert(at, y);
                     }
@@ -337,19 +386,19 @@ impl<const D: usize, K: Kernel> BroadPhase<D, K> {
         }
         for &(a, b) in &events.stopped {
             for (x, y) in [(a, b), (b, a)] {
-                if !self.moved[x as usize] {
-                    let list = &mut self.partners[x as usize];
+                if unmoved(x, &self.moved) {
+                    let list = &mut self.lists[x as usize];
                     if let Ok(at) = list.binary_search(&y) {
                         list.remove(at);
                     }
                 }
             }
         }
-        for (&m, found) in order.iter().zip(self.found.iter_mut()) {
-            std::mem::swap(&mut self.partners[m as usize], found);
-            self.moved[m as usize] = false;
+        for (&m, found) in self.order.iter().zip(self.found.iter_mut()) {
+            std::mem::swap(&mut self.lists[m as usize], found);
+            self.moved[m as usize] = Self::UNMOVED;
         }
-        Ok(events)
+        events
     }
 }
 
