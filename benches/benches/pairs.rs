@@ -225,9 +225,6 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
         truth,
         "{label}: slicemask and parry disagree"
     );
-    let mut par = cp.par_pairs();
-    par.sort_unstable();
-    assert_eq!(par, truth, "{label}: parallel pairs disagree");
     let mut masks = PairSink::collecting();
     bm_pairs(&ix, boxes, &mut masks);
     assert_eq!(sorted(&masks), truth, "{label}: mask index pairs disagree");
@@ -243,6 +240,12 @@ fn compare_3d(c: &mut Criterion, label: &str, boxes: &[Aabb<3>], rows: &mut Vec<
     let peer = measure(c, &format!("parry/{label}"), || {
         count_pairs(|s| parry.pairs(boxes, s))
     });
+    // Checked (and its rayon workers woken) only now: workers still spinning after it
+    // shared the two cores with the single-thread timings above (the first scene's
+    // ColumnPairs time varied 360-660 µs between runs while parry's did not).
+    let mut par = cp.par_pairs();
+    par.sort_unstable();
+    assert_eq!(par, truth, "{label}: parallel pairs disagree");
     let parallel = measure(c, &format!("slicemask-columns-parallel/{label}"), || {
         black_box(cp.par_pairs().len());
     });
