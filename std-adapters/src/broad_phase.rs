@@ -1,18 +1,21 @@
 //! The broad phase: every overlapping pair of a set of boxes ([`ColumnPairs`], the fastest
-//! way here, on one core or all), a frame API for moving scenes reporting the pairs that
-//! started and stopped overlapping ([`BroadPhase`]), and the mask index's self pairs on
-//! all cores ([`parallel_pairs`]).
+//! way here, on one core or all), frame APIs for moving scenes reporting the pairs that
+//! started and stopped overlapping ([`GridBroadPhase`], the fastest; [`BroadPhase`] over a
+//! mask index), and the mask index's self pairs on all cores ([`parallel_pairs`]).
 //!
 //! [`ColumnPairs`] owns the buffers of the core's
 //! [`column_sweep`](slicemask::column_sweep): sweep and prune inside grid columns, each
 //! pair reported once by a reference-point rule, sixteen boxes tested per block.
 //!
-//! [`BroadPhase`] keeps the index, the boxes and every object's current partners. After a
-//! batch of moves, [`BroadPhase::step`] queries only the moved objects' new boxes and
-//! compares each answer with that object's old partners, so a frame costs the moved
-//! objects and their neighbours (one box query each), not the whole scene. Build it with
-//! summaries and tiled ids ([`IdOrder::Tiled`](slicemask::IdOrder)): near objects then
-//! share words, and a box query reads few of them.
+//! [`GridBroadPhase`] keeps every box in the grid cells it overlaps and each object's
+//! partners; a frame moves each moved object between cells and reads its cells for
+//! partners in the same pass, so it costs the moved objects and their neighbours.
+//!
+//! [`BroadPhase`] keeps a mask index, the boxes and every object's current partners. After
+//! a batch of moves, [`BroadPhase::step`] queries only the moved objects' new boxes and
+//! compares each answer with that object's old partners. Build it with summaries and tiled
+//! ids ([`IdOrder::Tiled`](slicemask::IdOrder)): near objects then share words, and a box
+//! query reads few of them.
 
 use std::ops::ControlFlow;
 
