@@ -5,9 +5,14 @@
 //! Never a panic. A scene with a bad box is refused with the first bad box's own error
 //! (and `ColumnPairs::rebuild` keeps the previous answer); any other scene gives exactly
 //! the brute-force pairs, each once, `a < b`, also when split into column ranges.
+//!
+//! `GridBroadPhase` over the same scenes: built from the first, then every box of the
+//! second moved in (one frame): a bad move is refused and changes nothing, a good frame
+//! gives the second scene's pairs and events that are the difference of the two sets.
 
 #![no_main]
 
+use std::collections::BTreeSet;
 use std::ops::ControlFlow;
 
 use arbitrary::Arbitrary;
@@ -15,7 +20,7 @@ use libfuzzer_sys::fuzz_target;
 use slicemask::column_sweep::ColumnPlan;
 use slicemask::Aabb;
 use slicemask_fuzz::F;
-use slicemask_std::broad_phase::ColumnPairs;
+use slicemask_std::broad_phase::{ColumnPairs, GridBroadPhase};
 
 #[derive(Arbitrary, Debug, Clone, Copy)]
 struct FBox {
@@ -102,11 +107,69 @@ fn run<const D: usize>(input: &Input) {
     if let Some(first) = first {
         let mut owned = ColumnPairs::new(&boxes).expect("good boxes");
         assert_eq!(owned.pairs(), first);
-        match (owned.rebuild(&next), second) {
+        match (owned.rebuild(&next), second.clone()) {
             (Ok(()), Some(second)) => assert_eq!(owned.pairs(), second),
             (Err(_), None) => assert_eq!(owned.pairs(), first),
             (r, s) => panic!("rebuild {r:?} for a scene whose check gave {s:?}"),
         }
+        frame(&boxes, &first, &next, second.as_deref());
+    }
+}
+
+/// One frame of `GridBroadPhase` from the good scene `boxes` (pairs `first`): object `i`
+/// moves to `next[i]` (extra boxes of `next` name unknown ids when `next` is longer).
+fn frame<const D: usize>(
+    boxes: &[Aabb<D>],
+    first: &[(u32, u32)],
+    next: &[Aabb<D>],
+    second: Option<&[(u32, u32)]>,
+) {
+    let mut world = GridBroadPhase::new(boxes).expect("good boxes");
+    assert_eq!(world.pairs(), first, "grid broad phase: first pairs");
+    let moves: Vec<(u32, Aabb<D>)> = next
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (i as u32, *b))
+        .collect();
+    let bad = moves.iter().find_map(|&(id, b)| {
+        if id as usize >= boxes.len() {
+            Some(slicemask::Error::UnknownId { id })
+        } else {
+            b.check().err()
+        }
+    });
+    match (world.step(&moves), bad) {
+        (Err(e), Some(bad)) => {
+            assert_eq!(e, bad, "not the first bad move's error");
+            assert_eq!(world.pairs(), first, "a refused frame changed the pairs");
+            assert_eq!(world.boxes(), boxes, "a refused frame changed the boxes");
+        }
+        (Ok(events), None) => {
+            let mut now = boxes.to_vec();
+            now[..next.len()].copy_from_slice(next);
+            let truth = match (second, next.len() == boxes.len()) {
+                (Some(second), true) => second.to_vec(),
+                _ => brute(&now),
+            };
+            assert_eq!(world.pairs(), truth, "grid broad phase after a frame");
+            let (before, after): (BTreeSet<_>, BTreeSet<_>) = (
+                first.iter().copied().collect(),
+                truth.iter().copied().collect(),
+            );
+            let mut started = events.started.clone();
+            let mut stopped = events.stopped.clone();
+            started.sort_unstable();
+            stopped.sort_unstable();
+            assert_eq!(
+                started,
+                after.difference(&before).copied().collect::<Vec<_>>()
+            );
+            assert_eq!(
+                stopped,
+                before.difference(&after).copied().collect::<Vec<_>>()
+            );
+        }
+        (r, b) => panic!("frame {r:?} for moves whose first bad one is {b:?}"),
     }
 }
 
