@@ -55,11 +55,13 @@ use core::ops::{ControlFlow, Range};
 
 use crate::index::ObjectId;
 use crate::{Aabb, Error, MAX_DIMS};
+use wide::{f32x8, i32x8, CmpEq, CmpGe, CmpLe};
 
 /// Lanes tested together: one bit mask per block of a run. 16 against 8 (AMD EPYC,
 /// probe of the pass alone, one run): dragon res4 1.35×, gears 1.33×, SPD tetra 1.13×
 /// faster, uniform 10^4 the same; 32 was slower on all four (longer blocks past the run).
 const LANES: usize = 16;
+const _: () = assert!(LANES.is_multiple_of(8), "whole vectors of 8");
 
 /// Tile width on the non-sweep axes, in mean box widths: wider tiles enter fewer boxes
 /// twice, narrower ones make shorter runs. 3 was the fastest of 1, 1.5, 2, 3 and 4 at
@@ -684,23 +686,26 @@ impl<'a, const D: usize> Window<'a, D> {
     /// window.
     #[inline(always)]
     fn block_mask(&self, from: usize, a: &([f32; D], [f32; D]), wa: u32, all: u32) -> Option<u32> {
-        let block = from..from + LANES;
-        let words: &[u32; LANES] = self.ids.get(block.clone())?.try_into().ok()?;
-        let sweep_lo: &[f32; LANES] = self.lo[0].get(block.clone())?.try_into().ok()?;
-        let mut ok = [0u32; LANES];
-        for k in 0..LANES {
-            ok[k] = u32::from(sweep_lo[k] <= a.1[0]) & u32::from((wa | words[k]) & all == all);
-        }
-        for axis in 1..D {
-            let l: &[f32; LANES] = self.lo[axis].get(block.clone())?.try_into().ok()?;
-            let h: &[f32; LANES] = self.hi[axis].get(block.clone())?.try_into().ok()?;
-            for k in 0..LANES {
-                ok[k] &= u32::from(l[k] <= a.1[axis]) & u32::from(h[k] >= a.0[axis]);
-            }
-        }
+        // `wide` vectors of 8 (SSE2 or AVX on x86-64, NEON on aarch64, arrays elsewhere):
+        // the same test over plain arrays compiled to a lane-by-lane mask fold.
+        let lanes = |lane: &[f32], at: usize| -> Option<f32x8> {
+            let eight: &[f32; 8] = lane.get(at..at + 8)?.try_into().ok()?;
+            Some(f32x8::new(*eight))
+        };
+        let all_set = i32x8::splat(all as i32);
         let mut mask = 0u32;
-        for (k, &hit) in ok.iter().enumerate() {
-            mask |= hit << k;
+        for half in 0..LANES / 8 {
+            let at = from + half * 8;
+            let words: &[u32; 8] = self.ids.get(at..at + 8)?.try_into().ok()?;
+            let words = i32x8::new(words.map(|w| w as i32));
+            let reported = ((words | i32x8::splat(wa as i32)) & all_set).cmp_eq(all_set);
+            let mut overlap = lanes(self.lo[0], at)?.cmp_le(f32x8::splat(a.1[0]));
+            for axis in 1..D {
+                let lo = lanes(self.lo[axis], at)?;
+                let hi = lanes(self.hi[axis], at)?;
+                overlap &= lo.cmp_le(f32x8::splat(a.1[axis])) & hi.cmp_ge(f32x8::splat(a.0[axis]));
+            }
+            mask |= ((overlap.move_mask() & reported.move_mask()) as u32) << (half * 8);
         }
         Some(mask)
     }

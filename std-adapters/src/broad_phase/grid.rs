@@ -2,6 +2,7 @@
 //! overlaps, so a frame costs a few short cell scans per moved object.
 
 use slicemask::{Aabb, Error, ObjectId, MAX_DIMS};
+use wide::{f32x8, i32x8, CmpEq, CmpGe, CmpLe};
 
 use super::{ColumnPairs, PairEvents, Partners};
 
@@ -45,6 +46,8 @@ pub struct GridBroadPhase<const D: usize> {
     /// Each cell's entries, in no order.
     entries: Vec<Cell<D>>,
     boxes: Vec<Aabb<D>>,
+    /// Each box's cells, kept so a move does not recompute its old ones.
+    spans: Vec<Span<D>>,
     partners: Partners,
     /// Scratch of a move: the old and the new box's cells with their flags.
     was: Vec<(usize, u32)>,
@@ -57,6 +60,9 @@ pub struct GridBroadPhase<const D: usize> {
 
 /// Entries per block of a cell: tested together into one bit mask.
 const LANES: usize = 8;
+
+/// How many moved objects ahead a frame warms the cache for.
+const LOOKAHEAD: usize = 2;
 
 /// A cell's entries, [`LANES`] per block as structure-of-arrays (the faces of each axis
 /// side by side, so one block's test is a few vector comparisons); the unused lanes of
@@ -92,21 +98,20 @@ impl<const D: usize> Block<D> {
     }
 
     /// Bit `k` set iff lane `k` overlaps `q` and its pair with the entry flagged `flags`
-    /// is reported by this cell.
+    /// is reported by this cell. Written with `wide` (SSE2 on every x86-64, NEON on
+    /// aarch64): the same loop over arrays compiled to a lane-by-lane mask fold.
     #[inline(always)]
     fn hits(&self, q: &Aabb<D>, flags: u32) -> u32 {
-        let all = (1u32 << D) - 1;
-        let mut ok = [0u32; LANES];
-        for (k, hit) in ok.iter_mut().enumerate() {
-            *hit = u32::from((self.words[k] | flags) & all == all);
-        }
+        let all = i32x8::splat((1 << D) - 1);
+        let words = i32x8::new(self.words.map(|w| w as i32));
+        let reported = ((words | i32x8::splat(flags as i32)) & all).cmp_eq(all);
+        let mut overlap = f32x8::splat(0.0).cmp_eq(f32x8::splat(0.0));
         for axis in 0..D {
-            let (lo, hi) = (&self.lo[axis], &self.hi[axis]);
-            for (k, hit) in ok.iter_mut().enumerate() {
-                *hit &= u32::from(lo[k] <= q.hi[axis]) & u32::from(hi[k] >= q.lo[axis]);
-            }
+            let lo = f32x8::new(self.lo[axis]);
+            let hi = f32x8::new(self.hi[axis]);
+            overlap &= lo.cmp_le(f32x8::splat(q.hi[axis])) & hi.cmp_ge(f32x8::splat(q.lo[axis]));
         }
-        ok.iter().enumerate().fold(0, |m, (k, &hit)| m | hit << k)
+        (overlap.move_mask() & reported.move_mask()) as u32
     }
 }
 
@@ -125,10 +130,8 @@ impl<const D: usize> Cell<D> {
     /// Where object `id`'s entry is: `(block, lane)`.
     fn find(&self, id: ObjectId) -> Option<(usize, usize)> {
         self.blocks.iter().enumerate().find_map(|(i, block)| {
-            let mut mask = 0u32;
-            for (k, &w) in block.words.iter().enumerate() {
-                mask |= u32::from(w >> D == id) << k;
-            }
+            let words = i32x8::new(block.words.map(|w| (w >> D) as i32));
+            let mask = words.cmp_eq(i32x8::splat(id as i32)).move_mask() as u32;
             // Empty lanes hold word 0, which names object 0 too: only live lanes count.
             let live = self.len.saturating_sub(i * LANES).min(LANES);
             let mask = mask & ((1u32 << live) - 1);
@@ -188,6 +191,14 @@ impl<const D: usize> Cell<D> {
     fn len(&self) -> usize {
         self.len
     }
+}
+
+/// The cells a box overlaps: its first and last cell on each axis (at most
+/// [`MAX_TILES`] per axis, so 16 bits each).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Span<const D: usize> {
+    first: [u16; D],
+    last: [u16; D],
 }
 
 /// How space is cut into cells: per axis an origin, cells per unit length and a count.
@@ -270,18 +281,35 @@ impl<const D: usize> CellGrid<D> {
         (((x - self.origin[axis]) * self.scale[axis]) as u32).min(self.tiles[axis] - 1)
     }
 
+    /// The cells `b` overlaps.
+    #[inline(always)]
+    fn span(&self, b: &Aabb<D>) -> Span<D> {
+        Span {
+            first: core::array::from_fn(|a| self.tile(a, b.lo[a]) as u16),
+            last: core::array::from_fn(|a| self.tile(a, b.hi[a]) as u16),
+        }
+    }
+
+    /// The first cell of `span`.
+    #[inline(always)]
+    fn first_cell(&self, span: &Span<D>) -> usize {
+        (0..D).rev().fold(0usize, |cell, axis| {
+            cell * self.tiles[axis] as usize + span.first[axis] as usize
+        })
+    }
+
     fn entry_count(&self, b: &Aabb<D>) -> usize {
+        let span = self.span(b);
         (0..D)
-            .map(|a| (self.tile(a, b.hi[a]) - self.tile(a, b.lo[a]) + 1) as usize)
+            .map(|a| (span.last[a] - span.first[a]) as usize + 1)
             .product()
     }
 
-    /// Calls `f(cell, flags)` for every cell `b` overlaps, in ascending cell order; bit
-    /// `a` of `flags` says the cell holds `b`'s lower face on axis `a`.
+    /// Calls `f(cell, flags)` for every cell of `span`, in ascending cell order; bit `a`
+    /// of `flags` says the cell holds the box's lower face on axis `a`.
     #[inline]
-    fn for_each_cell(&self, b: &Aabb<D>, mut f: impl FnMut(usize, u32)) {
-        let first: [u32; D] = core::array::from_fn(|a| self.tile(a, b.lo[a]));
-        let last: [u32; D] = core::array::from_fn(|a| self.tile(a, b.hi[a]));
+    fn for_each_cell(&self, span: &Span<D>, mut f: impl FnMut(usize, u32)) {
+        let (first, last) = (span.first, span.last);
         let mut at = first;
         loop {
             let (mut cell, mut flags) = (0usize, 0u32);
@@ -320,8 +348,9 @@ impl<const D: usize> GridBroadPhase<D> {
         }
         let cells = CellGrid::of(boxes)?;
         let mut entries = vec![Cell::default(); cells.cells()];
-        for (id, b) in boxes.iter().enumerate() {
-            cells.for_each_cell(b, |c, flags| {
+        let spans: Vec<Span<D>> = boxes.iter().map(|b| cells.span(b)).collect();
+        for (id, (b, span)) in boxes.iter().zip(&spans).enumerate() {
+            cells.for_each_cell(span, |c, flags| {
                 if let Some(cell) = entries.get_mut(c) {
                     cell.push(b, (id as ObjectId) << D | flags);
                 }
@@ -331,6 +360,7 @@ impl<const D: usize> GridBroadPhase<D> {
             cells,
             entries,
             boxes: boxes.to_vec(),
+            spans,
             // The first pair set by the column sweep (the fastest here for all pairs).
             partners: Partners::of(&ColumnPairs::new(boxes)?),
             was: Vec::new(),
@@ -387,7 +417,14 @@ impl<const D: usize> GridBroadPhase<D> {
         // in cache) for partners. Objects moved earlier in the pass are already where
         // they end; those moved later are not yet, so a pair with one of them is left to
         // the later object, which records it for both.
+        let mut warm = 0u32;
         for k in 0..self.partners.order.len() {
+            let ahead = k + LOOKAHEAD;
+            if let (Some(&next), Some(to)) =
+                (self.partners.order.get(ahead), self.finals.get(ahead))
+            {
+                warm ^= self.touch(next, to);
+            }
             let (m, b) = (self.partners.order[k], self.finals[k]);
             self.move_entries(m, &b);
             self.boxes[m as usize] = b;
@@ -410,19 +447,50 @@ impl<const D: usize> GridBroadPhase<D> {
                 }
             }
         }
+        core::hint::black_box(warm);
         Ok(self.partners.finish())
     }
 
+    /// Reads the first entry word of the first cell of object `id`'s old and new box, so
+    /// that those lines are on their way into the cache before the move needs them.
+    #[inline(always)]
+    fn touch(&self, id: ObjectId, to: &Aabb<D>) -> u32 {
+        let mut warm = 0;
+        for span in [
+            self.spans.get(id as usize).copied(),
+            Some(self.cells.span(to)),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            let cell = self.cells.first_cell(&span);
+            if let Some(block) = self.entries.get(cell).and_then(|c| c.blocks.first()) {
+                warm ^= block.words[0];
+            }
+        }
+        warm
+    }
+
     /// Object `id`'s entries from its current box to `b`: out of the cells it leaves,
-    /// into the ones it enters, rewritten in the ones it keeps.
+    /// into the ones it enters, rewritten in the ones it keeps. Leaves the new cells in
+    /// `is`.
     fn move_entries(&mut self, id: ObjectId, b: &Aabb<D>) {
-        let old = &self.boxes[id as usize];
+        let (old, new) = (self.spans[id as usize], self.cells.span(b));
+        self.spans[id as usize] = new;
         let (was, is) = (&mut self.was, &mut self.is);
-        was.clear();
         is.clear();
         self.cells
-            .for_each_cell(old, |c, flags| was.push((c, flags)));
-        self.cells.for_each_cell(b, |c, flags| is.push((c, flags)));
+            .for_each_cell(&new, |c, flags| is.push((c, flags)));
+        if old == new {
+            // The common case of a small move: the same cells.
+            for &(c, flags) in is.iter() {
+                self.entries[c].rewrite(id, b, id << D | flags);
+            }
+            return;
+        }
+        was.clear();
+        self.cells
+            .for_each_cell(&old, |c, flags| was.push((c, flags)));
         // Both lists ascend by cell: one merge.
         let (mut i, mut j) = (0, 0);
         loop {
