@@ -54,6 +54,7 @@
 use core::ops::{ControlFlow, Range};
 
 use crate::index::ObjectId;
+use crate::tiling::{Extent, Tiling};
 use crate::{Aabb, Error, MAX_DIMS};
 use wide::{f32x8, i32x8, CmpEq, CmpGe, CmpLe};
 
@@ -72,19 +73,14 @@ const TILE_WIDTHS: f32 = 3.0;
 /// boxes would otherwise be entered in a large part of the columns).
 const ENTRIES_PER_BOX: usize = 4;
 
-/// Most tiles on one axis.
-const MAX_TILES: u32 = 1 << 16;
-
 /// How a set of boxes is cut into columns, and the buffer lengths it needs. Made by
 /// [`ColumnPlan::new`], which checks every box.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ColumnPlan<const D: usize> {
     /// The sweep axis.
     sweep: usize,
-    /// Per axis: origin, tiles per unit length and tile count (1 on the sweep axis).
-    origin: [f32; D],
-    scale: [f32; D],
-    tiles: [u32; D],
+    /// The columns: tiles on every axis but the sweep axis (one tile there).
+    tiling: Tiling<D>,
     columns: usize,
     entries: usize,
     objects: usize,
@@ -101,83 +97,25 @@ impl<const D: usize> ColumnPlan<D> {
         if objects > most {
             return Err(Error::CapacityExhausted { capacity: most });
         }
-        let mut lo = [f32::INFINITY; D];
-        let mut hi = [f32::NEG_INFINITY; D];
-        let mut width = [0.0f32; D];
-        for b in boxes {
-            b.check()?;
-            for axis in 0..D {
-                lo[axis] = lo[axis].min(b.lo[axis]);
-                hi[axis] = hi[axis].max(b.hi[axis]);
-                width[axis] += b.hi[axis] - b.lo[axis];
+        let extent = Extent::of(boxes)?;
+        // The sweep axis has the most widths in the extent (the runs along it are then
+        // shortest); the others are tiled.
+        let mut sweep = 0;
+        let mut most = 0.0f32;
+        for (axis, &r) in extent.resolution().iter().enumerate() {
+            if r > most {
+                (sweep, most) = (axis, r);
             }
         }
-        let mut plan = Self {
-            sweep: 0,
-            origin: [0.0; D],
-            scale: [0.0; D],
-            tiles: [1; D],
-            columns: 1,
-            entries: 0,
+        let tiled = core::array::from_fn(|axis| axis != sweep);
+        let (tiling, entries) = Tiling::new(boxes, &extent, tiled, TILE_WIDTHS, ENTRIES_PER_BOX);
+        let plan = Self {
+            sweep,
+            tiling,
+            columns: tiling.tile_count(),
+            entries,
             objects,
         };
-        if objects == 0 {
-            return Ok(plan);
-        }
-        // Widths per extent on each axis; the sweep axis has the most (the runs along it
-        // are then shortest), the others are tiled.
-        let count = objects as f32;
-        let mut resolution = [0.0f32; D];
-        for axis in 0..D {
-            let extent = hi[axis] - lo[axis];
-            let mean = width[axis] / count;
-            resolution[axis] = if extent > 0.0 && extent.is_finite() {
-                extent / mean.max(extent / MAX_TILES as f32)
-            } else {
-                0.0
-            };
-        }
-        let mut most = 0.0f32;
-        for (axis, &r) in resolution.iter().enumerate() {
-            if r > most {
-                (plan.sweep, most) = (axis, r);
-            }
-        }
-        for axis in 0..D {
-            plan.origin[axis] = lo[axis];
-            let extent = hi[axis] - lo[axis];
-            if axis == plan.sweep || resolution[axis] <= 0.0 {
-                continue;
-            }
-            // `as` truncates and saturates; NaN cannot occur (finite, positive operands).
-            let tiles = ((resolution[axis] / TILE_WIDTHS) as u32).clamp(1, MAX_TILES);
-            plan.tiles[axis] = tiles;
-            plan.scale[axis] = tiles as f32 / extent;
-        }
-        // No more columns than boxes, and no more entries than the budget.
-        loop {
-            plan.columns = plan
-                .tiles
-                .iter()
-                .fold(1usize, |n, &t| n.saturating_mul(t as usize));
-            // The axis with the most tiles, and their number.
-            let (finest, most_tiles) = plan.tiles.iter().enumerate().fold(
-                (0, 1),
-                |best, (a, &t)| if t > best.1 { (a, t) } else { best },
-            );
-            if plan.columns > objects && most_tiles > 1 {
-                plan.coarsen(finest);
-                continue;
-            }
-            plan.entries = boxes
-                .iter()
-                .fold(0usize, |n, b| n.saturating_add(plan.entry_count(b)));
-            if plan.entries > objects.saturating_mul(ENTRIES_PER_BOX) && most_tiles > 1 {
-                plan.coarsen(finest);
-                continue;
-            }
-            break;
-        }
         // Entry numbers and column starts are `u32`.
         let most_entries = (u32::MAX as usize) - LANES;
         if plan.entries > most_entries {
@@ -186,15 +124,6 @@ impl<const D: usize> ColumnPlan<D> {
             });
         }
         Ok(plan)
-    }
-
-    /// Halves the tiles on `axis`.
-    fn coarsen(&mut self, axis: usize) {
-        if let (Some(t), Some(s)) = (self.tiles.get_mut(axis), self.scale.get_mut(axis)) {
-            let extent = *t as f32 / *s;
-            *t = (*t / 2).max(1);
-            *s = *t as f32 / extent;
-        }
     }
 
     /// The sweep axis.
@@ -235,18 +164,9 @@ impl<const D: usize> ColumnPlan<D> {
         self.entries.saturating_add(LANES)
     }
 
-    /// Tile of coordinate `x` on `axis` (monotone in `x`, clamped to the tiles).
-    #[inline(always)]
-    fn tile(&self, axis: usize, x: f32) -> u32 {
-        // `as` saturates: below the origin is tile 0.
-        (((x - self.origin[axis]) * self.scale[axis]) as u32).min(self.tiles[axis] - 1)
-    }
-
     /// Columns box `b` overlaps.
     fn entry_count(&self, b: &Aabb<D>) -> usize {
-        (0..D)
-            .map(|a| (self.tile(a, b.hi[a]) - self.tile(a, b.lo[a]) + 1) as usize)
-            .product()
+        self.tiling.span(b).tiles()
     }
 
     /// Calls `f(column, flags)` for every column box `b` overlaps (columns of boxes
@@ -256,39 +176,12 @@ impl<const D: usize> ColumnPlan<D> {
     /// column holding the lower corner of their intersection (the rule that reports
     /// each pair once).
     pub fn for_each_column(&self, b: &Aabb<D>, mut f: impl FnMut(usize, u32)) {
-        let mut first = [0u32; D];
-        let mut last = [0u32; D];
-        for axis in 0..D {
-            first[axis] = self.tile(axis, b.lo[axis]);
-            last[axis] = self.tile(axis, b.hi[axis]);
-        }
-        let mut at = first;
-        loop {
-            let (mut column, mut stride, mut flags, mut bit) = (0usize, 1usize, 0u32, 0);
-            for axis in 0..D {
-                if axis == self.sweep {
-                    continue;
-                }
-                column += at[axis] as usize * stride;
-                stride *= self.tiles[axis] as usize;
-                flags |= u32::from(at[axis] == first[axis]) << bit;
-                bit += 1;
-            }
-            f(column, flags);
-            // Next tile, odometer-wise over the axes.
-            let mut axis = 0;
-            loop {
-                if axis == D {
-                    return;
-                }
-                if at[axis] < last[axis] {
-                    at[axis] += 1;
-                    break;
-                }
-                at[axis] = first[axis];
-                axis += 1;
-            }
-        }
+        // The sweep axis's flag bit (always set: one tile there) is dropped.
+        let below = (1u32 << self.sweep) - 1;
+        self.tiling
+            .for_each_tile(&self.tiling.span(b), |column, flags| {
+                f(column, (flags & below) | (flags >> 1 & !below));
+            });
     }
 
     /// Fills the buffers for `boxes` (the boxes this plan was made for) and returns the

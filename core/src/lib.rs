@@ -47,6 +47,7 @@ mod serde_arrays;
 pub mod snapshot;
 mod sort;
 pub mod storage;
+pub mod tiling;
 mod validate;
 
 pub use error::Error;

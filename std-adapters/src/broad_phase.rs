@@ -278,15 +278,21 @@ impl<const D: usize, K: Kernel> BroadPhase<D, K> {
         self.partners.begin(moves);
         let (index, boxes) = (&self.index, self.boxes.as_slice());
         for (&m, found) in self.partners.order.iter().zip(&mut self.partners.found) {
-            let _ = index
-                .overlapping(&boxes[m as usize])?
-                .exact(boxes)
-                .for_each(|b| {
-                    if b != m {
-                        found.push(b);
-                    }
-                    ControlFlow::<()>::Continue(())
-                });
+            // A box query over a box in the domain cannot fail (checked above); if it
+            // did, the frame's marks are cleared so the next frame starts clean.
+            let candidates = match index.overlapping(&boxes[m as usize]) {
+                Ok(candidates) => candidates,
+                Err(e) => {
+                    self.partners.abort();
+                    return Err(e);
+                }
+            };
+            let _ = candidates.exact(boxes).for_each(|b| {
+                if b != m {
+                    found.push(b);
+                }
+                ControlFlow::<()>::Continue(())
+            });
         }
         Ok(self.partners.finish())
     }
@@ -353,6 +359,14 @@ impl Partners {
         }
         self.found.resize_with(self.order.len(), Vec::new);
         self.found.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Abandons a frame begun by [`begin`](Self::begin): clears its marks.
+    fn abort(&mut self) {
+        for &m in &self.order {
+            self.moved[m as usize] = Self::UNMOVED;
+        }
+        self.order.clear();
     }
 
     /// Ends a frame whose `found` lists hold every moved object's partners now (any

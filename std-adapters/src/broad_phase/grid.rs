@@ -1,6 +1,7 @@
 //! [`GridBroadPhase`]: pair events over a grid of cells, each box entered in every cell it
 //! overlaps, so a frame costs a few short cell scans per moved object.
 
+use slicemask::tiling::{Extent, Span, Tiling};
 use slicemask::{Aabb, Error, ObjectId, MAX_DIMS};
 use wide::{f32x8, i32x8, CmpEq, CmpGe, CmpLe};
 
@@ -13,9 +14,6 @@ const CELL_WIDTHS: f32 = 3.0;
 /// Most entries per box on average before the cells are coarsened (a few very large
 /// boxes would otherwise be entered in many cells).
 const ENTRIES_PER_BOX: usize = 4;
-
-/// Most cells on one axis.
-const MAX_TILES: u32 = 1 << 16;
 
 /// The frame API of [`BroadPhase`](super::BroadPhase) over a grid of cells instead of a
 /// mask index. The cells (about three mean box widths on each axis, fixed when it is
@@ -42,7 +40,7 @@ const MAX_TILES: u32 = 1 << 16;
 /// ```
 #[derive(Clone, Debug)]
 pub struct GridBroadPhase<const D: usize> {
-    cells: CellGrid<D>,
+    cells: Tiling<D>,
     /// Each cell's entries, in no order.
     entries: Vec<Cell<D>>,
     boxes: Vec<Aabb<D>>,
@@ -193,148 +191,6 @@ impl<const D: usize> Cell<D> {
     }
 }
 
-/// The cells a box overlaps: its first and last cell on each axis (at most
-/// [`MAX_TILES`] per axis, so 16 bits each).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Span<const D: usize> {
-    first: [u16; D],
-    last: [u16; D],
-}
-
-/// How space is cut into cells: per axis an origin, cells per unit length and a count.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct CellGrid<const D: usize> {
-    origin: [f32; D],
-    scale: [f32; D],
-    tiles: [u32; D],
-}
-
-impl<const D: usize> CellGrid<D> {
-    /// Cells of about [`CELL_WIDTHS`] mean widths over the extent of `boxes` (checked).
-    fn of(boxes: &[Aabb<D>]) -> Result<Self, Error> {
-        let mut lo = [f32::INFINITY; D];
-        let mut hi = [f32::NEG_INFINITY; D];
-        let mut width = [0.0f64; D];
-        for b in boxes {
-            b.check()?;
-            for axis in 0..D {
-                lo[axis] = lo[axis].min(b.lo[axis]);
-                hi[axis] = hi[axis].max(b.hi[axis]);
-                width[axis] += f64::from(b.hi[axis] - b.lo[axis]);
-            }
-        }
-        let mut grid = Self {
-            origin: [0.0; D],
-            scale: [0.0; D],
-            tiles: [1; D],
-        };
-        if boxes.is_empty() {
-            return Ok(grid);
-        }
-        for axis in 0..D {
-            let extent = hi[axis] - lo[axis];
-            grid.origin[axis] = lo[axis];
-            if !(extent > 0.0 && extent.is_finite()) {
-                continue;
-            }
-            let mean = (width[axis] / boxes.len() as f64) as f32;
-            let resolution = extent / mean.max(extent / MAX_TILES as f32);
-            // `as` truncates and saturates; the operands are finite and positive.
-            let tiles = ((resolution / CELL_WIDTHS) as u32).clamp(1, MAX_TILES);
-            grid.tiles[axis] = tiles;
-            grid.scale[axis] = tiles as f32 / extent;
-        }
-        // No more cells than boxes, and no more entries than the budget.
-        loop {
-            let (finest, most) =
-                grid.tiles.iter().enumerate().fold(
-                    (0, 1),
-                    |best, (a, &t)| if t > best.1 { (a, t) } else { best },
-                );
-            if most <= 1 {
-                break;
-            }
-            let cells = grid.cells();
-            let entries = boxes
-                .iter()
-                .fold(0usize, |n, b| n.saturating_add(grid.entry_count(b)));
-            if cells <= boxes.len() && entries <= boxes.len().saturating_mul(ENTRIES_PER_BOX) {
-                break;
-            }
-            let extent = grid.tiles[finest] as f32 / grid.scale[finest];
-            grid.tiles[finest] = most / 2;
-            grid.scale[finest] = grid.tiles[finest] as f32 / extent;
-        }
-        Ok(grid)
-    }
-
-    fn cells(&self) -> usize {
-        self.tiles
-            .iter()
-            .fold(1usize, |n, &t| n.saturating_mul(t as usize))
-    }
-
-    /// Cell of coordinate `x` on `axis` (monotone in `x`, clamped to the cells).
-    #[inline(always)]
-    fn tile(&self, axis: usize, x: f32) -> u32 {
-        // `as` saturates: below the origin is cell 0.
-        (((x - self.origin[axis]) * self.scale[axis]) as u32).min(self.tiles[axis] - 1)
-    }
-
-    /// The cells `b` overlaps.
-    #[inline(always)]
-    fn span(&self, b: &Aabb<D>) -> Span<D> {
-        Span {
-            first: core::array::from_fn(|a| self.tile(a, b.lo[a]) as u16),
-            last: core::array::from_fn(|a| self.tile(a, b.hi[a]) as u16),
-        }
-    }
-
-    /// The first cell of `span`.
-    #[inline(always)]
-    fn first_cell(&self, span: &Span<D>) -> usize {
-        (0..D).rev().fold(0usize, |cell, axis| {
-            cell * self.tiles[axis] as usize + span.first[axis] as usize
-        })
-    }
-
-    fn entry_count(&self, b: &Aabb<D>) -> usize {
-        let span = self.span(b);
-        (0..D)
-            .map(|a| (span.last[a] - span.first[a]) as usize + 1)
-            .product()
-    }
-
-    /// Calls `f(cell, flags)` for every cell of `span`, in ascending cell order; bit `a`
-    /// of `flags` says the cell holds the box's lower face on axis `a`.
-    #[inline]
-    fn for_each_cell(&self, span: &Span<D>, mut f: impl FnMut(usize, u32)) {
-        let (first, last) = (span.first, span.last);
-        let mut at = first;
-        loop {
-            let (mut cell, mut flags) = (0usize, 0u32);
-            for axis in (0..D).rev() {
-                cell = cell * self.tiles[axis] as usize + at[axis] as usize;
-                flags |= u32::from(at[axis] == first[axis]) << axis;
-            }
-            f(cell, flags);
-            // Next cell, odometer-wise: axis 0 fastest, as the cell index counts.
-            let mut axis = 0;
-            loop {
-                if axis == D {
-                    return;
-                }
-                if at[axis] < last[axis] {
-                    at[axis] += 1;
-                    break;
-                }
-                at[axis] = first[axis];
-                axis += 1;
-            }
-        }
-    }
-}
-
 impl<const D: usize> GridBroadPhase<D> {
     /// Enters `boxes` (box `i` is object `i`) in their cells and finds every overlapping
     /// pair. Errors: a NaN, infinite or inverted box ([`Error::NonFinite`],
@@ -346,11 +202,12 @@ impl<const D: usize> GridBroadPhase<D> {
         if boxes.len() > most {
             return Err(Error::CapacityExhausted { capacity: most });
         }
-        let cells = CellGrid::of(boxes)?;
-        let mut entries = vec![Cell::default(); cells.cells()];
+        let extent = Extent::of(boxes)?;
+        let (cells, _) = Tiling::new(boxes, &extent, [true; D], CELL_WIDTHS, ENTRIES_PER_BOX);
+        let mut entries = vec![Cell::default(); cells.tile_count()];
         let spans: Vec<Span<D>> = boxes.iter().map(|b| cells.span(b)).collect();
         for (id, (b, span)) in boxes.iter().zip(&spans).enumerate() {
-            cells.for_each_cell(span, |c, flags| {
+            cells.for_each_tile(span, |c, flags| {
                 if let Some(cell) = entries.get_mut(c) {
                     cell.push(b, (id as ObjectId) << D | flags);
                 }
@@ -387,7 +244,7 @@ impl<const D: usize> GridBroadPhase<D> {
 
     /// Cells per axis (fixed when built).
     pub fn cells_per_axis(&self) -> [u32; D] {
-        self.cells.tiles
+        self.cells.tiles()
     }
 
     /// Entries in the cells (boxes counted once per cell they overlap).
@@ -463,7 +320,7 @@ impl<const D: usize> GridBroadPhase<D> {
         .into_iter()
         .flatten()
         {
-            let cell = self.cells.first_cell(&span);
+            let cell = self.cells.first_tile(&span);
             if let Some(block) = self.entries.get(cell).and_then(|c| c.blocks.first()) {
                 warm ^= block.words[0];
             }
@@ -480,7 +337,7 @@ impl<const D: usize> GridBroadPhase<D> {
         let (was, is) = (&mut self.was, &mut self.is);
         is.clear();
         self.cells
-            .for_each_cell(&new, |c, flags| is.push((c, flags)));
+            .for_each_tile(&new, |c, flags| is.push((c, flags)));
         if old == new {
             // The common case of a small move: the same cells.
             for &(c, flags) in is.iter() {
@@ -490,7 +347,7 @@ impl<const D: usize> GridBroadPhase<D> {
         }
         was.clear();
         self.cells
-            .for_each_cell(&old, |c, flags| was.push((c, flags)));
+            .for_each_tile(&old, |c, flags| was.push((c, flags)));
         // Both lists ascend by cell: one merge.
         let (mut i, mut j) = (0, 0);
         loop {
@@ -572,7 +429,7 @@ mod tests {
                 world.entries(),
                 boxes
                     .iter()
-                    .map(|b| world.cells.entry_count(b))
+                    .map(|b| world.cells.span(b).tiles())
                     .sum::<usize>()
             );
         }
