@@ -94,14 +94,20 @@ impl<const D: usize> Tiling<D> {
         widths: f32,
         entries_per_box: usize,
     ) -> (Self, usize) {
+        if extent.boxes == 0 {
+            // No extent (its faces are the empty box's infinities): one tile at the origin.
+            let one = Self {
+                origin: [0.0; D],
+                scale: [0.0; D],
+                tiles: [1; D],
+            };
+            return (one, 0);
+        }
         let mut tiling = Self {
             origin: extent.lo,
             scale: [0.0; D],
             tiles: [1; D],
         };
-        if extent.boxes == 0 {
-            return (tiling, 0);
-        }
         for axis in 0..D {
             let resolution = extent.resolution[axis];
             if !tiled[axis] || resolution <= 0.0 {

@@ -128,6 +128,13 @@ fn check_scene<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], extra_capa
             "candidate pairs, {options:?}"
         );
         assert_eq!(ix.pairs().count(), candidates.len(), "count, {options:?}");
+        let swept = ix.overlapping_pairs(boxes).expect("finite boxes");
+        assert!(swept.windows(2).all(|w| w[0] < w[1]), "sorted, once each");
+        assert_eq!(
+            swept.into_iter().collect::<PairSet>(),
+            exact,
+            "column sweep of the index, {options:?}"
+        );
         // Disjoint slot ranges partition the pairs.
         let cap = ix.capacity();
         let mut parts = PairSet::new();
@@ -262,6 +269,8 @@ proptest! {
         }
         prop_assert_eq!(index_pairs(&ix, Some(&boxes)), exact_pairs(&boxes));
         prop_assert_eq!(index_pairs(&ix, None), candidate_pairs(&grid, &boxes));
+        let swept: PairSet = ix.overlapping_pairs(&boxes).expect("finite").into_iter().collect();
+        prop_assert_eq!(swept, exact_pairs(&boxes));
         if !inserts.is_empty() {
             prop_assert!(!ix.is_tiled(), "an insert ends the tiled order");
         }
@@ -514,4 +523,22 @@ fn boxes_missing_or_bad_take_part_in_no_pair() {
     let short = [boxes[0], boxes[1], Aabb::new([f32::NAN; 3], [0.2; 3])];
     let expected: PairSet = [(0, 1)].into_iter().collect();
     assert_eq!(index_pairs(&ix, Some(&short)), expected);
+    assert_eq!(
+        ix.overlapping_pairs(&short)
+            .expect("bad boxes are left out"),
+        [(0, 1)]
+    );
+    // A removed object takes part in no pair either, whatever its box says.
+    ix.remove(0).expect("live");
+    assert_eq!(
+        ix.overlapping_pairs(&boxes).expect("finite"),
+        index_pairs(&ix, Some(&boxes))
+            .into_iter()
+            .collect::<Vec<_>>()
+    );
+    assert!(ix
+        .overlapping_pairs(&boxes)
+        .expect("finite")
+        .iter()
+        .all(|&(a, _)| a != 0));
 }
