@@ -113,6 +113,26 @@ impl<const D: usize> SceneSummary<D> {
         self.width_quantile(axis, 0.5)
     }
 
+    /// The mean box width on `axis`, to half an octave; 0 for an empty scene or an axis
+    /// out of range.
+    pub fn mean_width(&self, axis: usize) -> f64 {
+        let Some(hist) = self.widths.get(axis) else {
+            return 0.0;
+        };
+        let (n, sum) = hist
+            .iter()
+            .enumerate()
+            .fold((0f64, 0f64), |(n, sum), (b, &c)| {
+                let c = f64::from(c);
+                (n + c, sum + c * f64::from(bucket_width(b)))
+            });
+        if n > 0.0 {
+            sum / n
+        } else {
+            0.0
+        }
+    }
+
     /// The `q`-quantile (`0..=1`) of box widths on `axis`, to half an octave.
     pub fn width_quantile(&self, axis: usize, q: f64) -> f32 {
         let Some(hist) = self.widths.get(axis) else {
@@ -264,6 +284,12 @@ pub struct CostModel {
 /// against the model's cells and candidates (20.6 ns per cell, 5.73 ns per candidate); the box-query constants price too little per cell
 /// (the old ray model, 18 ns per cell and 4.7 ns per candidate with the candidates of
 /// every cell walked, gave SPD balls 96×96×48 and rendered it 2.1× slower than the best).
+/// The exact tests per ray were later modelled as the objects along the path, each once,
+/// plus a full cell for the rays that start on a surface
+/// (`benches/results/auto-ray-calibration.md` counts the tests beside the model: within
+/// 1.3× on the uniform scenes and 1.6× on the clustered ones at the grids chosen, where
+/// the old term was off by up to 30×). The two constants were kept: a least-squares
+/// refit on those samples picked worse configurations among them than they do.
 pub const COST: CostModel = CostModel {
     query: 139.0,
     word: 0.74,
@@ -276,6 +302,24 @@ pub const COST: CostModel = CostModel {
     ray_candidate: 5.73,
     cache_bytes: 16.0 * 1024.0 * 1024.0,
 };
+
+/// The mean of `|d_a|` over directions `d` uniform on the unit sphere of `D` dimensions
+/// (`Γ(D/2) / (√π·Γ((D+1)/2))`), by `D`.
+const MEAN_ABS_COSINE: [f64; 9] = [
+    1.0,
+    1.0,
+    core::f64::consts::FRAC_2_PI,
+    0.5,
+    0.4244,
+    0.375,
+    0.3395,
+    0.3125,
+    0.2910,
+];
+
+/// The share of rays the model takes to start on an object's surface (the rest start
+/// anywhere in the scene); see the ray terms in `model_terms`.
+const SURFACE_RAYS: f64 = 0.2;
 
 /// The option combinations the chooser considers. Summaries without curve ids are left
 /// out: with random ids nearly every word holds some object of every slab, so they only
@@ -408,6 +452,8 @@ struct Axis {
     filled: f64,
     /// Median object width.
     width: f64,
+    /// Mean object width (each clamped to the extent): big objects count by their size.
+    mean_width: f64,
     /// Box query edge.
     query: f64,
     /// `pairs[d]`: the share of ordered pairs of distinct boxes whose centres lie `d`
@@ -542,8 +588,8 @@ pub struct Terms {
     pub bits: f64,
     /// Grid cells walked by rays (weighted by the words a cell reads with random ids).
     pub ray_cells: f64,
-    /// Objects rays test: those of a first occupied cell and of the occupied cells walked
-    /// before the hit.
+    /// Objects rays test, each once: those whose boxes reach the cells along the path to
+    /// the hit, and for rays starting on a surface those of a full cell.
     pub ray_candidates: f64,
 }
 
@@ -717,20 +763,16 @@ fn model_terms<const D: usize>(
             .map(|(a, &m)| f64::from(m) / a.extent)
             .sum();
         let cells = 1.0 + crossed / inverse.max(f64::MIN_POSITIVE);
-        // The objects of one occupied cell: the ray tests a share of them before it hits
-        // (the fit's `ray_candidate` prices the share). On each axis, the boxes whose
-        // centres lie within a slice and a box width of an occupied slice's box.
+        // The objects of one occupied cell (on each axis, the boxes whose centres lie
+        // within a slice and a box width of an occupied slice's box): with random ids,
+        // the words a cell's candidates are spread over.
         let mut per_cell_candidates = n;
         for (a, &m) in axes.iter().zip(slices.iter()) {
             let h = a.extent / f64::from(m);
             per_cell_candidates *= a.share_within(a.width + h);
         }
-        // A ray also tests the objects of the occupied cells it walks before its hit: it
-        // hits within a free path (domain volume over objects times their mean projected
-        // area, a quarter of a box's surface), and of the cells it walks the share the
-        // spread of the centres fills is occupied. Dense uniform scenes walk many full
-        // cells (the auto bench's 65,536 boxes: 48 slices per axis 1.5× faster than 16),
-        // SPD scenes mostly empty ones.
+        // A ray hits within a free path (domain volume over objects times their mean
+        // projected area, a quarter of a box's surface), or leaves the domain first.
         let volume: f64 = axes.iter().map(|a| a.extent).product();
         let projected = 0.5
             * (0..D)
@@ -755,13 +797,51 @@ fn model_terms<const D: usize>(
             free_path
         };
         let to_hit = 1.0 / (1.0 / travel + 1.0 / free_path);
-        let occupied: f64 = axes.iter().map(|a| a.filled / a.extent).product();
         let walked: f64 = axes
             .iter()
             .zip(slices.iter())
             .map(|(a, &m)| f64::from(m) * to_hit / a.extent)
             .sum();
-        let tested = per_cell_candidates * (1.0 + occupied.min(1.0) * walked);
+        // The objects a ray tests: each once (the walk skips those it tested in earlier
+        // cells), so those whose boxes reach the cells along its path to the hit: centres
+        // within the path swept by a cell grown by a box, a cell-and-box volume at the start
+        // plus, per unit of path, its cross-section (a direction uniform on the sphere
+        // crosses the face normal to an axis with mean |d_a| = `MEAN_ABS_COSINE[D]`), at
+        // the scene's mean density. Rays start at any point of the scene, so the mean
+        // density, not the density around objects, prices their cells.
+        let grown: [f64; D] = core::array::from_fn(|a| {
+            let (ax, m) = (&axes[a], f64::from(slices[a]).max(1.0));
+            (ax.mean_width + ax.extent / m).min(ax.extent)
+        });
+        let start_share: f64 = axes
+            .iter()
+            .zip(grown.iter())
+            .map(|(a, g)| g / a.extent)
+            .product();
+        let cosine = MEAN_ABS_COSINE.get(D).copied().unwrap_or(0.3);
+        let section_share: f64 = (0..D)
+            .map(|along| {
+                axes.iter()
+                    .zip(grown.iter())
+                    .enumerate()
+                    .map(|(b, (a, g))| {
+                        if b == along {
+                            1.0 / a.extent
+                        } else {
+                            g / a.extent
+                        }
+                    })
+                    .product::<f64>()
+            })
+            .sum();
+        let path = n * (start_share + cosine * to_hit * section_share);
+        // Some rays start on an object's surface (shadow and secondary rays), in a cell
+        // as full as the ones around objects are. The two ray benches pull apart here:
+        // priced as if every ray started anywhere, SPD balls (a flake of spheres on a
+        // floor) got 20×20×1 slices and rendered 1.95× slower than the best grid; with
+        // half the rays on surfaces it got 56×56×3 and the auto bench's rays from random
+        // points were 1.78× slower than its best. A fifth keeps both within 1.5×.
+        let tested = (path + SURFACE_RAYS * per_cell_candidates).min(n);
         // Ray summaries find a cell's words in a few reads when ids follow the curve;
         // with random ids a cell's objects are spread over its slices' words (the auto
         // bench measured 2.7-5.8× slower rays).
@@ -835,6 +915,7 @@ fn axes_of<const D: usize>(
             extent,
             filled: (extent * summary.spread(axis)).max(f64::MIN_POSITIVE),
             width,
+            mean_width: summary.mean_width(axis).min(extent),
             query: (width * scale).min(extent),
             pairs: pair_distances(summary.positions.get(axis)),
         }
@@ -1220,5 +1301,25 @@ mod tests {
         let a = axes_of(&summary, &domain_of(&summary), &Workload::RAYS);
         let share = a[0].share_within(0.25 * a[0].extent);
         assert!((share - 0.25).abs() < 0.05, "{share}");
+    }
+
+    #[test]
+    fn rays_test_each_object_along_the_path_once() {
+        // 4,096 uniform boxes of side 0.02 in the unit cube (the auto bench's uniform
+        // scene measured 74 exact tests per ray at M = 4 and 2.0 at M = 64): the
+        // objects a ray tests fall towards the one it hits as the cells shrink, instead
+        // of staying at a full cell's worth.
+        let mut rng = Lcg(5);
+        let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); 4096];
+        for b in boxes.iter_mut() {
+            let lo = [rng.next(), rng.next(), rng.next()].map(|x| 0.98 * x);
+            *b = Aabb::new(lo, lo.map(|x| x + 0.02));
+        }
+        let summary = SceneSummary::from_boxes(&boxes);
+        let plain = Options::PLAIN.with_summaries(true).with_curve_ids(true);
+        let tested = |m: u32| terms(&summary, &Workload::RAYS, &[m; 3], &plain).ray_candidates;
+        let (coarse, fine) = (tested(4), tested(64));
+        assert!((30.0..200.0).contains(&coarse), "{coarse}");
+        assert!((0.5..5.0).contains(&fine), "{fine}");
     }
 }
