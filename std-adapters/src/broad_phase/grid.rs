@@ -275,15 +275,23 @@ impl<const D: usize> GridBroadPhase<D> {
         // they end; those moved later are not yet, so a pair with one of them is left to
         // the later object, which records it for both.
         let mut warm = 0u32;
+        // The new spans `touch` computed for the moves ahead, by move number modulo the
+        // ring's length: each move's span is computed once.
+        let mut ahead_spans = [None; LOOKAHEAD + 1];
         for k in 0..self.partners.order.len() {
             let ahead = k + LOOKAHEAD;
             if let (Some(&next), Some(to)) =
                 (self.partners.order.get(ahead), self.finals.get(ahead))
             {
-                warm ^= self.touch(next, to);
+                let (touched, span) = self.touch(next, to);
+                warm ^= touched;
+                ahead_spans[ahead % ahead_spans.len()] = Some(span);
             }
             let (m, b) = (self.partners.order[k], self.finals[k]);
-            self.move_entries(m, &b);
+            let new = ahead_spans[k % ahead_spans.len()]
+                .take()
+                .unwrap_or_else(|| self.cells.span(&b));
+            self.move_entries(m, &b, new);
             self.boxes[m as usize] = b;
             // `move_entries` left the new box's cells in `is`.
             let (entries, partners, hits) = (&self.entries, &mut self.partners, &mut self.hits);
@@ -310,29 +318,28 @@ impl<const D: usize> GridBroadPhase<D> {
 
     /// Reads the first entry word of the first cell of object `id`'s old and new box, so
     /// that those lines are on their way into the cache before the move needs them.
+    /// Returns what it read (to keep the reads) and the new box's span.
     #[inline(always)]
-    fn touch(&self, id: ObjectId, to: &Aabb<D>) -> u32 {
+    fn touch(&self, id: ObjectId, to: &Aabb<D>) -> (u32, Span<D>) {
         let mut warm = 0;
-        for span in [
-            self.spans.get(id as usize).copied(),
-            Some(self.cells.span(to)),
-        ]
-        .into_iter()
-        .flatten()
+        let new = self.cells.span(to);
+        for span in [self.spans.get(id as usize).copied(), Some(new)]
+            .into_iter()
+            .flatten()
         {
             let cell = self.cells.first_tile(&span);
             if let Some(block) = self.entries.get(cell).and_then(|c| c.blocks.first()) {
                 warm ^= block.words[0];
             }
         }
-        warm
+        (warm, new)
     }
 
-    /// Object `id`'s entries from its current box to `b`: out of the cells it leaves,
-    /// into the ones it enters, rewritten in the ones it keeps. Leaves the new cells in
-    /// `is`.
-    fn move_entries(&mut self, id: ObjectId, b: &Aabb<D>) {
-        let (old, new) = (self.spans[id as usize], self.cells.span(b));
+    /// Object `id`'s entries from its current box to `b` (whose span is `new`): out of
+    /// the cells it leaves, into the ones it enters, rewritten in the ones it keeps.
+    /// Leaves the new cells in `is`.
+    fn move_entries(&mut self, id: ObjectId, b: &Aabb<D>, new: Span<D>) {
+        let old = self.spans[id as usize];
         self.spans[id as usize] = new;
         let (was, is) = (&mut self.was, &mut self.is);
         is.clear();
