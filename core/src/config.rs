@@ -452,7 +452,7 @@ struct Axis {
     filled: f64,
     /// Median object width.
     width: f64,
-    /// Mean object width (each clamped to the extent): big objects count by their size.
+    /// Mean object width (at most the extent): big objects count by their size.
     mean_width: f64,
     /// Box query edge.
     query: f64,
