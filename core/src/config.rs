@@ -52,13 +52,21 @@ pub fn width_bucket(width: f32) -> usize {
     ((bits >> 22) as usize).min(WIDTH_BUCKETS - 1)
 }
 
-/// A representative width of bucket `bucket` (its geometric middle; 0 for bucket 0).
+/// A representative width of bucket `bucket` (its geometric middle; 0 for bucket 0,
+/// `f32::MAX` for the top buckets, those of infinite and NaN widths).
 pub fn bucket_width(bucket: usize) -> f32 {
     if bucket == 0 {
         return 0.0;
     }
     let b = (bucket.min(WIDTH_BUCKETS - 1) as u32) << 22;
-    f32::from_bits(b | (1 << 21)).min(f32::MAX)
+    // The top buckets have an all-ones exponent: their middle is a NaN (a signalling one
+    // for bucket 510, which `f32::min` passes through on aarch64), so say `f32::MAX`.
+    let middle = f32::from_bits(b | (1 << 21));
+    if middle.is_finite() {
+        middle
+    } else {
+        f32::MAX
+    }
 }
 
 impl<const D: usize> SceneSummary<D> {
@@ -122,6 +130,7 @@ impl<const D: usize> SceneSummary<D> {
         let (n, sum) = hist
             .iter()
             .enumerate()
+            .filter(|&(_, &c)| c > 0)
             .fold((0f64, 0f64), |(n, sum), (b, &c)| {
                 let c = f64::from(c);
                 (n + c, sum + c * f64::from(bucket_width(b)))
@@ -1321,5 +1330,16 @@ mod tests {
         let (coarse, fine) = (tested(4), tested(64));
         assert!((30.0..200.0).contains(&coarse), "{coarse}");
         assert!((0.5..5.0).contains(&fine), "{fine}");
+    }
+
+    #[test]
+    fn every_width_bucket_has_a_finite_width() {
+        // Bucket 510's middle is a signalling NaN, which `f32::min(NaN, MAX)` kept as NaN
+        // on aarch64 (and made every mean width, and so the ray model, NaN there).
+        for b in 0..WIDTH_BUCKETS {
+            let w = bucket_width(b);
+            assert!(w.is_finite() && w >= 0.0, "bucket {b}: {w}");
+        }
+        assert_eq!(bucket_width(WIDTH_BUCKETS - 2), f32::MAX);
     }
 }
