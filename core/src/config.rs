@@ -127,14 +127,13 @@ impl<const D: usize> SceneSummary<D> {
         let Some(hist) = self.widths.get(axis) else {
             return 0.0;
         };
-        let (n, sum) = hist
-            .iter()
-            .enumerate()
-            .filter(|&(_, &c)| c > 0)
-            .fold((0f64, 0f64), |(n, sum), (b, &c)| {
+        let (n, sum) = hist.iter().enumerate().filter(|&(_, &c)| c > 0).fold(
+            (0f64, 0f64),
+            |(n, sum), (b, &c)| {
                 let c = f64::from(c);
                 (n + c, sum + c * f64::from(bucket_width(b)))
-            });
+            },
+        );
         if n > 0.0 {
             sum / n
         } else {

@@ -29,6 +29,13 @@ use crate::vector::Vector;
 
 /// The AND of one or more equally long word slices, read without materialising it.
 pub(crate) trait Sources: Copy {
+    /// Whether a fused scan reads the first two sources first and the others only where
+    /// those two leave a bit: for the many sources of a 3D prefix/suffix plan (six), whose
+    /// first two, one axis's pair, are zero over most of a large curve-ordered index
+    /// (10^6 objects: 10% faster box queries). A few sources are read at once: with
+    /// random ids the first two rarely clear a whole group of words, and waiting on them
+    /// made 3D cell queries at 65,536 objects 1.6x slower.
+    const HEAD_FIRST: bool;
     /// Words available in every source.
     fn len(self) -> usize;
     /// The AND of the registers at word `i` of every source.
@@ -37,6 +44,20 @@ pub(crate) trait Sources: Copy {
     ///
     /// `i + V::LANES <= self.len()`; the CPU must support `V`'s features.
     unsafe fn load_and<V: Vector>(self, i: usize) -> V;
+    /// The AND of the registers at word `i` of the first two sources (of all of them when
+    /// there are fewer): in a query's plan the two masks of one axis, whose AND alone is
+    /// zero for most words of a large index.
+    ///
+    /// # Safety
+    ///
+    /// As for [`Sources::load_and`].
+    unsafe fn load_and_head<V: Vector>(self, i: usize) -> V;
+    /// `head` ANDed with the registers at word `i` of the sources after the first two.
+    ///
+    /// # Safety
+    ///
+    /// As for [`Sources::load_and`].
+    unsafe fn load_and_tail<V: Vector>(self, head: V, i: usize) -> V;
     /// The AND of word `i` of every source.
     ///
     /// # Safety
@@ -67,6 +88,8 @@ impl<'a, const K: usize> Fixed<'a, K> {
 }
 
 impl<const K: usize> Sources for Fixed<'_, K> {
+    const HEAD_FIRST: bool = false;
+
     #[inline(always)]
     fn len(self) -> usize {
         self.len
@@ -79,6 +102,30 @@ impl<const K: usize> Sources for Fixed<'_, K> {
         unsafe {
             let mut v = V::load(self.ptrs[0].add(i));
             for p in &self.ptrs[1..] {
+                v = v.and(V::load(p.add(i)));
+            }
+            v
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn load_and_head<V: Vector>(self, i: usize) -> V {
+        // SAFETY: as in `load_and`, over the first `min(K, 2)` sources.
+        unsafe {
+            let mut v = V::load(self.ptrs[0].add(i));
+            for p in self.ptrs.iter().take(2).skip(1) {
+                v = v.and(V::load(p.add(i)));
+            }
+            v
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn load_and_tail<V: Vector>(self, head: V, i: usize) -> V {
+        // SAFETY: as in `load_and`, over the sources after the first two.
+        unsafe {
+            let mut v = head;
+            for p in self.ptrs.iter().skip(2) {
                 v = v.and(V::load(p.add(i)));
             }
             v
@@ -113,6 +160,8 @@ impl<'a> Dyn<'a> {
 }
 
 impl Sources for Dyn<'_> {
+    const HEAD_FIRST: bool = true;
+
     #[inline(always)]
     fn len(self) -> usize {
         self.len
@@ -125,6 +174,30 @@ impl Sources for Dyn<'_> {
         unsafe {
             let mut v = V::load(self.srcs.get_unchecked(0).as_ptr().add(i));
             for s in self.srcs.get_unchecked(1..) {
+                v = v.and(V::load(s.as_ptr().add(i)));
+            }
+            v
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn load_and_head<V: Vector>(self, i: usize) -> V {
+        // SAFETY: as in `load_and`, over the first `min(len, 2)` slices.
+        unsafe {
+            let mut v = V::load(self.srcs.get_unchecked(0).as_ptr().add(i));
+            for s in self.srcs.iter().take(2).skip(1) {
+                v = v.and(V::load(s.as_ptr().add(i)));
+            }
+            v
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn load_and_tail<V: Vector>(self, head: V, i: usize) -> V {
+        // SAFETY: as in `load_and`, over the slices after the first two.
+        unsafe {
+            let mut v = head;
+            for s in self.srcs.iter().skip(2) {
                 v = v.and(V::load(s.as_ptr().add(i)));
             }
             v
@@ -280,10 +353,31 @@ unsafe fn next_batch<V: Vector, S: Sources>(s: S, from: usize, out: &mut Batch) 
     // the CPU.
     unsafe {
         while i + 4 * l <= n && out.len + 4 * l <= BATCH {
-            let a = s.load_and::<V>(i);
-            let b = s.load_and::<V>(i + l);
-            let c = s.load_and::<V>(i + 2 * l);
-            let d = s.load_and::<V>(i + 3 * l);
+            let (a, b, c, d) = if S::HEAD_FIRST {
+                // The first two sources first; where their AND is zero the others are
+                // not read.
+                let a = s.load_and_head::<V>(i);
+                let b = s.load_and_head::<V>(i + l);
+                let c = s.load_and_head::<V>(i + 2 * l);
+                let d = s.load_and_head::<V>(i + 3 * l);
+                if a.or(b).or(c.or(d)).is_zero() {
+                    i += 4 * l;
+                    continue;
+                }
+                (
+                    s.load_and_tail::<V>(a, i),
+                    s.load_and_tail::<V>(b, i + l),
+                    s.load_and_tail::<V>(c, i + 2 * l),
+                    s.load_and_tail::<V>(d, i + 3 * l),
+                )
+            } else {
+                (
+                    s.load_and::<V>(i),
+                    s.load_and::<V>(i + l),
+                    s.load_and::<V>(i + 2 * l),
+                    s.load_and::<V>(i + 3 * l),
+                )
+            };
             if !a.or(b).or(c.or(d)).is_zero() {
                 for (r, v) in [a, b, c, d].into_iter().enumerate() {
                     if !v.is_zero() {
