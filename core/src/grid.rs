@@ -185,7 +185,7 @@ impl<const D: usize> Grid<D> {
 
     /// The slices a box covers on every axis (clamped to the edge slices where it lies
     /// outside the domain), or why the box is bad (NaN, infinite, inverted).
-    #[inline]
+    #[inline(always)]
     pub fn cover(&self, b: &Aabb<D>) -> Result<CellRange<D>, Error> {
         b.check()?;
         let mut range = CellRange {

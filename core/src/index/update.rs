@@ -93,6 +93,36 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         // Only the sweep axis's first slice is kept (no copy of the whole old range: its
         // 4-byte fields read back as wider words stalled store forwarding).
         let mut moved_on_sweep_axis = false;
+        if (0..D).all(|axis| self.small_column(axis)) {
+            // Every column in a few words: rewriting the object's bit in all of them costs
+            // no more than finding first whether its slices changed, and has no branch on
+            // the box. With `assign_run`, a teleport at p = 64, M = 7 went from 46 to 39 ns.
+            for axis in 0..D {
+                let is = (new.lo[axis], new.hi[axis]);
+                let on_sweep_axis = sweep_axis == Some(axis);
+                let was = self.rewrite_small_column(axis, slot, is, on_sweep_axis);
+                moved_on_sweep_axis |= on_sweep_axis && was.is_some_and(|was| was.0 != is.0);
+            }
+        } else {
+            moved_on_sweep_axis = self.move_columns(slot, &new, sweep_axis);
+        }
+        self.sweep_exact = false;
+        self.tiling = None;
+        if moved_on_sweep_axis {
+            self.keep_sweep_order(slot as usize);
+        }
+        Ok(())
+    }
+
+    /// `move_to`'s general path: each axis whose slices changed, by the cheapest way its
+    /// column allows. Returns whether the first slice on `sweep_axis` changed.
+    fn move_columns(
+        &mut self,
+        slot: ObjectId,
+        new: &CellRange<D>,
+        sweep_axis: Option<usize>,
+    ) -> bool {
+        let mut moved_on_sweep_axis = false;
         for axis in 0..D {
             let is = (new.lo[axis], new.hi[axis]);
             if self.covers_exactly(axis, slot, is) {
@@ -110,12 +140,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             };
             moved_on_sweep_axis |= on_sweep_axis && was.is_some_and(|was| was.0 != is.0);
         }
-        self.sweep_exact = false;
-        self.tiling = None;
-        if moved_on_sweep_axis {
-            self.keep_sweep_order(slot as usize);
-        }
-        Ok(())
+        moved_on_sweep_axis
     }
 
     /// After live slot `slot` changed its first slice on the sweep axis (or appeared),
@@ -217,6 +242,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// there, in one pass; with `read_old`, the pass also reads the old bits and returns the
     /// slices the object covered before (the first run, as `slices_of_live` reads them).
     /// Summaries stay exact. Needs `small_column(axis)`.
+    #[inline(always)]
     fn rewrite_small_column(
         &mut self,
         axis: usize,
@@ -227,8 +253,19 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let m = self.grid.slices().get(axis).copied().unwrap_or(0);
         // `lo <= hi < m <= 64`: every shift below is in range.
         let (lo, hi) = (new.0 & 63, new.1 & 63);
-        let (from_lo, to_hi) = (!0u64 << lo, !0u64 >> (63 - hi));
         let low_first = self.low_mask_index(axis, 0);
+        if !read_old && self.summary_words_per_mask() == 0 {
+            // Nothing to read back: clear the bit everywhere, then set it on the run.
+            match self.options.layout {
+                Layout::Slices => self.assign_run(low_first, m, id, (lo, hi + 1)),
+                Layout::PrefixSuffix => {
+                    self.assign_run(low_first, m, id, (lo, m));
+                    self.assign_run(self.high_mask_index(axis, 0), m, id, (0, hi + 1));
+                }
+            }
+            return None;
+        }
+        let (from_lo, to_hi) = (!0u64 << lo, !0u64 >> (63 - hi));
         if self.options.layout == Layout::Slices {
             let low = self.rewrite_bits(low_first, m, id, from_lo & to_hi, read_old);
             return read_old.then(|| super::first_run(low));
@@ -239,6 +276,32 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let first = low.trailing_zeros().min(m.saturating_sub(1));
         let last = high.trailing_ones().saturating_sub(1);
         read_old.then_some((first, last.max(first)))
+    }
+
+    /// Clears bit `id` of masks `first..first + m` and sets it again in masks
+    /// `first + run.0..first + run.1` (`run.1 <= m`), summaries aside: two passes that the
+    /// compiler turns into vector code for one word per mask, with no per-mask shifts.
+    #[inline(always)]
+    fn assign_run(&mut self, first: usize, m: u32, id: ObjectId, run: (u32, u32)) {
+        let w = self.words_per_mask();
+        let (word, bit) = (id as usize / 64, 1u64 << (id % 64));
+        let masks = self.storage.parts_mut().masks;
+        let start = first.saturating_mul(w);
+        let end = start.saturating_add((m as usize).saturating_mul(w));
+        let column = masks.get_mut(start..end).unwrap_or_default();
+        if w == 1 {
+            column.iter_mut().for_each(|x| *x &= !bit);
+            let run = column.get_mut(run.0 as usize..run.1 as usize);
+            run.unwrap_or_default().iter_mut().for_each(|x| *x |= bit);
+        } else {
+            let (first_in, len) = (run.0 as usize, run.1.saturating_sub(run.0) as usize);
+            let words = column.chunks_exact_mut(w.max(1));
+            let words = words.filter_map(|mask| mask.get_mut(word));
+            words.enumerate().for_each(|(s, x)| {
+                let inside = s.wrapping_sub(first_in) < len;
+                *x = *x & !bit | u64::from(inside) << (id % 64);
+            });
+        }
     }
 
     /// Sets bit `id` of masks `first..first + m` (`m <= 64`) to bit `s` of `want` for the
