@@ -109,6 +109,13 @@ impl<const D: usize> Grid<D> {
         self.slices
     }
 
+    /// Slices on `axis` (0 past `D`). Read in place: indexing the array `slices()` returns
+    /// with an axis known only at run time puts a copy of it on the stack first.
+    #[inline(always)]
+    pub(crate) fn slices_on(&self, axis: usize) -> u32 {
+        self.slices.get(axis).copied().unwrap_or(0)
+    }
+
     /// Total slices over all axes (`k·M` for a uniform grid): the number of masks BM keeps.
     pub fn total_slices(&self) -> usize {
         self.slices.iter().map(|&m| m as usize).sum()

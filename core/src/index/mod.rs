@@ -409,7 +409,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Mask `H[s]` of `axis` (prefix/suffix layout only).
     #[inline(always)]
     pub(crate) fn high_mask_index(&self, axis: usize, s: u32) -> usize {
-        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        let m = self.grid.slices_on(axis);
         self.axis_base.get(axis).copied().unwrap_or(0) + (m + s) as usize
     }
 
@@ -555,7 +555,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     #[inline(always)]
     fn bisect_slices(&self, axis: usize, id: ObjectId) -> (u32, u32) {
         let id = id as usize;
-        let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+        let m = self.grid.slices_on(axis);
         let in_low = |s: u32| bit(self.mask(self.low_mask_index(axis, s)), id);
         let in_high = |s: u32| bit(self.mask(self.high_mask_index(axis, s)), id);
         let lo = partition_point(m, |s| !in_low(s)).min(m.saturating_sub(1));

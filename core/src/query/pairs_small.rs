@@ -100,7 +100,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let masks = self.storage.parts().masks;
         let read = |mask: usize, i: usize| mask_word(masks, w, mask, i);
         for axis in 0..D {
-            let m = self.grid.slices().get(axis).copied().unwrap_or(0);
+            let m = self.grid.slices_on(axis);
             let low = |s: u32, i: usize| read(self.low_mask_index(axis, s), i);
             match self.options.layout {
                 Layout::Slices => {
