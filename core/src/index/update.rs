@@ -96,7 +96,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         if (0..D).all(|axis| self.small_column(axis)) {
             // Every column in a few words: rewriting the object's bit in all of them costs
             // no more than finding first whether its slices changed, and has no branch on
-            // the box. With `assign_run`, a teleport at p = 64, M = 7 went from 46 to 33 ns.
+            // the box. With `assign_run`, a teleport at p = 64, M = 7 went from 46 to 34 ns.
             for axis in 0..D {
                 let is = (new.lo[axis], new.hi[axis]);
                 let on_sweep_axis = sweep_axis == Some(axis);
@@ -241,7 +241,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// there, in one pass; with `read_old`, the pass also reads the old bits and returns the
     /// slices the object covered before (the first run, as `slices_of_live` reads them).
     /// Summaries stay exact. Needs `small_column(axis)`.
-    #[inline(always)]
+    #[inline]
     fn rewrite_small_column(
         &mut self,
         axis: usize,
