@@ -106,6 +106,7 @@ fn case(p: usize) -> Case {
 /// Whether object `i` of the structure-of-arrays faces `lo`/`hi` meets `qlo..=qhi` on all
 /// three axes: no branch (`&`, not `&&`), so the passes over it vectorise.
 #[inline(always)]
+#[inline(always)]
 fn meets<T: PartialOrd>(
     lo: &[&[T]; 3],
     hi: &[&[T]; 3],
@@ -147,12 +148,14 @@ impl Soa {
         let n = self.lo[0].len();
         let lo: [&[f32]; 3] = core::array::from_fn(|a| &self.lo[a][..n]);
         let hi: [&[f32]; 3] = core::array::from_fn(|a| &self.hi[a][..n]);
-        let mut count = 0usize;
+        // A `u32` count: with a `usize` one LLVM keeps the loop scalar (64-bit lanes
+        // for 32-bit compares), 2.5x slower at every p here.
+        let mut count = 0u32;
         for i in 0..n {
             let hit = meets(&lo, &hi, i, &q.lo, &q.hi);
-            count += usize::from(hit);
+            count += u32::from(hit);
         }
-        count
+        count as usize
     }
 
     /// All exactly overlapping pairs `a < b`.
@@ -160,7 +163,7 @@ impl Soa {
         let n = self.lo[0].len();
         let lo: [&[f32]; 3] = core::array::from_fn(|a| &self.lo[a][..n]);
         let hi: [&[f32]; 3] = core::array::from_fn(|a| &self.hi[a][..n]);
-        let mut count = 0usize;
+        let mut count = 0u32;
         for a in 0..n {
             let q = Aabb::new(
                 [lo[0][a], lo[1][a], lo[2][a]],
@@ -168,10 +171,10 @@ impl Soa {
             );
             for b in a + 1..n {
                 let hit = meets(&lo, &hi, b, &q.lo, &q.hi);
-                count += usize::from(hit);
+                count += u32::from(hit);
             }
         }
-        count
+        count as usize
     }
 
     /// Objects whose slice range holds `cell` (the candidates of the cell).
@@ -180,12 +183,12 @@ impl Soa {
         let n = self.slo[0].len();
         let lo: [&[u32]; 3] = core::array::from_fn(|a| &self.slo[a][..n]);
         let hi: [&[u32]; 3] = core::array::from_fn(|a| &self.shi[a][..n]);
-        let mut count = 0usize;
+        let mut count = 0u32;
         for i in 0..n {
             let hit = meets(&lo, &hi, i, &cell, &cell);
-            count += usize::from(hit);
+            count += u32::from(hit);
         }
-        count
+        count as usize
     }
 
     /// The candidates of `cell` into `out`; returns how many.
