@@ -90,22 +90,21 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         self.in_domain &= self.grid.holds(b);
         self.write_slot_box(slot as usize, b);
         let sweep_axis = self.known_sweep_axis();
-        // Only the sweep axis's first slice is kept (no copy of the whole old range: its
-        // 4-byte fields read back as wider words stalled store forwarding).
-        let mut moved_on_sweep_axis = false;
-        if (0..D).all(|axis| self.small_column(axis)) {
+        let moved_on_sweep_axis = if (0..D).all(|axis| self.small_column(axis)) {
             // Every column in a few words: rewriting the object's bit in all of them costs
             // no more than finding first whether its slices changed, and has no branch on
             // the box. With `assign_run`, a teleport at p = 64, M = 7 went from 46 to 34 ns.
+            let mut moved = false;
             for axis in 0..D {
                 let is = (new.lo[axis], new.hi[axis]);
                 let on_sweep_axis = sweep_axis == Some(axis);
                 let was = self.rewrite_small_column(axis, slot, is, on_sweep_axis);
-                moved_on_sweep_axis |= on_sweep_axis && was.is_some_and(|was| was.0 != is.0);
+                moved |= on_sweep_axis && was.is_some_and(|was| was.0 != is.0);
             }
+            moved
         } else {
-            moved_on_sweep_axis = self.move_columns(slot, &new, sweep_axis);
-        }
+            self.move_columns(slot, &new, sweep_axis)
+        };
         self.sweep_exact = false;
         self.tiling = None;
         if moved_on_sweep_axis {
@@ -122,6 +121,8 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         new: &CellRange<D>,
         sweep_axis: Option<usize>,
     ) -> bool {
+        // Only the sweep axis's first slice is kept (no copy of the whole old range: its
+        // 4-byte fields read back as wider words stalled store forwarding).
         let mut moved_on_sweep_axis = false;
         for axis in 0..D {
             let is = (new.lo[axis], new.hi[axis]);
@@ -278,8 +279,9 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// Clears bit `id` of masks `first..first + m` and sets it again in masks
-    /// `first + run.0..first + run.1` (`run.1 <= m`), summaries aside: two passes that the
-    /// compiler turns into vector code for one word per mask, with no per-mask shifts.
+    /// `first + run.0..first + run.1` (`run.1 <= m`), summaries aside: for one word per
+    /// mask, passes over disjoint parts of the column that the compiler turns into vector
+    /// code, with no per-mask shifts.
     #[inline(always)]
     fn assign_run(&mut self, first: usize, m: u32, id: ObjectId, run: (u32, u32)) {
         let w = self.words_per_mask();
