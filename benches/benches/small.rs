@@ -106,7 +106,6 @@ fn case(p: usize) -> Case {
 /// Whether object `i` of the structure-of-arrays faces `lo`/`hi` meets `qlo..=qhi` on all
 /// three axes: no branch (`&`, not `&&`), so the passes over it vectorise.
 #[inline(always)]
-#[inline(always)]
 fn meets<T: PartialOrd>(
     lo: &[&[T]; 3],
     hi: &[&[T]; 3],
