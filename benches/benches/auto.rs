@@ -839,18 +839,6 @@ fn calibrate() {
         );
     }
     print!("{out}");
-    if let Some(path) = std::env::var_os("AUTO_TERMS_CSV") {
-        // The raw samples, for fitting by other means than the least squares above.
-        let mut csv = String::from("configuration,ns,queries,words,survivors,cold,candidates\n");
-        for (t, ns, name) in &samples {
-            let _ = writeln!(
-                csv,
-                "{name},{ns},{},{},{},{},{}",
-                t[0], t[1], t[2], t[3], t[4]
-            );
-        }
-        let _ = std::fs::write(path, csv);
-    }
     if !quick() {
         write_result("auto-calibration.md", &out);
     }

@@ -46,18 +46,27 @@ pub(crate) trait Sources: Copy {
     unsafe fn load_and<V: Vector>(self, i: usize) -> V;
     /// The AND of the registers at word `i` of the first two sources (of all of them when
     /// there are fewer): in a query's plan the two masks of one axis, whose AND alone is
-    /// zero for most words of a large index.
+    /// zero for most words of a large index. By default (no head-first reading) the AND
+    /// of every source, so that with [`Sources::load_and_tail`] it is always the full AND.
     ///
     /// # Safety
     ///
     /// As for [`Sources::load_and`].
-    unsafe fn load_and_head<V: Vector>(self, i: usize) -> V;
-    /// `head` ANDed with the registers at word `i` of the sources after the first two.
+    #[inline(always)]
+    unsafe fn load_and_head<V: Vector>(self, i: usize) -> V {
+        // SAFETY: the caller's promise, passed on.
+        unsafe { self.load_and(i) }
+    }
+    /// `head` ANDed with the registers at word `i` of the sources `load_and_head` left out
+    /// (by default none).
     ///
     /// # Safety
     ///
     /// As for [`Sources::load_and`].
-    unsafe fn load_and_tail<V: Vector>(self, head: V, i: usize) -> V;
+    #[inline(always)]
+    unsafe fn load_and_tail<V: Vector>(self, head: V, _i: usize) -> V {
+        head
+    }
     /// The AND of word `i` of every source.
     ///
     /// # Safety
@@ -102,30 +111,6 @@ impl<const K: usize> Sources for Fixed<'_, K> {
         unsafe {
             let mut v = V::load(self.ptrs[0].add(i));
             for p in &self.ptrs[1..] {
-                v = v.and(V::load(p.add(i)));
-            }
-            v
-        }
-    }
-
-    #[inline(always)]
-    unsafe fn load_and_head<V: Vector>(self, i: usize) -> V {
-        // SAFETY: as in `load_and`, over the first `min(K, 2)` sources.
-        unsafe {
-            let mut v = V::load(self.ptrs[0].add(i));
-            for p in self.ptrs.iter().take(2).skip(1) {
-                v = v.and(V::load(p.add(i)));
-            }
-            v
-        }
-    }
-
-    #[inline(always)]
-    unsafe fn load_and_tail<V: Vector>(self, head: V, i: usize) -> V {
-        // SAFETY: as in `load_and`, over the sources after the first two.
-        unsafe {
-            let mut v = head;
-            for p in self.ptrs.iter().skip(2) {
                 v = v.and(V::load(p.add(i)));
             }
             v
