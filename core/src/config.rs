@@ -356,6 +356,16 @@ const SLICE_STEPS: [u32; 37] = [
     192, 224, 256, 320, 384, 448, 512, 640, 768, 1024, 1280, 1536, 2048,
 ];
 
+/// How much more (as a fraction of the modelled optimum) [`choose`] accepts to pay for
+/// fewer slices.
+const SLICE_THRIFT: f64 = 0.03;
+
+/// The fewest slices on an axis that the thrift step of [`choose`] goes down to.
+const THRIFT_FLOOR: u32 = 32;
+
+/// The most objects for which [`choose`] trades slices for memory.
+const THRIFT_OBJECTS: f64 = 65_536.0;
+
 /// A chosen configuration: everything needed to build the index, and what the model
 /// expects of it. Print it (`{}` or `{:?}`) to see it and pin it.
 #[derive(Clone, Copy, PartialEq)]
@@ -1069,6 +1079,44 @@ pub fn choose_among<const D: usize>(
             if !moved {
                 break;
             }
+        }
+        // Then as few slices as cost at most `SLICE_THRIFT` more than the optimum. Where
+        // the model's curve is flat (small scenes, priced near their floor at hundreds of
+        // slices) the last slices buy a nanosecond of box queries for several times the
+        // memory, and for moves and pair passes that grow with `M`, which the workload may
+        // not have named. The cheapest step first, so a symmetric scene stays symmetric;
+        // never below `THRIFT_FLOOR`, where masks are small anyway and one step is a large
+        // share of the slices (rays measured up to 1.15× slower for a step priced at 3%).
+        // Not above `THRIFT_OBJECTS`: there fewer slices measured 6-21% slower at 262,144
+        // and 10^6 boxes (more candidates, each a cache miss the model prices too low).
+        let limit = current * (1.0 + SLICE_THRIFT);
+        let thrift_rounds = if n <= THRIFT_OBJECTS {
+            D * SLICE_STEPS.len()
+        } else {
+            0
+        };
+        for _round in 0..thrift_rounds {
+            let mut step: Option<([u32; D], f64)> = None;
+            for axis in 0..D {
+                let at = slices[axis];
+                let Some(down) = SLICE_STEPS.iter().copied().rev().find(|&m| m < at) else {
+                    continue;
+                };
+                if down < THRIFT_FLOOR {
+                    continue;
+                }
+                let mut trial = slices;
+                trial[axis] = down;
+                let c = cost(&axes, n, &trial, &options, &workload);
+                if c <= limit && step.is_none_or(|(_, best)| c < best) {
+                    step = Some((trial, c));
+                }
+            }
+            let Some((trial, c)) = step else {
+                break;
+            };
+            slices = trial;
+            current = c;
         }
         let config = Config {
             domain,

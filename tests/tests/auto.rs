@@ -348,6 +348,21 @@ fn large_scenes_get_summaries_and_curve_ids_small_ones_stay_plain() {
 }
 
 #[test]
+fn small_scene_does_not_buy_slices_for_nothing() {
+    // 64 boxes, about one per slice at M = 7: without the thrift step the model's nearly
+    // flat curve bought 224×192×192 prefix/suffix slices (10 KB for one mask word of
+    // objects, and moves 10× dearer) for a nanosecond of modelled query time.
+    let boxes = uniform_boxes::<3>(64, 0.16, 11);
+    let c = choose_for(&boxes, &Workload::BOXES);
+    assert!(c.slices.iter().all(|&m| m <= 96), "{c}");
+    assert!(c.estimated_bytes <= 5 << 10, "{c}");
+    // The step stops at 32 slices an axis and at 65,536 objects: rays stay coarse as
+    // before, and a large scene keeps the slices the model finds best.
+    let rays = choose_for(&boxes, &Workload::RAYS);
+    assert!(rays.slices.iter().all(|&m| m < 32), "{rays}");
+}
+
+#[test]
 fn rays_and_moves_keep_the_slices_layout_cheap() {
     // Many moves: prefix/suffix masks pay O(M) bits per move, so the chooser avoids them.
     let boxes = uniform_boxes::<3>(20_000, 0.01, 2);
