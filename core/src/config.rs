@@ -360,6 +360,17 @@ const SLICE_STEPS: [u32; 37] = [
 /// fewer slices.
 const SLICE_THRIFT: f64 = 0.03;
 
+/// Up to this many words per mask a pair pass takes the bit-parallel small path
+/// (`SMALL_WORDS` of the query module).
+const SMALL_PAIR_WORDS: f64 = 4.0;
+
+/// What a candidate pair of the small pass costs, as a share of [`CostModel::candidate`]:
+/// a bit of a partner word in a register and one box test, no id decode or cache miss.
+/// From the small bench's fixed-storage pass over 64 uniform boxes at M = 7 … 112 (0.93,
+/// 0.84, 0.86, 0.88, 0.95, 1.03, 1.18, 1.37, 1.63 µs): what the sweep term leaves is
+/// about 0.7 ns per modelled candidate, 1/13 of a box query's 9.3 ns.
+const SMALL_PAIR_CANDIDATE: f64 = 0.075;
+
 /// The fewest slices on an axis that the thrift step of [`choose`] goes down to.
 const THRIFT_FLOOR: u32 = 32;
 
@@ -720,7 +731,24 @@ fn model_terms<const D: usize>(
     if workload.cells > 0.0 {
         total.add_scaled(&region(&|_| 0.0), f64::from(workload.cells));
     }
-    if workload.pairs > 0.0 {
+    if workload.pairs > 0.0 && words <= SMALL_PAIR_WORDS {
+        // The bit-parallel pass of a small index (`query/pairs_small.rs`): for each pair of
+        // slot words, every axis swept up and down, a few mask words read per slice (one
+        // per sweep step, two of each kind with prefix/suffix masks), and each object's
+        // partner word narrowed once per axis end; then the exact tests, each pair once.
+        // No per-object query: pricing one (as below) made a 64-box pass look M-free and
+        // bought 27-32 slices an axis where 7-16 were faster (the small bench).
+        let word_pairs = words * (words + 1.0) / 2.0;
+        let per_slice = if prefix { 7.0 } else { 3.0 };
+        let slice_sum: f64 = slices.iter().map(|&m| f64::from(m)).sum();
+        let mut pass = Terms {
+            words: word_pairs * per_slice * slice_sum,
+            bits: 2.0 * D as f64 * n * words,
+            ..Terms::default()
+        };
+        pass.candidates = SMALL_PAIR_CANDIDATE * 0.5 * n * region(&|a| a.width).candidates;
+        total.add_scaled(&pass, f64::from(workload.pairs));
+    } else if workload.pairs > 0.0 {
         // One region query per object over its own slices (each pair found once: half),
         // plus reading its slice range back from the masks.
         let probes: f64 = slices

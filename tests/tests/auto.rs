@@ -363,6 +363,19 @@ fn small_scene_does_not_buy_slices_for_nothing() {
 }
 
 #[test]
+fn small_pair_pass_is_priced_as_the_bit_parallel_sweep() {
+    // One to four mask words: the pair pass sweeps every slice of every axis, so its cost
+    // grows with M; priced as one query per object it looked M-free and got 27-33 slices
+    // an axis for 64 boxes, where the small bench measured 7-16 fastest.
+    for (p, side) in [(64, 0.16), (256, 0.1)] {
+        let boxes = uniform_boxes::<3>(p, side, 11);
+        let c = choose_for(&boxes, &Workload::PAIRS);
+        assert!(c.slices.iter().all(|&m| m <= 24), "{p}: {c}");
+        assert_eq!(c.options.layout, Layout::Slices, "{p}: {c}");
+    }
+}
+
+#[test]
 fn rays_and_moves_keep_the_slices_layout_cheap() {
     // Many moves: prefix/suffix masks pay O(M) bits per move, so the chooser avoids them.
     let boxes = uniform_boxes::<3>(20_000, 0.01, 2);
