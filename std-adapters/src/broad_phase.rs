@@ -1,7 +1,8 @@
 //! The broad phase: every overlapping pair of a set of boxes ([`ColumnPairs`], the fastest
 //! way here, on one core or all), frame APIs for moving scenes reporting the pairs that
 //! started and stopped overlapping ([`GridBroadPhase`], the fastest; [`BroadPhase`] over a
-//! mask index), and the mask index's self pairs on all cores ([`parallel_pairs`]).
+//! mask index), and the mask index's self pairs on all cores (`parallel_pairs`, with the
+//! `parallel` feature).
 //!
 //! [`ColumnPairs`] owns the buffers of the core's
 //! [`column_sweep`](slicemask::column_sweep): sweep and prune inside grid columns, each
