@@ -1117,34 +1117,8 @@ pub fn choose_among<const D: usize>(
         // share of the slices (rays measured up to 1.15× slower for a step priced at 3%).
         // Not above `THRIFT_OBJECTS`: there fewer slices measured 6-21% slower at 262,144
         // and 10^6 boxes (more candidates, each a cache miss the model prices too low).
-        let limit = current * (1.0 + SLICE_THRIFT);
-        let thrift_rounds = if n <= THRIFT_OBJECTS {
-            D * SLICE_STEPS.len()
-        } else {
-            0
-        };
-        for _round in 0..thrift_rounds {
-            let mut step: Option<([u32; D], f64)> = None;
-            for axis in 0..D {
-                let at = slices[axis];
-                let Some(down) = SLICE_STEPS.iter().copied().rev().find(|&m| m < at) else {
-                    continue;
-                };
-                if down < THRIFT_FLOOR {
-                    continue;
-                }
-                let mut trial = slices;
-                trial[axis] = down;
-                let c = cost(&axes, n, &trial, &options, &workload);
-                if c <= limit && step.is_none_or(|(_, best)| c < best) {
-                    step = Some((trial, c));
-                }
-            }
-            let Some((trial, c)) = step else {
-                break;
-            };
-            slices = trial;
-            current = c;
+        if n <= THRIFT_OBJECTS {
+            (slices, current) = thrift(&axes, n, slices, current, &options, &workload);
         }
         let config = Config {
             domain,
@@ -1176,6 +1150,48 @@ pub fn choose_among<const D: usize>(
         estimated_ns: 0.0,
         estimated_bytes: bytes_of(n, &[1; D], &Options::PLAIN),
     })
+}
+
+/// The fewest slices, one ladder step at a time (the cheapest step first), that cost at
+/// most `SLICE_THRIFT` more than `current`, never below `THRIFT_FLOOR` on an axis: the
+/// slices and their cost.
+fn thrift<const D: usize>(
+    axes: &[Axis; D],
+    n: f64,
+    mut slices: [u32; D],
+    mut current: f64,
+    options: &Options,
+    workload: &Workload,
+) -> ([u32; D], f64) {
+    let limit = current * (1.0 + SLICE_THRIFT);
+    for _round in 0..D * SLICE_STEPS.len() {
+        let mut step: Option<([u32; D], f64)> = None;
+        for axis in 0..D {
+            let Some(down) = SLICE_STEPS
+                .iter()
+                .copied()
+                .rev()
+                .find(|&m| m < slices[axis])
+            else {
+                continue;
+            };
+            if down < THRIFT_FLOOR {
+                continue;
+            }
+            let mut trial = slices;
+            trial[axis] = down;
+            let c = cost(axes, n, &trial, options, workload);
+            if c <= limit && step.is_none_or(|(_, best)| c < best) {
+                step = Some((trial, c));
+            }
+        }
+        let Some((trial, c)) = step else {
+            break;
+        };
+        slices = trial;
+        current = c;
+    }
+    (slices, current)
 }
 
 /// Negative or NaN weights count as zero; nothing asked means box queries.

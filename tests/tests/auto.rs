@@ -356,8 +356,7 @@ fn small_scene_does_not_buy_slices_for_nothing() {
     let c = choose_for(&boxes, &Workload::BOXES);
     assert!(c.slices.iter().all(|&m| m <= 96), "{c}");
     assert!(c.estimated_bytes <= 5 << 10, "{c}");
-    // The step stops at 32 slices an axis and at 65,536 objects: rays stay coarse as
-    // before, and a large scene keeps the slices the model finds best.
+    // The step stops at 32 slices an axis: rays, best at a few slices, are left alone.
     let rays = choose_for(&boxes, &Workload::RAYS);
     assert!(rays.slices.iter().all(|&m| m < 32), "{rays}");
 }
