@@ -360,10 +360,6 @@ const SLICE_STEPS: [u32; 37] = [
 /// fewer slices.
 const SLICE_THRIFT: f64 = 0.03;
 
-/// Up to this many words per mask a pair pass takes the bit-parallel small path
-/// (`SMALL_WORDS` of the query module).
-const SMALL_PAIR_WORDS: f64 = 4.0;
-
 /// What a candidate pair of the small pass costs, as a share of [`CostModel::candidate`]:
 /// a bit of a partner word in a register and one box test, no id decode or cache miss.
 /// From the small bench's fixed-storage pass over 64 uniform boxes at M = 7 … 112 (0.93,
@@ -731,7 +727,7 @@ fn model_terms<const D: usize>(
     if workload.cells > 0.0 {
         total.add_scaled(&region(&|_| 0.0), f64::from(workload.cells));
     }
-    if workload.pairs > 0.0 && words <= SMALL_PAIR_WORDS {
+    if workload.pairs > 0.0 && words <= crate::query::SMALL_WORDS as f64 {
         // The bit-parallel pass of a small index (`query/pairs_small.rs`): for each pair of
         // slot words, every axis swept up and down, a few mask words read per slice (one
         // per sweep step, two of each kind with prefix/suffix masks), and each object's

@@ -15,5 +15,6 @@ pub(crate) mod tiled;
 
 pub use crate::ray::{RayMasks, RayScratch};
 pub use boxes::StoredBoxes;
+pub(crate) use candidates::SMALL_WORDS;
 pub use candidates::{BoxSource, CandidateIds, Candidates, ExactCandidates};
 pub use pairs::{ExactPairs, Pairs};
