@@ -24,9 +24,9 @@ const OPTIONS: [Options; 6] = [
         .with_curve_ids(true),
 ];
 
-/// Object counts giving `W` = 1, 2, 4 (the last of the fast path), 5 and 70 (past one summary
-/// word and one stack chunk).
-const COUNTS: [usize; 5] = [40, 100, 250, 300, 4_420];
+/// Object counts giving `W` = 1, 2, 3, 4 (every arm of the fast path's match on a runtime
+/// `W`), 5 and 70 (past one summary word and one stack chunk).
+const COUNTS: [usize; 6] = [40, 100, 150, 250, 300, 4_420];
 
 fn grid() -> Grid<3> {
     Grid::new(Aabb::new([0.0; 3], [1.0; 3]), [6, 5, 7]).unwrap()

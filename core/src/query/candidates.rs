@@ -72,16 +72,35 @@ pub(crate) struct SmallWords {
 }
 
 impl SmallWords {
+    /// No words (an index of capacity 0).
+    const EMPTY: Self = Self {
+        words: [0; SMALL_WORDS],
+        len: 0,
+    };
+
     #[inline(always)]
     pub(crate) fn words(&self) -> &[u64] {
         self.words.get(..self.len).unwrap_or(&self.words)
+    }
+
+    /// `f` of [`Self::words`], with the length matched first so that each arm sees a
+    /// slice of constant length and unrolls its loop (free when `W` is a constant).
+    #[inline(always)]
+    pub(crate) fn with_words<R>(&self, f: impl FnOnce(&[u64]) -> R) -> R {
+        match self.len {
+            0 => f(&[]),
+            1 => f(&self.words[..1]),
+            2 => f(&self.words[..2]),
+            3 => f(&self.words[..3]),
+            _ => f(&self.words),
+        }
     }
 
     /// Number of set bits (over the first `len` words only: without a popcount
     /// instruction each word's count is a dozen operations).
     #[inline(always)]
     pub(crate) fn count(&self) -> usize {
-        self.words().iter().map(|w| w.count_ones() as usize).sum()
+        self.with_words(|words| words.iter().map(|w| w.count_ones() as usize).sum())
     }
 }
 
@@ -101,17 +120,32 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         (w <= SMALL_WORDS).then(|| (self.storage.parts().masks, w))
     }
 
-    /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`. The layout is
-    /// matched once, not per word; a one-slice axis (every axis of a cell) reads one mask.
+    /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`. `W` is matched
+    /// once, so each arm runs with a constant word count (a runtime `W` otherwise kept
+    /// every word loop and its bounds checks: a growable index's query at p = 64 took
+    /// 1.6x the time of the same index over `ArrayStorage`).
     #[inline(always)]
     pub(crate) fn small_words(&self, range: &CellRange<D>) -> Option<SmallWords> {
         let (masks, w) = self.small_masks()?;
-        let word = |m: usize, i: usize| mask_word(masks, w, m, i);
-        // All ones in the first `w` words, zeros after: a fixed-length loop (one over `w`
-        // became a `memset` call whose wide stores the first AND then waited on).
+        Some(match w {
+            0 => SmallWords::EMPTY,
+            1 => self.small_words_of::<1>(masks, range),
+            2 => self.small_words_of::<2>(masks, range),
+            3 => self.small_words_of::<3>(masks, range),
+            _ => self.small_words_of::<SMALL_WORDS>(masks, range),
+        })
+    }
+
+    /// [`Self::small_words`] for `W = N`. The layout is matched once, not per word; a
+    /// one-slice axis (every axis of a cell) reads one mask.
+    #[inline(always)]
+    fn small_words_of<const N: usize>(&self, masks: &[u64], range: &CellRange<D>) -> SmallWords {
+        let word = |m: usize, i: usize| mask_word(masks, N, m, i);
+        // All ones in the first `N` words, zeros after: a fixed-length loop (one over a
+        // runtime `W` became a `memset` call whose wide stores the first AND then waited on).
         let mut words = [0u64; SMALL_WORDS];
         for (i, x) in words.iter_mut().enumerate() {
-            *x = u64::from(i < w).wrapping_neg();
+            *x = u64::from(i < N).wrapping_neg();
         }
         for axis in 0..D {
             let (lo, hi) = (range.lo[axis], range.hi[axis]);
@@ -119,7 +153,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 Layout::Slices => {
                     let first = self.low_mask_index(axis, lo);
                     let last = self.low_mask_index(axis, hi);
-                    for (i, x) in words.iter_mut().enumerate().take(w) {
+                    for (i, x) in words.iter_mut().enumerate().take(N) {
                         // The two ends unconditionally, then the slices between: a box
                         // of about one slice covers one or two, and the loop below then
                         // never runs, so its branch is always predicted.
@@ -135,23 +169,35 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                         self.high_mask_index(axis, lo),
                         self.low_mask_index(axis, hi),
                     );
-                    for (i, x) in words.iter_mut().enumerate().take(w) {
+                    for (i, x) in words.iter_mut().enumerate().take(N) {
                         *x &= word(high, i) & word(low, i);
                     }
                 }
             }
         }
-        Some(SmallWords { words, len: w })
+        SmallWords { words, len: N }
     }
 
-    /// [`Self::small_words`] for one cell (`cell` in the grid): one mask per axis (two in
-    /// the prefix/suffix layout), no loop over a slice run.
+    /// [`Self::small_words`] for one cell (`cell` in the grid).
     #[inline(always)]
     pub(crate) fn small_cell_words(&self, cell: &[u32; D]) -> Option<SmallWords> {
         let (masks, w) = self.small_masks()?;
-        let word = |m: usize, i: usize| mask_word(masks, w, m, i);
+        Some(match w {
+            0 => SmallWords::EMPTY,
+            1 => self.small_cell_words_of::<1>(masks, cell),
+            2 => self.small_cell_words_of::<2>(masks, cell),
+            3 => self.small_cell_words_of::<3>(masks, cell),
+            _ => self.small_cell_words_of::<SMALL_WORDS>(masks, cell),
+        })
+    }
+
+    /// [`Self::small_cell_words`] for `W = N`: one mask per axis (two in the
+    /// prefix/suffix layout), no loop over a slice run.
+    #[inline(always)]
+    fn small_cell_words_of<const N: usize>(&self, masks: &[u64], cell: &[u32; D]) -> SmallWords {
+        let word = |m: usize, i: usize| mask_word(masks, N, m, i);
         let mut words = [0u64; SMALL_WORDS];
-        for (i, x) in words.iter_mut().enumerate().take(w) {
+        for (i, x) in words.iter_mut().enumerate().take(N) {
             *x = match self.options.layout {
                 Layout::Slices => (0..D).fold(!0u64, |acc, axis| {
                     acc & word(self.low_mask_index(axis, cell[axis]), i)
@@ -163,7 +209,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 }),
             };
         }
-        Some(SmallWords { words, len: w })
+        SmallWords { words, len: N }
     }
 }
 
@@ -243,20 +289,22 @@ pub(crate) fn visit_small<B>(
     first_slot: usize,
     mut visit: impl FnMut(usize) -> ControlFlow<B>,
 ) -> ControlFlow<B> {
-    for (i, &word) in words.words().iter().enumerate() {
-        let mut word = if i == first_slot / 64 {
-            word & (!0u64 << (first_slot % 64))
-        } else if i < first_slot / 64 {
-            0
-        } else {
-            word
-        };
-        while word != 0 {
-            visit(64 * i + word.trailing_zeros() as usize)?;
-            word &= word - 1;
+    words.with_words(|words| {
+        for (i, &word) in words.iter().enumerate() {
+            let mut word = if i == first_slot / 64 {
+                word & (!0u64 << (first_slot % 64))
+            } else if i < first_slot / 64 {
+                0
+            } else {
+                word
+            };
+            while word != 0 {
+                visit(64 * i + word.trailing_zeros() as usize)?;
+                word &= word - 1;
+            }
         }
-    }
-    ControlFlow::Continue(())
+        ControlFlow::Continue(())
+    })
 }
 
 /// Runs `visit` on every candidate slot of `range` (from slot `first_slot` on), turning its
@@ -455,22 +503,10 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     }
 
     /// The bits of candidate word `word` (word `i`: slots `64 · i ..`) in the exact
-    /// answer. Every candidate is tested before the result is used, without a branch on
-    /// any outcome, so their box loads (cache misses, in a large scene) overlap.
+    /// answer ([`keep_word`]).
     #[inline(always)]
     fn keep_word(&self, word: u64, i: usize) -> u64 {
-        if let Some(stored) = self.boxes.stored() {
-            return stored.filter_word(word, i, &self.query);
-        }
-        let index = self.candidates.index;
-        let (mut out, mut bits) = (0u64, word);
-        while bits != 0 {
-            let bit = bits.trailing_zeros() as usize;
-            let hit = self.boxes.overlaps(index.id_at(64 * i + bit), &self.query);
-            out |= u64::from(hit) << bit;
-            bits &= bits - 1;
-        }
-        out
+        keep_word(self.candidates.index, &self.boxes, &self.query, word, i)
     }
 
     /// Runs `visit` on every slot of the exact answer: a small index's words narrowed one
@@ -487,14 +523,22 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
             // written out here, not as a closure handed to `visit_small` (which some
             // callers left out of line). Tested one by one between visits instead, the
             // small bench measured 45 -> 57 ns for the growable index at p = 64.
-            for (i, &word) in small.words().iter().enumerate() {
-                let mut bits = self.keep_word(word, i);
-                while bits != 0 {
-                    visit(64 * i + bits.trailing_zeros() as usize)?;
-                    bits &= bits - 1;
+            // The query read once, here, before any store through a pointer the compiler
+            // cannot place (the visitor's): read inside the loop instead, it came back
+            // from the just-written `self` by a load spanning two stores, a store-
+            // forwarding stall that took 13% of a growable index's box-query samples at
+            // p = 64 (its `self` is in memory: the plan path below takes its address).
+            let query = self.query;
+            return small.with_words(|words| {
+                for (i, &word) in words.iter().enumerate() {
+                    let mut bits = keep_word(index, &self.boxes, &query, word, i);
+                    while bits != 0 {
+                        visit(64 * i + bits.trailing_zeros() as usize)?;
+                        bits &= bits - 1;
+                    }
                 }
-            }
-            return ControlFlow::Continue(());
+                ControlFlow::Continue(())
+            });
         }
         visit_kept_plan(
             index,
@@ -563,6 +607,30 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
         });
         Ok(())
     }
+}
+
+/// The bits of candidate word `word` (word `i`: slots `64 · i ..`) whose box in `boxes`
+/// overlaps `query`. Every candidate is tested before the result is used, without a branch
+/// on any outcome, so their box loads (cache misses, in a large scene) overlap.
+#[inline(always)]
+fn keep_word<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>>(
+    index: &BinaryMasks<D, S, K>,
+    boxes: &B,
+    query: &Aabb<D>,
+    word: u64,
+    i: usize,
+) -> u64 {
+    if let Some(stored) = boxes.stored() {
+        return stored.filter_word(word, i, query);
+    }
+    let (mut out, mut bits) = (0u64, word);
+    while bits != 0 {
+        let bit = bits.trailing_zeros() as usize;
+        let hit = boxes.overlaps(index.id_at(64 * i + bit), query);
+        out |= u64::from(hit) << bit;
+        bits &= bits - 1;
+    }
+    out
 }
 
 /// The ids of [`Candidates`], as an iterator. A small index (`W <= 4`) carries its few
