@@ -383,7 +383,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// are on).
     #[inline(always)]
     pub fn iter(&self) -> CandidateIds<'i, D, S, K> {
-        CandidateIds::new(self.index, &self.range(), self.small)
+        CandidateIds::new(self.index, self.lo, self.hi, self.small)
     }
 
     /// Calls `visit` with every candidate id, in the order of [`Candidates::iter`], until it
@@ -552,10 +552,13 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     /// iterator reaches it: narrowing a large index's words a batch at a time, as
     /// [`Self::for_each`] does, measured slower for an iterator at 4,096 objects.)
     pub fn iter(&self) -> impl Iterator<Item = ObjectId> + '_ {
-        let index = self.candidates.index;
-        let range = self.candidates.range();
+        let (index, lo, hi) = (
+            self.candidates.index,
+            self.candidates.lo,
+            self.candidates.hi,
+        );
         let (ids, test) = match self.stored_words() {
-            Some(words) => (CandidateIds::new(index, &range, Some(words)), false),
+            Some(words) => (CandidateIds::new(index, lo, hi, Some(words)), false),
             None => (self.candidates.iter(), true),
         };
         ids.filter(move |&id| !test || self.boxes.overlaps(id, &self.query))
@@ -651,11 +654,16 @@ pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     plan: Option<PlanWords<'i, D, S, K>>,
 }
 
-/// A large index's result words, a batch at a time (see [`WordBatch`]).
+/// A large index's result words, a batch at a time (see [`WordBatch`]), for the query
+/// whose slices are `lo..=hi`: the faces kept apart, as [`Candidates`] keeps them (one
+/// `CellRange` built, copied in and handed on, was read back by loads wider than its
+/// stores, two store-forwarding stalls that took a quarter of a growable index's
+/// iterator samples at p = 1,024).
 #[derive(Debug)]
 struct PlanWords<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
-    range: CellRange<D>,
+    lo: [u32; D],
+    hi: [u32; D],
     batch: WordBatch,
 }
 
@@ -672,7 +680,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
     #[inline(always)]
     fn new(
         index: &'i BinaryMasks<D, S, K>,
-        range: &CellRange<D>,
+        lo: [u32; D],
+        hi: [u32; D],
         small: Option<SmallWords>,
     ) -> Self {
         if let Some(small) = small {
@@ -688,7 +697,8 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
         }
         let plan = PlanWords {
             index,
-            range: *range,
+            lo,
+            hi,
             batch: WordBatch::START,
         };
         Self {
@@ -730,7 +740,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             };
             // By value: a pointer into `self` handed to an out-of-line call would pin the
             // whole iterator to memory, the small path included.
-            plan.batch = next_batch(plan.index, plan.range, from);
+            plan.batch = next_batch(plan.index, plan.lo, plan.hi, from);
         }
     }
 }
@@ -740,9 +750,11 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
 #[inline(never)]
 fn next_batch<const D: usize, S: Storage, K: Kernel>(
     index: &BinaryMasks<D, S, K>,
-    range: CellRange<D>,
+    lo: [u32; D],
+    hi: [u32; D],
     from: usize,
 ) -> WordBatch {
+    let range = CellRange { lo, hi };
     let mut batch = WordBatch::DONE;
     let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
     batch

@@ -86,7 +86,11 @@ impl<F: FnMut(u64, usize) -> u64> VisitKept<'_, '_, F> {
         self.batch.narrow(&mut self.keep);
         self.batch.len = 0;
         for k in 0..len.min(BATCH) {
-            visit_word(self.batch.words[k], 64 * self.batch.at[k], self.visit)?;
+            visit_word(
+                self.batch.words[k],
+                64 * self.batch.at[k] as usize,
+                self.visit,
+            )?;
         }
         ControlFlow::Continue(())
     }
@@ -164,8 +168,9 @@ pub(crate) const BATCH: usize = 8;
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct WordBatch {
     words: [u64; BATCH],
-    /// The word index of each word.
-    at: [usize; BATCH],
+    /// The word index of each word (`< W <= MAX_WORDS < 2^32`): 4 bytes, so that the
+    /// batch an out-of-line refill returns is copied by a few moves, not a `memcpy` call.
+    at: [u32; BATCH],
     len: usize,
     /// The word to evaluate from next; `None` once the plan is used up.
     pub(crate) resume: Option<usize>,
@@ -197,7 +202,7 @@ impl WordBatch {
         self.words = core::array::from_fn(|k| words.get(k).copied().unwrap_or(0));
         self.at = core::array::from_fn(|k| ats.get(k).copied().unwrap_or(0));
         self.len -= 1;
-        Some((word, at))
+        Some((word, at as usize))
     }
 
     /// Replaces every word by `keep(word, its index)` (the exact test), all of them before
@@ -205,7 +210,7 @@ impl WordBatch {
     #[inline(always)]
     pub(crate) fn narrow(&mut self, mut keep: impl FnMut(u64, usize) -> u64) {
         for k in 0..self.len.min(BATCH) {
-            self.words[k] = keep(self.words[k], self.at[k]);
+            self.words[k] = keep(self.words[k], self.at[k] as usize);
         }
     }
 
@@ -219,7 +224,7 @@ impl WordBatch {
             self.resume = Some(i);
             return ControlFlow::Break(());
         };
-        (*w, *at) = (word, i);
+        (*w, *at) = (word, i as u32);
         self.len += 1;
         ControlFlow::Continue(())
     }
