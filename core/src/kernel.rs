@@ -14,6 +14,9 @@ use core::ops::ControlFlow;
 /// A visitor of set-bit positions; `Break` stops the walk.
 pub type BitVisitor<'a> = dyn FnMut(usize) -> ControlFlow<()> + 'a;
 
+/// A visitor of non-zero words, `visit(word, i)` for word `i`; `Break` stops the walk.
+pub type WordVisitor<'a> = dyn FnMut(u64, usize) -> ControlFlow<()> + 'a;
+
 /// The AND/OR/popcount work that backends accelerate.
 ///
 /// `base` in the iteration methods is the bit index of word 0: a set bit `b` of word `i`
@@ -50,6 +53,16 @@ pub trait Kernel: Copy + Send + Sync + 'static {
         srcs: &[&[u64]],
         base: usize,
         visit: &mut BitVisitor<'_>,
+    ) -> ControlFlow<()>;
+    /// Calls `visit(word, i)` with every non-zero word of `words`, in increasing `i`.
+    fn for_each_nonzero_word(self, words: &[u64], visit: &mut WordVisitor<'_>) -> ControlFlow<()>;
+    /// Calls `visit(word, i)` with every non-zero word of the AND of `srcs`, in increasing
+    /// `i`, without writing the AND anywhere: for callers that want whole words (an
+    /// iterator's batch, an exact test a word at a time), one call per word, not per bit.
+    fn and_many_for_each_word(
+        self,
+        srcs: &[&[u64]],
+        visit: &mut WordVisitor<'_>,
     ) -> ControlFlow<()>;
 }
 
@@ -157,6 +170,31 @@ impl Kernel for Scalar {
     ) -> ControlFlow<()> {
         for i in 0..common_len(srcs) {
             visit_word(and_word(srcs, i), base.wrapping_add(64 * i), visit)?;
+        }
+        ControlFlow::Continue(())
+    }
+
+    #[inline]
+    fn for_each_nonzero_word(self, words: &[u64], visit: &mut WordVisitor<'_>) -> ControlFlow<()> {
+        for (i, &w) in words.iter().enumerate() {
+            if w != 0 {
+                visit(w, i)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    #[inline]
+    fn and_many_for_each_word(
+        self,
+        srcs: &[&[u64]],
+        visit: &mut WordVisitor<'_>,
+    ) -> ControlFlow<()> {
+        for i in 0..common_len(srcs) {
+            let w = and_word(srcs, i);
+            if w != 0 {
+                visit(w, i)?;
+            }
         }
         ControlFlow::Continue(())
     }

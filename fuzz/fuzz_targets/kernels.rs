@@ -167,8 +167,9 @@ fn oracle_and_many_into(dst: &[u64], srcs: &[&[u64]]) -> Vec<u64> {
     out.into_vec()
 }
 
-/// What a visitor that stops after `stop` bits sees of `positions`, and the flow returned.
-fn oracle_visit(positions: Vec<usize>, stop: Option<usize>) -> (Vec<usize>, ControlFlow<()>) {
+/// What a visitor that stops after `stop` items (bits or words) sees of `positions`, and
+/// the flow returned.
+fn oracle_visit<T: Clone>(positions: Vec<T>, stop: Option<usize>) -> (Vec<T>, ControlFlow<()>) {
     match stop {
         Some(n) if positions.len() >= n && n > 0 => {
             (positions[..n].to_vec(), ControlFlow::Break(()))
@@ -181,6 +182,18 @@ fn ones(bits: &BitSlice<u64, Lsb0>, base: usize) -> Vec<usize> {
     bits.iter_ones().map(|j| base + j).collect()
 }
 
+/// The non-zero words of `bits` and their indexes, in order, as the word walks report them.
+fn nonzero_words(bits: &BitSlice<u64, Lsb0>) -> Vec<(u64, usize)> {
+    let mut out: Vec<(u64, usize)> = Vec::new();
+    for j in bits.iter_ones() {
+        match out.last_mut() {
+            Some((word, i)) if *i == j / 64 => *word |= 1 << (j % 64),
+            _ => out.push((1 << (j % 64), j / 64)),
+        }
+    }
+    out
+}
+
 // ---------------------------------------------------------------------------------------
 
 /// Runs `f` with a visitor that records positions and breaks after `stop` of them.
@@ -191,6 +204,22 @@ fn visit_with(
     let mut seen = Vec::new();
     let flow = f(&mut |p| {
         seen.push(p);
+        match stop {
+            Some(n) if n > 0 && seen.len() >= n => ControlFlow::Break(()),
+            _ => ControlFlow::Continue(()),
+        }
+    });
+    (seen, flow)
+}
+
+/// [`visit_with`] for the word walks: records `(word, index)` pairs.
+fn visit_words_with(
+    stop: Option<usize>,
+    f: impl FnOnce(&mut dyn FnMut(u64, usize) -> ControlFlow<()>) -> ControlFlow<()>,
+) -> (Vec<(u64, usize)>, ControlFlow<()>) {
+    let mut seen = Vec::new();
+    let flow = f(&mut |w, i| {
+        seen.push((w, i));
         match stop {
             Some(n) if n > 0 && seen.len() >= n => ControlFlow::Break(()),
             _ => ControlFlow::Continue(()),
@@ -219,10 +248,12 @@ struct Expected {
     popcount: u64,
     any: bool,
     set_bits: (Vec<usize>, ControlFlow<()>),
+    nonzero_words: (Vec<(u64, usize)>, ControlFlow<()>),
     and_many_into: Vec<u64>,
     and_many_count: u64,
     and_many_any: bool,
     and_many_bits: (Vec<usize>, ControlFlow<()>),
+    and_many_words: (Vec<(u64, usize)>, ControlFlow<()>),
 }
 
 impl Expected {
@@ -239,10 +270,12 @@ impl Expected {
             popcount: bits(first).count_ones() as u64,
             any: bits(first).any(),
             set_bits: oracle_visit(ones(bits(first), case.base), case.stop),
+            nonzero_words: oracle_visit(nonzero_words(bits(first)), case.stop),
             and_many_into: oracle_and_many_into(dst, &srcs),
             and_many_count: and.count_ones() as u64,
             and_many_any: and.any(),
             and_many_bits: oracle_visit(ones(&and, case.base), case.stop),
+            and_many_words: oracle_visit(nonzero_words(&and), case.stop),
         }
     }
 }
@@ -294,6 +327,8 @@ fn check_kernel<K: Kernel>(k: K, label: &str, case: &Case, want: &Expected) {
     check_eq(label, "any", case, k.any(first), want.any);
     let got = visit_with(case.stop, |v| k.for_each_set_bit(first, case.base, v));
     check_eq(label, "for_each_set_bit", case, &got, &want.set_bits);
+    let got = visit_words_with(case.stop, |v| k.for_each_nonzero_word(first, v));
+    check_eq(label, "for_each_nonzero_word", case, &got, &want.nonzero_words);
 
     let mut buf = case.dst_buffer();
     k.and_many_into(&mut buf[pad..], &srcs);
@@ -320,6 +355,8 @@ fn check_kernel<K: Kernel>(k: K, label: &str, case: &Case, want: &Expected) {
     );
     let got = visit_with(case.stop, |v| k.and_many_for_each(&srcs, case.base, v));
     check_eq(label, "and_many_for_each", case, &got, &want.and_many_bits);
+    let got = visit_words_with(case.stop, |v| k.and_many_for_each_word(&srcs, v));
+    check_eq(label, "and_many_for_each_word", case, &got, &want.and_many_words);
 }
 
 fuzz_target!(|input: Input| {

@@ -12,7 +12,7 @@
 
 use core::ops::ControlFlow;
 
-use slicemask::kernel::BitVisitor;
+use slicemask::kernel::{BitVisitor, WordVisitor};
 use slicemask::{Kernel, Scalar};
 
 #[cfg(target_arch = "aarch64")]
@@ -156,7 +156,7 @@ macro_rules! with_kernel {
 macro_rules! any_kernel_impl {
     (
         plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
-        walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+        walks [$($walk:ident, $wordwalk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
     ) => {
         impl Kernel for AnyKernel {
             #[inline]
@@ -180,6 +180,15 @@ macro_rules! any_kernel_impl {
                     visit: &mut BitVisitor<'_>,
                 ) -> ControlFlow<()> {
                     with_kernel!(self, |k| k.$walk($($warg,)* base, visit))
+                }
+
+                #[inline]
+                fn $wordwalk(
+                    self,
+                    $($warg: $wty,)*
+                    visit: &mut WordVisitor<'_>,
+                ) -> ControlFlow<()> {
+                    with_kernel!(self, |k| k.$wordwalk($($warg,)* visit))
                 }
             )*
         }
@@ -248,7 +257,7 @@ cfg_if::cfg_if! {
             use core::ptr;
             use core::sync::atomic::{AtomicPtr, Ordering};
 
-            use slicemask::kernel::BitVisitor;
+            use slicemask::kernel::{BitVisitor, WordVisitor};
             use slicemask::{Kernel, Scalar};
 
             #[cfg(target_arch = "aarch64")]
@@ -260,7 +269,7 @@ cfg_if::cfg_if! {
             #[cfg(target_arch = "x86_64")]
             use crate::arch::x86_64::{avx2, avx512, sse2, Avx2, Avx512, Sse2};
             use crate::backend::{Backend, UnavailableBackend};
-            use crate::generic::visit_batches;
+            use crate::generic::{visit_batches, visit_word_batches};
             use crate::operations::kernel_operations;
             use crate::table::{Batch, Table};
 
@@ -350,7 +359,7 @@ cfg_if::cfg_if! {
             macro_rules! dispatched_impl {
                 (
                     plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
-                    walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+                    walks [$($walk:ident, $wordwalk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
                 ) => {
                     /// The detect table's functions: resolve the choice, then forward.
                     mod detect_entry {
@@ -427,6 +436,25 @@ cfg_if::cfg_if! {
                                     visit,
                                 )
                             }
+
+                            #[inline]
+                            fn $wordwalk(
+                                self,
+                                $($warg: $wty,)*
+                                visit: &mut WordVisitor<'_>,
+                            ) -> ControlFlow<()> {
+                                if $wlen <= SMALL {
+                                    return Scalar.$wordwalk($($warg,)* visit);
+                                }
+                                let next = current().$next;
+                                visit_word_batches(
+                                    // SAFETY: the table is `DETECT` or an available
+                                    // backend's, and `visit_word_batches` passes `from <=`
+                                    // the walked length.
+                                    |from, out| unsafe { next($($warg,)* from, out) },
+                                    visit,
+                                )
+                            }
                         )*
                     }
                 };
@@ -439,7 +467,7 @@ cfg_if::cfg_if! {
         mod imp {
             use core::ops::ControlFlow;
 
-            use slicemask::kernel::BitVisitor;
+            use slicemask::kernel::{BitVisitor, WordVisitor};
             use slicemask::{Kernel, Scalar};
 
             use crate::backend::{Backend, UnavailableBackend};
@@ -469,7 +497,7 @@ cfg_if::cfg_if! {
             macro_rules! dispatched_impl {
                 (
                     plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
-                    walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+                    walks [$($walk:ident, $wordwalk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
                 ) => {
                     impl Kernel for Dispatched {
                         #[inline]
@@ -493,6 +521,15 @@ cfg_if::cfg_if! {
                                 visit: &mut BitVisitor<'_>,
                             ) -> ControlFlow<()> {
                                 Scalar.$walk($($warg,)* base, visit)
+                            }
+
+                            #[inline]
+                            fn $wordwalk(
+                                self,
+                                $($warg: $wty,)*
+                                visit: &mut WordVisitor<'_>,
+                            ) -> ControlFlow<()> {
+                                Scalar.$wordwalk($($warg,)* visit)
                             }
                         )*
                     }

@@ -19,7 +19,7 @@
 use core::marker::PhantomData;
 use core::ops::ControlFlow;
 
-use slicemask::kernel::{visit_word, BitVisitor};
+use slicemask::kernel::{visit_word, BitVisitor, WordVisitor};
 
 use crate::table::{Batch, BATCH};
 use crate::vector::Vector;
@@ -404,9 +404,29 @@ unsafe fn next_batch<V: Vector, S: Sources>(s: S, from: usize, out: &mut Batch) 
 /// methods, so the visitor is called directly from the caller's code.
 #[inline(always)]
 pub(crate) fn visit_batches(
-    mut fill: impl FnMut(usize, &mut Batch),
+    fill: impl FnMut(usize, &mut Batch),
     base: usize,
     visit: &mut BitVisitor<'_>,
+) -> ControlFlow<()> {
+    walk_batches(fill, |w, i| visit_word(w, base + 64 * i, visit))
+}
+
+/// Walks the non-zero words of the batches `fill(from, batch)` produces, from word 0 to
+/// the end, as `visit(word, i)`.
+#[inline(always)]
+pub(crate) fn visit_word_batches(
+    fill: impl FnMut(usize, &mut Batch),
+    visit: &mut WordVisitor<'_>,
+) -> ControlFlow<()> {
+    walk_batches(fill, visit)
+}
+
+/// The loop of [`visit_batches`] and [`visit_word_batches`]: `on_word(word, i)` for every
+/// word the batches hold, in order.
+#[inline(always)]
+fn walk_batches(
+    mut fill: impl FnMut(usize, &mut Batch),
+    mut on_word: impl FnMut(u64, usize) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
     let mut batch = Batch::new();
     let mut from = 0;
@@ -414,7 +434,7 @@ pub(crate) fn visit_batches(
         fill(from, &mut batch);
         let len = batch.len.min(BATCH);
         for (&i, &w) in batch.idx[..len].iter().zip(&batch.words[..len]) {
-            visit_word(w, base + 64 * i, visit)?;
+            on_word(w, i)?;
         }
         // `next` only grows; a stalled or finished scan ends the walk.
         if batch.next >= batch.end || (batch.next <= from && len == 0) {

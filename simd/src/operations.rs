@@ -11,10 +11,11 @@
 /// - `plain`: `name(args) -> ret, len: words;` — the same name and signature in
 ///   `slicemask::Kernel`, in the table and in `generic.rs`; `words` is how many words the
 ///   call works on (`Dispatched` runs calls of at most one word inline in `Scalar`).
-/// - `walks`: `method / next(args), len: words;` — the set-bit iterations. The `Kernel`
-///   method `method(args, base, visit)` walks the batches of non-zero words that the table
-///   entry and generic function `next(args, from, out)` produce (so the visitor is called
-///   from inlined code, not from a `#[target_feature]` function).
+/// - `walks`: `method, word_method / next(args), len: words;` — the set-bit iterations.
+///   The `Kernel` methods `method(args, base, visit)` (a bit at a time) and
+///   `word_method(args, visit)` (a non-zero word at a time) walk the batches of non-zero
+///   words that the table entry and generic function `next(args, from, out)` produce (so
+///   the visitor is called from inlined code, not from a `#[target_feature]` function).
 ///
 /// The callback must be in scope by its bare name where this is invoked.
 macro_rules! kernel_operations {
@@ -35,8 +36,9 @@ macro_rules! kernel_operations {
                     len: ::slicemask::kernel::common_len(srcs);
             ]
             walks [
-                for_each_set_bit / next_nonzero(words: &[u64]), len: words.len();
-                and_many_for_each / and_many_next(srcs: &[&[u64]]),
+                for_each_set_bit, for_each_nonzero_word / next_nonzero(words: &[u64]),
+                    len: words.len();
+                and_many_for_each, and_many_for_each_word / and_many_next(srcs: &[&[u64]]),
                     len: ::slicemask::kernel::common_len(srcs);
             ]
         }

@@ -47,7 +47,7 @@ if_dispatch_table! {
     macro_rules! define_table {
         (
             plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
-            walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+            walks [$($walk:ident, $wordwalk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
         ) => {
             /// One backend's entry points, one per kernel operation; the set-bit walks are
             /// represented by their batch producers (`next(args, from, out)`, which need

@@ -8,7 +8,7 @@
 
 use std::ops::ControlFlow;
 
-use slicemask::kernel::BitVisitor;
+use slicemask::kernel::{BitVisitor, WordVisitor};
 use slicemask_simd::{AnyKernel, Backend, Dispatched, Kernel, Scalar};
 
 // ---------------------------------------------------------------------------------------
@@ -166,6 +166,19 @@ fn naive_and(srcs: &[&[u64]]) -> Vec<u64> {
     out
 }
 
+/// The non-zero words of `words` and their indexes, in order.
+fn naive_words(words: &[u64]) -> Vec<(u64, usize)> {
+    (0..words.len())
+        .map(|i| {
+            (
+                (0..64).fold(0u64, |w, b| w | u64::from(bit(words, 64 * i + b)) << b),
+                i,
+            )
+        })
+        .filter(|&(w, _)| w != 0)
+        .collect()
+}
+
 fn naive_bits(words: &[u64], base: usize) -> Vec<usize> {
     (0..64 * words.len())
         .filter(|&i| bit(words, i))
@@ -183,6 +196,43 @@ fn collect(run: impl FnOnce(&mut BitVisitor<'_>) -> ControlFlow<()>) -> (Vec<usi
         ControlFlow::Continue(())
     });
     (got, flow.is_continue())
+}
+
+fn collect_words(
+    run: impl FnOnce(&mut WordVisitor<'_>) -> ControlFlow<()>,
+) -> (Vec<(u64, usize)>, bool) {
+    let mut got = Vec::new();
+    let flow = run(&mut |w, i| {
+        got.push((w, i));
+        ControlFlow::Continue(())
+    });
+    (got, flow.is_continue())
+}
+
+/// Stops the word visitor after every possible number of words (and once past the end).
+fn check_word_stops(
+    ctx: &str,
+    expected: &[(u64, usize)],
+    run: impl Fn(&mut WordVisitor<'_>) -> ControlFlow<()>,
+) {
+    for stop in 1..=expected.len() + 1 {
+        let mut got = Vec::new();
+        let flow = run(&mut |w, i| {
+            got.push((w, i));
+            if got.len() == stop {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
+        let seen = stop.min(expected.len());
+        assert_eq!(got, expected[..seen], "{ctx}: stop after {stop}");
+        assert_eq!(
+            flow.is_break(),
+            stop <= expected.len(),
+            "{ctx}: stop after {stop}"
+        );
+    }
 }
 
 /// Stops the visitor after every possible number of bits (and once past the end).
@@ -250,6 +300,16 @@ fn check_single<K: Kernel>(k: K, ctx: &str, words: &[u64], bits: &[usize], base:
     let (got, done) = collect(|v| k.for_each_set_bit(words, base, v));
     assert_eq!(got, bits, "{name} for_each_set_bit {ctx}");
     assert!(done, "{name} for_each_set_bit {ctx}: Break without a Break");
+    let (got, done) = collect_words(|v| k.for_each_nonzero_word(words, v));
+    assert_eq!(
+        got,
+        naive_words(words),
+        "{name} for_each_nonzero_word {ctx}"
+    );
+    assert!(
+        done,
+        "{name} for_each_nonzero_word {ctx}: Break without a Break"
+    );
 }
 
 fn check_many<K: Kernel>(k: K, ctx: &str, srcs: &[&[u64]], dst: &Buf, and: &[u64], bits: &[usize]) {
@@ -263,6 +323,12 @@ fn check_many<K: Kernel>(k: K, ctx: &str, srcs: &[&[u64]], dst: &Buf, and: &[u64
         k.and_many_any(srcs),
         !bits.is_empty(),
         "{name} and_many_any {ctx}"
+    );
+    let (got, done) = collect_words(|v| k.and_many_for_each_word(srcs, v));
+    assert_eq!(got, naive_words(and), "{name} and_many_for_each_word {ctx}");
+    assert!(
+        done,
+        "{name} and_many_for_each_word {ctx}: Break without a Break"
     );
     let (got, done) = collect(|v| k.and_many_for_each(srcs, 7, v));
     assert_eq!(got, bits, "{name} and_many_for_each {ctx}");
@@ -489,6 +555,11 @@ fn visitors_stop_at_every_position() {
                     k.for_each_set_bit(a.get(), 3, v)
                 });
             });
+            let words = naive_words(a.get());
+            for_kernels!(ks, |k| {
+                let ctx = format!("{} for_each_nonzero_word len {len} offset {off}", k.name());
+                check_word_stops(&ctx, &words, |v| k.for_each_nonzero_word(a.get(), v));
+            });
 
             // The same walk through the fused AND, with 1, 2 and 5 sources.
             let ones = vec![!0u64; len + 3];
@@ -501,6 +572,9 @@ fn visitors_stop_at_every_position() {
                 for_kernels!(ks, |k| {
                     check_stops(&format!("{} {ctx}", k.name()), &bits, |v| {
                         k.and_many_for_each(srcs, 3, v)
+                    });
+                    check_word_stops(&format!("{} {ctx} (words)", k.name()), &words, |v| {
+                        k.and_many_for_each_word(srcs, v)
                     });
                 });
             }
@@ -517,6 +591,8 @@ fn empty_inputs_give_empty_results() {
         assert_eq!(k.and_many_count(&[]), 0, "{name}");
         assert!(!k.and_many_any(&[]), "{name}");
         let (got, done) = collect(|v| k.and_many_for_each(&[], 0, v));
+        assert!(got.is_empty() && done, "{name}");
+        let (got, done) = collect_words(|v| k.and_many_for_each_word(&[], v));
         assert!(got.is_empty() && done, "{name}");
         let mut dst = [5u64; 4];
         k.and_many_into(&mut dst, &[]);

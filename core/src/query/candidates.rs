@@ -738,26 +738,27 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             let Some(from) = plan.batch.resume else {
                 return false;
             };
-            // By value: a pointer into `self` handed to an out-of-line call would pin the
-            // whole iterator to memory, the small path included.
-            plan.batch = next_batch(plan.index, plan.lo, plan.hi, from);
+            next_batch(plan.index, plan.lo, plan.hi, from, &mut plan.batch);
         }
     }
 }
 
-/// The next batch of a large index's result words from word `from` on, by the plan
-/// evaluation the visitor uses; out of line so the small path stays short.
+/// Fills `batch` with the next batch of a large index's result words from word `from` on,
+/// by the plan evaluation the visitor uses; out of line so the small path stays short.
+/// In place: a batch returned by value was copied out of this function's stores by wider
+/// loads, a store-forwarding stall per refill (cell ids by the iterator at p = 1,024:
+/// 77 -> 70 ns).
 #[inline(never)]
 fn next_batch<const D: usize, S: Storage, K: Kernel>(
     index: &BinaryMasks<D, S, K>,
     lo: [u32; D],
     hi: [u32; D],
     from: usize,
-) -> WordBatch {
+    batch: &mut WordBatch,
+) {
     let range = CellRange { lo, hi };
-    let mut batch = WordBatch::DONE;
-    let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
-    batch
+    *batch = WordBatch::DONE;
+    let _ = index.run_plan(&index.plan(&range), 64 * from, batch);
 }
 
 impl<const D: usize, S: Storage, K: Kernel> Iterator for CandidateIds<'_, D, S, K> {

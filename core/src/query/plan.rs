@@ -168,10 +168,12 @@ pub(crate) const BATCH: usize = 8;
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct WordBatch {
     words: [u64; BATCH],
-    /// The word index of each word (`< W <= MAX_WORDS < 2^32`): 4 bytes, so that the
-    /// batch an out-of-line refill returns is copied by a few moves, not a `memcpy` call.
+    /// The word index of each word (`< W <= MAX_WORDS < 2^32`): 4 bytes, a smaller batch
+    /// to reset at every refill.
     at: [u32; BATCH],
     len: usize,
+    /// How many of the `len` words [`Self::take`] has handed out.
+    taken: usize,
     /// The word to evaluate from next; `None` once the plan is used up.
     pub(crate) resume: Option<usize>,
 }
@@ -182,6 +184,7 @@ impl WordBatch {
         words: [0; BATCH],
         at: [0; BATCH],
         len: 0,
+        taken: 0,
         resume: Some(0),
     };
 
@@ -191,18 +194,16 @@ impl WordBatch {
         ..Self::START
     };
 
-    /// Takes the first word and its index. A shift of fixed arrays, never an index by a
-    /// variable, so the batch can stay in registers.
+    /// Takes the next word and its index. By a cursor: the batch lives in memory (an
+    /// out-of-line refill writes it), so shifting both arrays down cost 32 moves a word.
     #[inline(always)]
     pub(crate) fn take(&mut self) -> Option<(u64, usize)> {
-        if self.len == 0 {
+        let k = self.taken;
+        if k >= self.len {
             return None;
         }
-        let ([word, words @ ..], [at, ats @ ..]) = (self.words, self.at);
-        self.words = core::array::from_fn(|k| words.get(k).copied().unwrap_or(0));
-        self.at = core::array::from_fn(|k| ats.get(k).copied().unwrap_or(0));
-        self.len -= 1;
-        Some((word, at as usize))
+        self.taken = k + 1;
+        Some((*self.words.get(k)?, *self.at.get(k)? as usize))
     }
 
     /// Replaces every word by `keep(word, its index)` (the exact test), all of them before
@@ -242,11 +243,11 @@ impl<K: Kernel> Sink<K> for WordBatch {
     }
 }
 
-/// The fused AND of `srcs` handed to `on_word` a result word at a time (`on_word(word, i)`
-/// for word `i`, in increasing order; zero words may be skipped). The kernel hands out bits
-/// in increasing order, so a word is complete when a bit of a later word arrives, or at the
-/// end. (Writing the AND a chunk at a time and scanning it measured slower: the kernel
-/// skips zero words faster.)
+/// The fused AND of `srcs` handed to `on_word` a non-zero result word at a time
+/// (`on_word(word, i)` for word `i` of the evaluation, bit 0 of word 0 being id `base`),
+/// in increasing order, by the kernel's word walk. (Rebuilding the words from the bit walk
+/// cost a visitor call per bit; writing the AND a chunk at a time and scanning it measured
+/// slower than either: the kernel skips zero words faster.)
 #[inline(always)]
 fn fused_words<K: Kernel>(
     kernel: K,
@@ -254,16 +255,8 @@ fn fused_words<K: Kernel>(
     base: usize,
     mut on_word: impl FnMut(u64, usize) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
-    let (mut word, mut at) = (0u64, 0usize);
-    kernel.and_many_for_each(srcs, base, &mut |id| {
-        if id / 64 != at {
-            on_word(word, at)?;
-            (word, at) = (0, id / 64);
-        }
-        word |= 1 << (id % 64);
-        ControlFlow::Continue(())
-    })?;
-    on_word(word, at)
+    let first = base / 64;
+    kernel.and_many_for_each_word(srcs, &mut |word, i| on_word(word, first + i))
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {

@@ -33,6 +33,14 @@ pub fn exercise<K: Kernel>(k: K) -> u64 {
         sum = sum.wrapping_add(bit);
         ControlFlow::Continue(())
     });
+    let _ = k.for_each_nonzero_word(dst, &mut |word, i| {
+        sum = sum.wrapping_add(i ^ word as usize);
+        ControlFlow::Continue(())
+    });
+    let _ = k.and_many_for_each_word(&srcs, &mut |word, i| {
+        sum = sum.wrapping_add(i ^ word as usize);
+        ControlFlow::Continue(())
+    });
     total.wrapping_add(sum as u64)
 }
 

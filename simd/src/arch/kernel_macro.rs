@@ -31,7 +31,7 @@ macro_rules! backend_kernel {
         @items kernel: $kernel:ident, vector: $vector:ty, backend: $backend:ident,
         entry_attr: $attr:meta,
         plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
-        walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+        walks [$($walk:ident, $wordwalk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
     ) => {
         /// The entry points; their only obligation is the CPU's features (and, for the
         /// batch producers, `from <=` the walked length).
@@ -107,6 +107,20 @@ macro_rules! backend_kernel {
                         // and `visit_batches` passes `from <=` the walked length.
                         |from, out| unsafe { entry::$next($($warg,)* from, out) },
                         base,
+                        visit,
+                    )
+                }
+
+                #[inline]
+                fn $wordwalk(
+                    self,
+                    $($warg: $wty,)*
+                    visit: &mut slicemask::kernel::WordVisitor<'_>,
+                ) -> core::ops::ControlFlow<()> {
+                    $crate::generic::visit_word_batches(
+                        // SAFETY: a `Self` value exists only on a CPU with the features,
+                        // and `visit_word_batches` passes `from <=` the walked length.
+                        |from, out| unsafe { entry::$next($($warg,)* from, out) },
                         visit,
                     )
                 }

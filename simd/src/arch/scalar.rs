@@ -11,7 +11,7 @@ use crate::table::{Batch, Table};
 macro_rules! scalar_table {
     (
         plain [$($op:ident($($arg:ident: $ty:ty),*) -> $ret:ty, len: $len:expr;)*]
-        walks [$($walk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
+        walks [$($walk:ident, $wordwalk:ident / $next:ident($($warg:ident: $wty:ty),*), len: $wlen:expr;)*]
     ) => {
         /// The entry points: safe for the plain operations, `from <=` the walked length
         /// for the batch producers.
