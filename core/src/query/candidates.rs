@@ -738,27 +738,27 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             let Some(from) = plan.batch.resume else {
                 return false;
             };
-            next_batch(plan.index, plan.lo, plan.hi, from, &mut plan.batch);
+            // By value: a pointer into `self` handed to an out-of-line call would pin the
+            // whole iterator to memory, the small path included (a fixed index's cell ids
+            // by the iterator at p = 64: 5.7 -> 7.4 ns with the batch filled in place).
+            plan.batch = next_batch(plan.index, plan.lo, plan.hi, from);
         }
     }
 }
 
-/// Fills `batch` with the next batch of a large index's result words from word `from` on,
-/// by the plan evaluation the visitor uses; out of line so the small path stays short.
-/// In place: a batch returned by value was copied out of this function's stores by wider
-/// loads, a store-forwarding stall per refill (cell ids by the iterator at p = 1,024:
-/// 77 -> 70 ns).
+/// The next batch of a large index's result words from word `from` on, by the plan
+/// evaluation the visitor uses; out of line so the small path stays short.
 #[inline(never)]
 fn next_batch<const D: usize, S: Storage, K: Kernel>(
     index: &BinaryMasks<D, S, K>,
     lo: [u32; D],
     hi: [u32; D],
     from: usize,
-    batch: &mut WordBatch,
-) {
+) -> WordBatch {
     let range = CellRange { lo, hi };
-    *batch = WordBatch::DONE;
-    let _ = index.run_plan(&index.plan(&range), 64 * from, batch);
+    let mut batch = WordBatch::DONE;
+    let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
+    batch
 }
 
 impl<const D: usize, S: Storage, K: Kernel> Iterator for CandidateIds<'_, D, S, K> {

@@ -172,8 +172,6 @@ pub(crate) struct WordBatch {
     /// to reset at every refill.
     at: [u32; BATCH],
     len: usize,
-    /// How many of the `len` words [`Self::take`] has handed out.
-    taken: usize,
     /// The word to evaluate from next; `None` once the plan is used up.
     pub(crate) resume: Option<usize>,
 }
@@ -184,7 +182,6 @@ impl WordBatch {
         words: [0; BATCH],
         at: [0; BATCH],
         len: 0,
-        taken: 0,
         resume: Some(0),
     };
 
@@ -194,16 +191,20 @@ impl WordBatch {
         ..Self::START
     };
 
-    /// Takes the next word and its index. By a cursor: the batch lives in memory (an
-    /// out-of-line refill writes it), so shifting both arrays down cost 32 moves a word.
+    /// Takes the first word and its index. A shift of fixed arrays, never an index by a
+    /// variable: an iterator with a variable index into its batch stays in memory, the
+    /// small path's words included (a fixed index's cell ids at p = 64 measured 30% more
+    /// instructions with a cursor).
     #[inline(always)]
     pub(crate) fn take(&mut self) -> Option<(u64, usize)> {
-        let k = self.taken;
-        if k >= self.len {
+        if self.len == 0 {
             return None;
         }
-        self.taken = k + 1;
-        Some((*self.words.get(k)?, *self.at.get(k)? as usize))
+        let ([word, words @ ..], [at, ats @ ..]) = (self.words, self.at);
+        self.words = core::array::from_fn(|k| words.get(k).copied().unwrap_or(0));
+        self.at = core::array::from_fn(|k| ats.get(k).copied().unwrap_or(0));
+        self.len -= 1;
+        Some((word, at as usize))
     }
 
     /// Replaces every word by `keep(word, its index)` (the exact test), all of them before
