@@ -7,7 +7,9 @@ use std::collections::BTreeSet;
 use std::ops::ControlFlow;
 
 use slicemask::storage::BufferStorage;
-use slicemask::{Aabb, BinaryMasks, CellRange, Grid, Layout, ObjectId, Options, Storage};
+use slicemask::{
+    Aabb, BinaryMasks, BoxSource, CellRange, Grid, Layout, ObjectId, Options, Storage,
+};
 use slicemask::{BufferMasks, Kernel};
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::synthetic::{uniform_boxes, SplitMix64 as Rng};
@@ -148,6 +150,33 @@ fn check_candidates<S: Storage, K: Kernel>(
         .filter_map(|slot| bm.id_of_slot(slot))
         .collect();
     assert_eq!(exact_from_mask, exact_want, "{what}: exact write_mask");
+    // A caller's own box source (neither a slice nor stored boxes) gives the same answers.
+    let own = c.exact(ById(boxes.to_vec()));
+    let own_iter: Vec<ObjectId> = own.iter().collect();
+    let mut own_visited = Vec::new();
+    let _ = own.for_each(|id| {
+        own_visited.push(id);
+        ControlFlow::<()>::Continue(())
+    });
+    assert_eq!(own_iter, exact_iter, "{what}: own source iter");
+    assert_eq!(own_visited, exact_iter, "{what}: own source for_each");
+    assert_eq!(own.count(), exact_want.len(), "{what}: own source count");
+    let mut own_mask = vec![0u64; bm.words_per_mask()];
+    own.write_mask(&mut own_mask).unwrap();
+    assert_eq!(own_mask, exact_mask, "{what}: own source write_mask");
+}
+
+/// A box source of the caller's own: boxes by id in a `Vec` it owns.
+struct ById(Vec<Aabb<3>>);
+
+impl BoxSource<3> for ById {
+    fn overlaps(&self, id: ObjectId, query: &Aabb<3>) -> bool {
+        self.0.get(id as usize).is_some_and(|b| b.intersects(query))
+    }
+
+    fn get(&self, id: ObjectId) -> Option<Aabb<3>> {
+        self.0.get(id as usize).copied()
+    }
 }
 
 fn check_scene<S: Storage, K: Kernel>(bm: &BinaryMasks<3, S, K>, boxes: &[Aabb<3>], seed: u64) {

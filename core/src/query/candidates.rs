@@ -30,6 +30,14 @@ pub trait BoxSource<const D: usize> {
     fn stored(&self) -> Option<StoredBoxes<'_, D>> {
         None
     }
+
+    /// The boxes as one slice indexed by id, when that is what the source is (`&[Aabb]`,
+    /// `&[Aabb; N]`), so that a query can hand them on by value. `None` (the default)
+    /// otherwise.
+    #[inline(always)]
+    fn by_id(&self) -> Option<&[Aabb<D>]> {
+        None
+    }
 }
 
 impl<const D: usize> BoxSource<D> for &[Aabb<D>] {
@@ -42,6 +50,11 @@ impl<const D: usize> BoxSource<D> for &[Aabb<D>] {
     fn get(&self, id: ObjectId) -> Option<Aabb<D>> {
         <[Aabb<D>]>::get(self, id as usize).copied()
     }
+
+    #[inline(always)]
+    fn by_id(&self) -> Option<&[Aabb<D>]> {
+        Some(self)
+    }
 }
 
 impl<const D: usize, const N: usize> BoxSource<D> for &[Aabb<D>; N] {
@@ -53,6 +66,11 @@ impl<const D: usize, const N: usize> BoxSource<D> for &[Aabb<D>; N] {
     #[inline(always)]
     fn get(&self, id: ObjectId) -> Option<Aabb<D>> {
         BoxSource::get(&self.as_slice(), id)
+    }
+
+    #[inline(always)]
+    fn by_id(&self) -> Option<&[Aabb<D>]> {
+        Some(self.as_slice())
     }
 }
 
@@ -540,12 +558,20 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
                 ControlFlow::Continue(())
             });
         }
-        visit_kept_plan(
-            index,
-            &self.candidates.range(),
-            &mut |w, i| self.keep_word(w, i),
-            &mut visit,
-        )
+        // The closure takes copies of the boxes' handle and the query where it can, not a
+        // pointer into `self`: a `self` whose address is taken is kept in memory on the
+        // small path too (a growable index's box query at p = 64 spent 23 instructions
+        // writing it out).
+        let (range, query) = (self.candidates.range(), self.query);
+        if let Some(boxes) = self.boxes.by_id() {
+            let mut keep = |w, i| keep_word(index, &boxes, &query, w, i);
+            return visit_kept_plan(index, &range, &mut keep, &mut visit);
+        }
+        if let Some(stored) = self.boxes.stored() {
+            let mut keep = |w, i| keep_word(index, &stored, &query, w, i);
+            return visit_kept_plan(index, &range, &mut keep, &mut visit);
+        }
+        visit_kept_plan(index, &range, &mut |w, i| self.keep_word(w, i), &mut visit)
     }
 
     /// The ids, in the order of [`Candidates::iter`]. (Each candidate is tested as the
