@@ -81,6 +81,35 @@ impl<const D: usize, const N: usize> BoxSource<D> for &[Aabb<D>; N] {
 /// word loops fold away at compile time.
 pub(crate) const SMALL_WORDS: usize = 4;
 
+/// Whether the small paths keep one copy of their code for every `W` of a storage whose
+/// `W` is known only at run time, instead of one unrolled copy per `W`: on bare metal,
+/// where flash is small (four copies cost the firmware test's `full` binary 12 KB).
+const COMPACT: bool = cfg!(target_os = "none");
+
+/// A small index's word count: a constant ([`Words`]) or one known at run time (`usize`,
+/// at most [`SMALL_WORDS`]), so that one body serves both.
+trait WordCount: Copy {
+    fn get(self) -> usize;
+}
+
+/// The word count `N`, known at compile time.
+#[derive(Clone, Copy)]
+struct Words<const N: usize>;
+
+impl<const N: usize> WordCount for Words<N> {
+    #[inline(always)]
+    fn get(self) -> usize {
+        N
+    }
+}
+
+impl WordCount for usize {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self.min(SMALL_WORDS)
+    }
+}
+
 /// The candidate words of a small index (`W <= SMALL_WORDS`), word `i` at `words[i]`;
 /// the words past `W` are zero.
 #[derive(Clone, Copy, Debug)]
@@ -102,9 +131,13 @@ impl SmallWords {
     }
 
     /// `f` of [`Self::words`], with the length matched first so that each arm sees a
-    /// slice of constant length and unrolls its loop (free when `W` is a constant).
+    /// slice of constant length and unrolls its loop (free when `W` is a constant; one
+    /// body on bare metal, [`COMPACT`]).
     #[inline(always)]
     pub(crate) fn with_words<R>(&self, f: impl FnOnce(&[u64]) -> R) -> R {
+        if COMPACT {
+            return f(self.words());
+        }
         match self.len {
             0 => f(&[]),
             1 => f(&self.words[..1]),
@@ -138,32 +171,36 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         (w <= SMALL_WORDS).then(|| (self.storage.parts().masks, w))
     }
 
-    /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`. `W` is matched
-    /// once, so each arm runs with a constant word count (a runtime `W` otherwise kept
-    /// every word loop and its bounds checks: a growable index's query at p = 64 took
-    /// 1.6x the time of the same index over `ArrayStorage`).
+    /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`. A runtime `W`
+    /// is matched once, so each arm runs with a constant word count (otherwise every word
+    /// loop and its bounds checks stayed: a growable index's query at p = 64 took 1.6x the
+    /// time of the same index over `ArrayStorage`); on bare metal one body serves every `W`
+    /// ([`COMPACT`]).
     #[inline(always)]
     pub(crate) fn small_words(&self, range: &CellRange<D>) -> Option<SmallWords> {
         let (masks, w) = self.small_masks()?;
+        if COMPACT {
+            return Some(self.small_words_of(masks, w, range));
+        }
         Some(match w {
             0 => SmallWords::EMPTY,
-            1 => self.small_words_of::<1>(masks, range),
-            2 => self.small_words_of::<2>(masks, range),
-            3 => self.small_words_of::<3>(masks, range),
-            _ => self.small_words_of::<SMALL_WORDS>(masks, range),
+            1 => self.small_words_of(masks, Words::<1>, range),
+            2 => self.small_words_of(masks, Words::<2>, range),
+            3 => self.small_words_of(masks, Words::<3>, range),
+            _ => self.small_words_of(masks, Words::<SMALL_WORDS>, range),
         })
     }
 
-    /// [`Self::small_words`] for `W = N`. The layout is matched once, not per word; a
+    /// [`Self::small_words`] for `W = n`. The layout is matched once, not per word; a
     /// one-slice axis (every axis of a cell) reads one mask.
     #[inline(always)]
-    fn small_words_of<const N: usize>(&self, masks: &[u64], range: &CellRange<D>) -> SmallWords {
-        let word = |m: usize, i: usize| mask_word(masks, N, m, i);
-        // All ones in the first `N` words, zeros after: a fixed-length loop (one over a
+    fn small_words_of(&self, masks: &[u64], n: impl WordCount, range: &CellRange<D>) -> SmallWords {
+        let word = |m: usize, i: usize| mask_word(masks, n.get(), m, i);
+        // All ones in the first `n` words, zeros after: a fixed-length loop (one over a
         // runtime `W` became a `memset` call whose wide stores the first AND then waited on).
         let mut words = [0u64; SMALL_WORDS];
         for (i, x) in words.iter_mut().enumerate() {
-            *x = u64::from(i < N).wrapping_neg();
+            *x = u64::from(i < n.get()).wrapping_neg();
         }
         for axis in 0..D {
             let (lo, hi) = (range.lo[axis], range.hi[axis]);
@@ -171,7 +208,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 Layout::Slices => {
                     let first = self.low_mask_index(axis, lo);
                     let last = self.low_mask_index(axis, hi);
-                    for (i, x) in words.iter_mut().enumerate().take(N) {
+                    for (i, x) in words.iter_mut().enumerate().take(n.get()) {
                         // The two ends unconditionally, then the slices between: a box
                         // of about one slice covers one or two, and the loop below then
                         // never runs, so its branch is always predicted.
@@ -187,35 +224,41 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                         self.high_mask_index(axis, lo),
                         self.low_mask_index(axis, hi),
                     );
-                    for (i, x) in words.iter_mut().enumerate().take(N) {
+                    for (i, x) in words.iter_mut().enumerate().take(n.get()) {
                         *x &= word(high, i) & word(low, i);
                     }
                 }
             }
         }
-        SmallWords { words, len: N }
+        SmallWords {
+            words,
+            len: n.get(),
+        }
     }
 
     /// [`Self::small_words`] for one cell (`cell` in the grid).
     #[inline(always)]
     pub(crate) fn small_cell_words(&self, cell: &[u32; D]) -> Option<SmallWords> {
         let (masks, w) = self.small_masks()?;
+        if COMPACT {
+            return Some(self.small_cell_words_of(masks, w, cell));
+        }
         Some(match w {
             0 => SmallWords::EMPTY,
-            1 => self.small_cell_words_of::<1>(masks, cell),
-            2 => self.small_cell_words_of::<2>(masks, cell),
-            3 => self.small_cell_words_of::<3>(masks, cell),
-            _ => self.small_cell_words_of::<SMALL_WORDS>(masks, cell),
+            1 => self.small_cell_words_of(masks, Words::<1>, cell),
+            2 => self.small_cell_words_of(masks, Words::<2>, cell),
+            3 => self.small_cell_words_of(masks, Words::<3>, cell),
+            _ => self.small_cell_words_of(masks, Words::<SMALL_WORDS>, cell),
         })
     }
 
-    /// [`Self::small_cell_words`] for `W = N`: one mask per axis (two in the
+    /// [`Self::small_cell_words`] for `W = n`: one mask per axis (two in the
     /// prefix/suffix layout), no loop over a slice run.
     #[inline(always)]
-    fn small_cell_words_of<const N: usize>(&self, masks: &[u64], cell: &[u32; D]) -> SmallWords {
-        let word = |m: usize, i: usize| mask_word(masks, N, m, i);
+    fn small_cell_words_of(&self, masks: &[u64], n: impl WordCount, cell: &[u32; D]) -> SmallWords {
+        let word = |m: usize, i: usize| mask_word(masks, n.get(), m, i);
         let mut words = [0u64; SMALL_WORDS];
-        for (i, x) in words.iter_mut().enumerate().take(N) {
+        for (i, x) in words.iter_mut().enumerate().take(n.get()) {
             *x = match self.options.layout {
                 Layout::Slices => (0..D).fold(!0u64, |acc, axis| {
                     acc & word(self.low_mask_index(axis, cell[axis]), i)
@@ -227,7 +270,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 }),
             };
         }
-        SmallWords { words, len: N }
+        SmallWords {
+            words,
+            len: n.get(),
+        }
     }
 }
 
