@@ -328,7 +328,13 @@ fn check_kernel<K: Kernel>(k: K, label: &str, case: &Case, want: &Expected) {
     let got = visit_with(case.stop, |v| k.for_each_set_bit(first, case.base, v));
     check_eq(label, "for_each_set_bit", case, &got, &want.set_bits);
     let got = visit_words_with(case.stop, |v| k.for_each_nonzero_word(first, v));
-    check_eq(label, "for_each_nonzero_word", case, &got, &want.nonzero_words);
+    check_eq(
+        label,
+        "for_each_nonzero_word",
+        case,
+        &got,
+        &want.nonzero_words,
+    );
 
     let mut buf = case.dst_buffer();
     k.and_many_into(&mut buf[pad..], &srcs);
@@ -356,7 +362,13 @@ fn check_kernel<K: Kernel>(k: K, label: &str, case: &Case, want: &Expected) {
     let got = visit_with(case.stop, |v| k.and_many_for_each(&srcs, case.base, v));
     check_eq(label, "and_many_for_each", case, &got, &want.and_many_bits);
     let got = visit_words_with(case.stop, |v| k.and_many_for_each_word(&srcs, v));
-    check_eq(label, "and_many_for_each_word", case, &got, &want.and_many_words);
+    check_eq(
+        label,
+        "and_many_for_each_word",
+        case,
+        &got,
+        &want.and_many_words,
+    );
 }
 
 fuzz_target!(|input: Input| {
