@@ -189,36 +189,31 @@ fn naive_bits(words: &[u64], base: usize) -> Vec<usize> {
 // ---------------------------------------------------------------------------------------
 // Checks of one kernel against precomputed answers.
 
-fn collect(run: impl FnOnce(&mut BitVisitor<'_>) -> ControlFlow<()>) -> (Vec<usize>, bool) {
+/// A visitor of one walk's items (a bit position, or a word and its index).
+type ItemVisitor<'a, T> = dyn FnMut(T) -> ControlFlow<()> + 'a;
+
+/// Every item a walk hands its visitor, and whether it ran to the end.
+fn collect_items<T>(
+    run: impl FnOnce(&mut ItemVisitor<'_, T>) -> ControlFlow<()>,
+) -> (Vec<T>, bool) {
     let mut got = Vec::new();
-    let flow = run(&mut |b| {
-        got.push(b);
+    let flow = run(&mut |item| {
+        got.push(item);
         ControlFlow::Continue(())
     });
     (got, flow.is_continue())
 }
 
-fn collect_words(
-    run: impl FnOnce(&mut WordVisitor<'_>) -> ControlFlow<()>,
-) -> (Vec<(u64, usize)>, bool) {
-    let mut got = Vec::new();
-    let flow = run(&mut |w, i| {
-        got.push((w, i));
-        ControlFlow::Continue(())
-    });
-    (got, flow.is_continue())
-}
-
-/// Stops the word visitor after every possible number of words (and once past the end).
-fn check_word_stops(
+/// Stops a walk's visitor after every possible number of items (and once past the end).
+fn check_item_stops<T: PartialEq + std::fmt::Debug>(
     ctx: &str,
-    expected: &[(u64, usize)],
-    run: impl Fn(&mut WordVisitor<'_>) -> ControlFlow<()>,
+    expected: &[T],
+    run: impl Fn(&mut ItemVisitor<'_, T>) -> ControlFlow<()>,
 ) {
     for stop in 1..=expected.len() + 1 {
         let mut got = Vec::new();
-        let flow = run(&mut |w, i| {
-            got.push((w, i));
+        let flow = run(&mut |item| {
+            got.push(item);
             if got.len() == stop {
                 ControlFlow::Break(())
             } else {
@@ -233,6 +228,16 @@ fn check_word_stops(
             "{ctx}: stop after {stop}"
         );
     }
+}
+
+fn collect(run: impl FnOnce(&mut BitVisitor<'_>) -> ControlFlow<()>) -> (Vec<usize>, bool) {
+    collect_items(|v| run(&mut |b| v(b)))
+}
+
+fn collect_words(
+    run: impl FnOnce(&mut WordVisitor<'_>) -> ControlFlow<()>,
+) -> (Vec<(u64, usize)>, bool) {
+    collect_items(|v| run(&mut |w, i| v((w, i))))
 }
 
 /// Stops the visitor after every possible number of bits (and once past the end).
@@ -241,24 +246,16 @@ fn check_stops(
     expected: &[usize],
     run: impl Fn(&mut BitVisitor<'_>) -> ControlFlow<()>,
 ) {
-    for stop in 1..=expected.len() + 1 {
-        let mut got = Vec::new();
-        let flow = run(&mut |b| {
-            got.push(b);
-            if got.len() == stop {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        });
-        let seen = stop.min(expected.len());
-        assert_eq!(got, expected[..seen], "{ctx}: stop after {stop}");
-        assert_eq!(
-            flow.is_break(),
-            stop <= expected.len(),
-            "{ctx}: stop after {stop}"
-        );
-    }
+    check_item_stops(ctx, expected, |v| run(&mut |b| v(b)));
+}
+
+/// Stops the word visitor after every possible number of words (and once past the end).
+fn check_word_stops(
+    ctx: &str,
+    expected: &[(u64, usize)],
+    run: impl Fn(&mut WordVisitor<'_>) -> ControlFlow<()>,
+) {
+    check_item_stops(ctx, expected, |v| run(&mut |w, i| v((w, i))));
 }
 
 /// The three in-place operations, with their bit-level meaning.
