@@ -22,7 +22,7 @@ awk '/<!-- firmware-example -->/ {on = 1; next} on && /^```rust,ignore$/ {copy =
 
 cd tests/firmware
 mkdir -p target # fresh clones have none yet; the link logs go there
-bins=(harness minimal full example)
+bins=(harness minimal full full_owned example)
 elf() { echo "target/thumbv7em-none-eabihf/release/$1"; }
 
 passed=0 failed=0 linked=()

@@ -83,6 +83,14 @@ pub trait Storage {
     fn boxes(&self) -> &[f32] {
         &[]
     }
+    /// Whether [`Storage::words_per_mask`] is the same for every value of the type (a
+    /// const generic, as in [`ArrayStorage`]), so that the compiler knows it. On bare
+    /// metal only such storages compile the small-index fast paths: any other takes the
+    /// general path, which answers the same with one copy of the query code instead of
+    /// two (the firmware test's `full` binary: 17 KB less flash). `false` by default.
+    fn fixed_words(&self) -> bool {
+        false
+    }
 }
 
 /// Words an index can also change: what the updates (insert, remove, build, clear, ...)
@@ -109,6 +117,9 @@ macro_rules! borrowed_storage {
             }
             fn boxes(&self) -> &[f32] {
                 (**self).boxes()
+            }
+            fn fixed_words(&self) -> bool {
+                (**self).fixed_words()
             }
         }
     };
@@ -317,6 +328,9 @@ impl<
 {
     fn words_per_mask(&self) -> usize {
         W
+    }
+    fn fixed_words(&self) -> bool {
+        true
     }
     fn parts(&self) -> Parts<'_> {
         Parts {

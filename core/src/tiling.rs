@@ -75,8 +75,11 @@ pub struct Span<const D: usize> {
 impl<const D: usize> Span<D> {
     /// Tiles in the span.
     pub fn tiles(&self) -> usize {
-        (0..D)
-            .map(|a| usize::from(self.last[a].saturating_sub(self.first[a])) + 1)
+        // Zipped, not indexed: no bounds check is left to the optimizer to remove.
+        self.first
+            .iter()
+            .zip(&self.last)
+            .map(|(&first, &last)| usize::from(last.saturating_sub(first)) + 1)
             .product()
     }
 }
@@ -179,10 +182,12 @@ impl<const D: usize> Tiling<D> {
     #[inline(always)]
     pub fn span(&self, b: &Aabb<D>) -> Span<D> {
         // Tile numbers are below `MAX_TILES`: 16 bits.
-        Span {
-            first: core::array::from_fn(|a| self.tile(a, b.lo[a]) as u16),
-            last: core::array::from_fn(|a| self.tile(a, b.hi[a]) as u16),
+        let (mut first, mut last) = ([0u16; D], [0u16; D]);
+        let faces = b.lo.iter().zip(&b.hi);
+        for (a, ((f, l), (&lo, &hi))) in first.iter_mut().zip(&mut last).zip(faces).enumerate() {
+            (*f, *l) = (self.tile(a, lo) as u16, self.tile(a, hi) as u16);
         }
+        Span { first, last }
     }
 
     /// The number of the first tile of `span` (axis 0 counts fastest).

@@ -2,7 +2,7 @@
 //! place), read-only words (`RomStorage`, as `slicemask_std::rom` writes them for flash),
 //! all answering exactly like an owned index; bad words are a typed error.
 
-use slicemask::storage::{ArrayStorage, RomStorage, Shape};
+use slicemask::storage::{ArrayStorage, BufferStorage, RomStorage, Shape};
 use slicemask::{Aabb, BinaryMasks, Error, Grid, Layout, Options, Storage};
 use slicemask_std::synthetic::uniform_boxes;
 
@@ -153,4 +153,27 @@ fn borrowed_storage_builds_in_place_like_owned() {
         assert_eq!(reopened.len(), boxes.len() - 1);
         assert!(!reopened.contains(3));
     }
+}
+
+/// Only a storage whose word count is a constant of its type says so, through any borrow
+/// of it (on bare metal that is what keeps the small paths: a wrong answer there would
+/// only cost speed or flash, so it is checked here).
+#[test]
+fn only_array_storage_has_fixed_words() {
+    // By value, so that a borrow is the storage type itself (`&S`, `&mut S`).
+    fn fixed<S: Storage>(storage: S) -> bool {
+        storage.fixed_words()
+    }
+    let mut owned = Owned::new();
+    assert!(fixed(&owned));
+    assert!(fixed(&mut owned));
+    assert!(fixed(owned));
+    let mut words = vec![0u64; BufferStorage::words_needed(3 * M, 128)];
+    let mut buffer = BufferStorage::new(&mut words, 3 * M).unwrap();
+    assert!(!fixed(&buffer));
+    assert!(!fixed(&mut buffer));
+    assert!(!fixed(buffer));
+    let shape = Options::PLAIN.shape(&grid(), 128);
+    let rom_words = vec![0u64; shape.words()];
+    assert!(!fixed(RomStorage::new(&rom_words, shape).unwrap()));
 }

@@ -57,15 +57,18 @@ use crate::{Aabb, BinaryMasks, CellRange, Storage};
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The axis along which the live slots are sorted by their first covered slice, if they
     /// are: then self pairs read only `O(p + pairs)` words. Set by `build` and `reorder`,
-    /// kept by removals and by moves and inserts that keep the order.
+    /// kept by removals and by moves and inserts that keep the order. Always `None`
+    /// without the `sweeps` feature (which the sweep belongs to).
     pub fn sweep_axis(&self) -> Option<usize> {
         self.known_sweep_axis()
     }
 
-    /// The sweep axis, if known, as an axis number.
+    /// The sweep axis, if known (never without the `sweeps` feature), as an axis number.
     #[inline]
     pub(crate) fn known_sweep_axis(&self) -> Option<usize> {
-        self.sweep_axis.map(usize::from)
+        self.sweep_axis
+            .filter(|_| cfg!(feature = "sweeps"))
+            .map(usize::from)
     }
 
     /// Records the sweep axis (kept in a byte; an axis past a byte is none).
@@ -78,7 +81,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// and [`crate::query::broad_phase`]): exact self pairs then take the tiled sweep,
     /// `O(p + pairs)`. Set by `build` and `reorder` with ids in `IdOrder::Tiled`, and by
     /// [`BinaryMasks::build_for_pairs`] with plain ids and boxes given in tiled order;
-    /// cleared by any insert, move or removal.
+    /// cleared by any insert, move or removal. Always `false` without the `sweeps` feature.
     pub fn is_tiled(&self) -> bool {
         self.tiling().is_some()
     }
@@ -469,5 +472,83 @@ pub(crate) fn coordinate_key(x: f32) -> u32 {
         !bits
     } else {
         bits | 1 << 31
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use core::ops::ControlFlow;
+
+    use crate::storage::ArrayStorage;
+    use crate::{Aabb, BinaryMasks, Grid, ObjectId};
+
+    /// 320 objects: 5 words per mask, past the small indexes' bit-parallel pairs.
+    const N: usize = 320;
+
+    /// Boxes of side 0.05 to 0.1 in the unit cube, sorted by their lower x face (so `build`
+    /// finds the sweep order along x), from a fixed seed.
+    fn sorted_boxes() -> [Aabb<3>; N] {
+        let mut state = 0x2012_u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let mut boxes = [Aabb::new([0.0; 3], [0.0; 3]); N];
+        for b in boxes.iter_mut() {
+            let lo = [next() * 0.9, next() * 0.9, next() * 0.9];
+            *b = Aabb::new(lo, lo.map(|x| x + 0.05 + next() * 0.05));
+        }
+        boxes.sort_unstable_by(|a, b| a.lo[0].total_cmp(&b.lo[0]));
+        boxes
+    }
+
+    /// Exact self pairs, their count and the candidate count are the same whether the sweep
+    /// answers (the `sweeps` feature, which alone makes the order known) or one region
+    /// query per object does: both equal brute force.
+    #[test]
+    fn pairs_with_or_without_the_sweep_equal_brute_force() {
+        let boxes = sorted_boxes();
+        let grid = Grid::uniform(Aabb::new([0.0; 3], [1.0; 3]), 16).expect("valid grid");
+        let mut storage = ArrayStorage::<3, 16, 5, 0, 0, 0>::new();
+        let mut index = BinaryMasks::new(grid, &mut storage).expect("room for the grid");
+        index.build(&boxes).expect("finite boxes");
+        assert_eq!(index.sweep_axis().is_some(), cfg!(feature = "sweeps"));
+
+        let (mut found, mut sum) = (0usize, 0u64);
+        let mix = |a: ObjectId, b: ObjectId| u64::from(a) * 1_000_003 + u64::from(b);
+        let _ = index.pairs().exact(&boxes[..]).for_each(|a, b| {
+            assert!(a < b, "each pair once, lower id first");
+            (found, sum) = (found + 1, sum.wrapping_add(mix(a, b)));
+            ControlFlow::<()>::Continue(())
+        });
+        let (mut brute, mut brute_sum, mut candidates) = (0usize, 0u64, 0usize);
+        for (a, box_a) in boxes.iter().enumerate() {
+            let range_a = grid.cover(box_a).expect("in the grid");
+            for (b, box_b) in boxes.iter().enumerate().skip(a + 1) {
+                let range_b = grid.cover(box_b).expect("in the grid");
+                candidates += usize::from(
+                    (0..3)
+                        .all(|k| range_a.lo[k] <= range_b.hi[k] && range_b.lo[k] <= range_a.hi[k]),
+                );
+                if box_a.intersects(box_b) {
+                    brute += 1;
+                    brute_sum = brute_sum.wrapping_add(mix(a as ObjectId, b as ObjectId));
+                }
+            }
+        }
+        assert!(brute > 100, "the scene has pairs to find: {brute}");
+        assert_eq!((found, sum), (brute, brute_sum));
+        // Two slot ranges (the unit of parallel work) give the same pairs between them.
+        let (mut parts, mut parts_sum) = (0usize, 0u64);
+        for slots in [0..N / 2, N / 2..N] {
+            let exact = index.pairs().exact(&boxes[..]);
+            let _ = exact.for_each_from_slots(slots, |a, b| {
+                (parts, parts_sum) = (parts + 1, parts_sum.wrapping_add(mix(a, b)));
+                ControlFlow::<()>::Continue(())
+            });
+        }
+        assert_eq!((parts, parts_sum), (brute, brute_sum));
+        assert_eq!(index.pairs().exact(&boxes[..]).count(), brute);
+        assert_eq!(index.pairs().count(), candidates);
     }
 }

@@ -82,8 +82,9 @@ impl<const D: usize, const N: usize> BoxSource<D> for &[Aabb<D>; N] {
 pub(crate) const SMALL_WORDS: usize = 4;
 
 /// Whether the small paths keep one copy of their code for every `W` of a storage whose
-/// `W` is known only at run time, instead of one unrolled copy per `W`: on bare metal,
-/// where flash is small (four copies cost the firmware test's `full` binary 12 KB).
+/// `W` is known only at run time, instead of one unrolled copy per `W` (four copies cost
+/// the firmware test's `full` binary 12 KB), and run only where `W` is a constant
+/// ([`Storage::fixed_words`]; another 17 KB): on bare metal, where flash is small.
 const COMPACT: bool = cfg!(target_os = "none");
 
 /// A small index's word count: a constant ([`Words`]) or one known at run time (`usize`,
@@ -164,11 +165,18 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         count.0 as usize
     }
 
-    /// The masks and `W`, when `W <= SMALL_WORDS` (the small paths), else `None`.
+    /// Whether the small paths answer: `W <= SMALL_WORDS` (and on bare metal a constant
+    /// `W`, [`COMPACT`]).
+    #[inline(always)]
+    pub(crate) fn is_small(&self) -> bool {
+        self.words_per_mask() <= SMALL_WORDS && (!COMPACT || self.storage.fixed_words())
+    }
+
+    /// The masks and `W`, when the small paths answer, else `None`.
     #[inline(always)]
     fn small_masks(&self) -> Option<(&[u64], usize)> {
-        let w = self.words_per_mask();
-        (w <= SMALL_WORDS).then(|| (self.storage.parts().masks, w))
+        self.is_small()
+            .then(|| (self.storage.parts().masks, self.words_per_mask()))
     }
 
     /// The candidate words of `range` when `W <= SMALL_WORDS`, else `None`. A runtime `W`

@@ -34,7 +34,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if let Some(done) = self.small_pairs(None::<&&[Aabb<D>]>, &mut |a, b| visit(a, b)) {
             return done;
         }
-        if self.sweep_axis.is_some() {
+        if self.known_sweep_axis().is_some() {
             let mut visit = |a, b| visit(a, b);
             return self.sweep_or_region_pairs(0..self.capacity(), None::<&&[Aabb<D>]>, &mut visit);
         }
@@ -58,7 +58,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if let Some(n) = self.small_pair_count(None::<&&[Aabb<D>]>) {
             return n;
         }
-        if self.options.curve_ids || self.sweep_axis.is_some() {
+        if self.options.curve_ids || self.known_sweep_axis().is_some() {
             // Through the ids, so a corrupt map counts exactly what `visit_pairs` visits.
             let mut n = 0;
             let _ = self.visit_pairs(&mut |_, _| {
@@ -161,7 +161,7 @@ impl<const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactPairs<'_, D, S
         if let Some(done) = index.small_pairs(Some(&self.boxes), &mut visit) {
             return done;
         }
-        if index.sweep_axis.is_some() || index.tiling.is_some() {
+        if index.known_sweep_axis().is_some() || index.tiling().is_some() {
             return index.sweep_or_region_pairs(0..index.capacity(), Some(&self.boxes), &mut visit);
         }
         self.pairs.for_each(|a, b| {

@@ -68,7 +68,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// Whether self pairs take the bit-parallel small path.
     #[inline(always)]
     pub(crate) fn small_pairs_apply(&self) -> bool {
-        self.words_per_mask() <= SMALL_WORDS
+        self.is_small()
     }
 
     /// The candidate partners of the objects of `group` in slot word `chunk` among the

@@ -304,9 +304,10 @@ pub(crate) struct TileCheck<const D: usize> {
 }
 
 impl<const D: usize> TileCheck<D> {
+    /// A check of `tiling` (none without the `sweeps` feature: nothing would read it).
     pub(crate) fn new(tiling: Option<Tiling<D>>) -> Self {
         Self {
-            tiling,
+            tiling: tiling.filter(|_| cfg!(feature = "sweeps")),
             previous: None,
         }
     }
@@ -338,9 +339,10 @@ struct Entry<const D: usize> {
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
-    /// The tiling of the slots, if `build` or `reorder` left them in tiled order.
+    /// The tiling of the slots, if `build` or `reorder` left them in tiled order (never
+    /// without the `sweeps` feature).
     pub(crate) fn tiling(&self) -> Option<&Tiling<D>> {
-        self.tiling.as_ref()
+        self.tiling.as_ref().filter(|_| cfg!(feature = "sweeps"))
     }
 
     /// The tiled sweep over the pairs whose lower slot lies in `slots`, or `None` (nothing
@@ -351,7 +353,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         boxes: &B,
         visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> Option<ControlFlow<R>> {
-        let t = self.tiling.as_ref()?;
+        let t = self.tiling()?;
         let len = self.len;
         if !live_prefix(self.live_mask(), len) {
             return None;

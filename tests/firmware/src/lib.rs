@@ -9,6 +9,7 @@
 
 use cortex_m_semihosting::{debug, hio};
 
+pub mod operations;
 pub mod scene;
 pub use scene::*;
 
