@@ -151,3 +151,34 @@ proptest! {
         prop_assert_eq!(answers(&rm, &queries, 130), want);
     }
 }
+
+proptest! {
+    /// Moves on the general path (an axis of more than 64 slices, where a move finds the
+    /// old slices and rewrites runs of masks, or more than 4 words a mask) leave exactly the
+    /// words a fresh build of the final boxes has: both layouts, with and without
+    /// summaries, one and five words a mask.
+    #[test]
+    fn moves_leave_the_words_a_build_gives(
+        n in prop_oneof![Just(40usize), Just(300usize)],
+        seed in 0u64..1000,
+        moves in proptest::collection::vec((0usize..300, box_in_unit::<2>(70)), 1..40),
+        prefix_suffix in any::<bool>(),
+        summaries in any::<bool>(),
+    ) {
+        let grid = Grid::new(Aabb::new([0.0; 2], [1.0; 2]), [70, 9]).unwrap();
+        let layout = if prefix_suffix { Layout::PrefixSuffix } else { Layout::Slices };
+        let options = Options::PLAIN.with_layout(layout).with_summaries(summaries);
+        let mut boxes = slicemask_std::synthetic::uniform_boxes::<2>(n, 0.1, seed);
+        let mut moved = GrowableMasks::with_options(grid, n, options).unwrap();
+        moved.build(&boxes).unwrap();
+        for (id, b) in &moves {
+            let id = id % n;
+            moved.move_to(id as ObjectId, b).unwrap();
+            boxes[id] = *b;
+        }
+        let mut built = GrowableMasks::with_options(grid, n, options).unwrap();
+        built.build(&boxes).unwrap();
+        prop_assert!(moved.validate().is_ok());
+        prop_assert_eq!(words(&moved), words(&built));
+    }
+}

@@ -172,9 +172,12 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         old: Option<(u32, u32)>,
         new: Option<(u32, u32)>,
     ) {
-        let m = self.grid.slices()[axis];
+        let m = self.grid.slices_on(axis);
         match self.options.layout {
             Layout::Slices => {
+                // Slice by slice: an object's run is a slice or two long, shorter than a
+                // pass's set-up (two `set_run` passes measured 16% more instructions a move
+                // at p = 1,024).
                 let inside =
                     |r: Option<(u32, u32)>, s: u32| r.is_some_and(|r| r.0 <= s && s <= r.1);
                 if let Some((lo, hi)) = old {
@@ -194,17 +197,55 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             }
             Layout::PrefixSuffix => {
                 // L[s] holds the object iff s >= lo (absent: lo = m); H[s] iff s < hi + 1
-                // (absent: 0). Only the slices between the old and new bound change.
+                // (absent: 0). Only the slices between the old and new bound change, all
+                // the same way: into L if the lower bound went down, out if it went up.
                 let start = |r: Option<(u32, u32)>| r.map_or(m, |r| r.0.min(m));
                 let end = |r: Option<(u32, u32)>| r.map_or(0, |r| r.1.saturating_add(1).min(m));
                 let (was, is) = (start(old), start(new));
-                for s in was.min(is)..was.max(is) {
-                    self.set_mask_bit(self.low_mask_index(axis, s), id, s >= is);
-                }
+                let (a, b) = (was.min(is), was.max(is));
+                self.set_run(self.low_mask_index(axis, a), a, b, id, is < was);
                 let (was, is) = (end(old), end(new));
-                for s in was.min(is)..was.max(is) {
-                    self.set_mask_bit(self.high_mask_index(axis, s), id, s < is);
-                }
+                let (a, b) = (was.min(is), was.max(is));
+                self.set_run(self.high_mask_index(axis, a), a, b, id, is > was);
+            }
+        }
+    }
+
+    /// Sets (`on`) or clears bit `id` of the masks of slices `from..to` of one axis, the
+    /// first of them mask `first`, keeping their summaries exact: one pass over the
+    /// object's word of each mask (every `W`-th word; for `W = 1` a contiguous run the
+    /// compiler vectorises), then one over their summary words. A move in the
+    /// prefix/suffix layout at `M = 80` rewrites about 160 masks; bit by bit, each with
+    /// its own index arithmetic, bounds check and summary update, that cost 28
+    /// instructions a mask.
+    #[inline]
+    fn set_run(&mut self, first: usize, from: u32, to: u32, id: ObjectId, on: bool) {
+        let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let (word, shift) = (id as usize / 64, id % 64);
+        let count = to.saturating_sub(from) as usize;
+        if word >= w || count == 0 {
+            return; // never for a live slot; an empty run
+        }
+        let parts = self.storage.parts_mut();
+        let start = first.saturating_mul(w);
+        let end = start.saturating_add(count.saturating_mul(w));
+        let Some(column) = parts.masks.get_mut(start..end) else {
+            return; // never for a sound index
+        };
+        let (keep, set) = (!(1u64 << shift), u64::from(on) << shift);
+        if w == 1 {
+            column.iter_mut().for_each(|x| *x = *x & keep | set);
+        } else {
+            let words = column.iter_mut().skip(word).step_by(w);
+            words.for_each(|x| *x = *x & keep | set);
+        }
+        if sw > 0 {
+            let (summary_word, summary_bit) = (word / 64, 1u64 << (word % 64));
+            let summaries = parts.summaries.get_mut(first.saturating_mul(sw)..);
+            let summaries = summaries.unwrap_or_default().iter_mut();
+            let words = column.iter().skip(word).step_by(w);
+            for (x, s) in words.zip(summaries.skip(summary_word).step_by(sw)) {
+                *s = *s & !summary_bit | u64::from(*x != 0) << (word % 64);
             }
         }
     }
