@@ -213,8 +213,8 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
 
     /// Sets (`on`) or clears bit `id` of the masks of slices `from..to` of one axis, the
     /// first of them mask `first`, keeping their summaries exact: one pass over the
-    /// object's word of each mask (every `W`-th word; for `W = 1` a contiguous run the
-    /// compiler vectorises), then one over their summary words. A move in the
+    /// object's word of each mask (every `W`-th word; for `W = 1` without summaries a
+    /// contiguous run the compiler vectorises), each summary bit beside its word. A move in the
     /// prefix/suffix layout at `M = 80` rewrites about 160 masks; bit by bit, each with
     /// its own index arithmetic, bounds check and summary update, that cost 28
     /// instructions a mask.
@@ -233,19 +233,26 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             return; // never for a sound index
         };
         let (keep, set) = (!(1u64 << shift), u64::from(on) << shift);
-        if w == 1 {
-            column.iter_mut().for_each(|x| *x = *x & keep | set);
-        } else {
-            let words = column.iter_mut().skip(word).step_by(w);
-            words.for_each(|x| *x = *x & keep | set);
+        if sw == 0 {
+            if w == 1 {
+                column.iter_mut().for_each(|x| *x = *x & keep | set);
+            } else {
+                let words = column
+                    .chunks_exact_mut(w.max(1))
+                    .filter_map(|mask| mask.get_mut(word));
+                words.for_each(|x| *x = *x & keep | set);
+            }
+            return;
         }
-        if sw > 0 {
-            let (summary_word, summary_bit) = (word / 64, 1u64 << (word % 64));
-            let summaries = parts.summaries.get_mut(first.saturating_mul(sw)..);
-            let summaries = summaries.unwrap_or_default().iter_mut();
-            let words = column.iter().skip(word).step_by(w);
-            for (x, s) in words.zip(summaries.skip(summary_word).step_by(sw)) {
-                *s = *s & !summary_bit | u64::from(*x != 0) << (word % 64);
+        // With summaries, each mask's summary bit after its word (fixed strides, no
+        // `skip`/`step_by` adapters: those cost 60% of a move at p = 1,024).
+        let (summary_word, summary_shift) = (word / 64, word % 64);
+        let summaries = parts.summaries.get_mut(first.saturating_mul(sw)..);
+        let summaries = summaries.unwrap_or_default().chunks_exact_mut(sw.max(1));
+        for (mask, summary) in column.chunks_exact_mut(w.max(1)).zip(summaries) {
+            if let (Some(x), Some(s)) = (mask.get_mut(word), summary.get_mut(summary_word)) {
+                *x = *x & keep | set;
+                *s = *s & !(1u64 << summary_shift) | u64::from(*x != 0) << summary_shift;
             }
         }
     }
