@@ -6,7 +6,7 @@
 use core::ops::ControlFlow;
 
 use super::boxes::StoredBoxes;
-use super::plan::{Any, CopyInto, Count, Visit, VisitKept, WordBatch};
+use super::plan::{Any, CopyInto, Count, Visit, VisitKept, WordBatch, ITER_BATCH};
 use crate::index::{mask_word, set_bit, ObjectId};
 use crate::kernel::{BitVisitor, Kernel};
 use crate::layout::Layout;
@@ -744,7 +744,7 @@ struct PlanWords<'i, const D: usize, S: Storage, K: Kernel> {
     index: &'i BinaryMasks<D, S, K>,
     lo: [u32; D],
     hi: [u32; D],
-    batch: WordBatch,
+    batch: WordBatch<ITER_BATCH>,
 }
 
 // By hand: a derive would ask `S: Copy` and `K: Copy`, and only references are held.
@@ -834,7 +834,7 @@ fn next_batch<const D: usize, S: Storage, K: Kernel>(
     lo: [u32; D],
     hi: [u32; D],
     from: usize,
-) -> WordBatch {
+) -> WordBatch<ITER_BATCH> {
     let range = CellRange { lo, hi };
     let mut batch = WordBatch::DONE;
     let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);

@@ -59,14 +59,14 @@ impl<K: Kernel> Sink<K> for Visit<'_, '_> {
 }
 
 /// Calls a visitor with the ids of every result word after `keep` narrowed the word (the
-/// exact test). The non-zero words are gathered [`BATCH`] at a time and `keep(word, i)`
+/// exact test). The non-zero words are gathered [`KEPT_BATCH`] at a time and `keep(word, i)`
 /// runs on all of them before any id is visited: tested one by one between visits, each
 /// candidate's box load waited for the previous test's branch; a batch at a time, the
 /// loads of several words' candidates overlap.
 pub(crate) struct VisitKept<'a, 'b, F> {
     pub(crate) keep: F,
     pub(crate) visit: &'a mut BitVisitor<'b>,
-    pub(crate) batch: WordBatch,
+    pub(crate) batch: WordBatch<KEPT_BATCH>,
 }
 
 impl<F: FnMut(u64, usize) -> u64> VisitKept<'_, '_, F> {
@@ -85,7 +85,7 @@ impl<F: FnMut(u64, usize) -> u64> VisitKept<'_, '_, F> {
         let len = self.batch.len;
         self.batch.narrow(&mut self.keep);
         self.batch.len = 0;
-        for k in 0..len.min(BATCH) {
+        for k in 0..len.min(KEPT_BATCH) {
             visit_word(
                 self.batch.words[k],
                 64 * self.batch.at[k] as usize,
@@ -159,28 +159,35 @@ impl<K: Kernel> Sink<K> for CopyInto<'_> {
     }
 }
 
-/// Non-zero result words per batch of a large index's candidate iterator.
-pub(crate) const BATCH: usize = 8;
+/// Non-zero result words gathered before the exact test of a large index's visitor
+/// ([`VisitKept`]): their candidates' box loads overlap.
+pub(crate) const KEPT_BATCH: usize = 8;
 
-/// Keeps the first [`BATCH`] non-zero result words from where the evaluation starts, in
+/// Non-zero result words per refill of a large index's candidate iterator: fewer than
+/// [`KEPT_BATCH`], since every word taken shifts the batch (with 8, a growable index's cell
+/// ids by the iterator at p = 1,024 cost 831 instructions a query against 678 by the
+/// visitor; with 4, 785).
+pub(crate) const ITER_BATCH: usize = 4;
+
+/// Keeps the first `N` non-zero result words from where the evaluation starts, in
 /// order, and where to resume after them: the iterator's refill, so that it evaluates the
 /// plan exactly as the visitor does (kernel, chunks, summaries) instead of word by word.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct WordBatch {
-    words: [u64; BATCH],
+pub(crate) struct WordBatch<const N: usize> {
+    words: [u64; N],
     /// The word index of each word (`< W <= MAX_WORDS < 2^32`): 4 bytes, a smaller batch
     /// to reset at every refill.
-    at: [u32; BATCH],
+    at: [u32; N],
     len: usize,
     /// The word to evaluate from next; `None` once the plan is used up.
     pub(crate) resume: Option<usize>,
 }
 
-impl WordBatch {
+impl<const N: usize> WordBatch<N> {
     /// An empty batch that resumes at word 0.
     pub(crate) const START: Self = Self {
-        words: [0; BATCH],
-        at: [0; BATCH],
+        words: [0; N],
+        at: [0; N],
         len: 0,
         resume: Some(0),
     };
@@ -200,18 +207,19 @@ impl WordBatch {
         if self.len == 0 {
             return None;
         }
-        let ([word, words @ ..], [at, ats @ ..]) = (self.words, self.at);
-        self.words = core::array::from_fn(|k| words.get(k).copied().unwrap_or(0));
-        self.at = core::array::from_fn(|k| ats.get(k).copied().unwrap_or(0));
+        let (words, ats) = (self.words, self.at);
+        self.words = core::array::from_fn(|k| words.get(k + 1).copied().unwrap_or(0));
+        self.at = core::array::from_fn(|k| ats.get(k + 1).copied().unwrap_or(0));
         self.len -= 1;
-        Some((word, at as usize))
+        let (word, at) = (words.first().copied(), ats.first().copied());
+        Some((word.unwrap_or(0), at.unwrap_or(0) as usize))
     }
 
     /// Replaces every word by `keep(word, its index)` (the exact test), all of them before
     /// any is used, so their candidates' box loads overlap.
     #[inline(always)]
     pub(crate) fn narrow(&mut self, mut keep: impl FnMut(u64, usize) -> u64) {
-        for k in 0..self.len.min(BATCH) {
+        for k in 0..self.len.min(N) {
             self.words[k] = keep(self.words[k], self.at[k] as usize);
         }
     }
@@ -232,7 +240,7 @@ impl WordBatch {
     }
 }
 
-impl<K: Kernel> Sink<K> for WordBatch {
+impl<K: Kernel, const N: usize> Sink<K> for WordBatch<N> {
     fn words(&mut self, _: K, words: &[u64], base: usize) -> ControlFlow<()> {
         for (k, &word) in words.iter().enumerate() {
             self.push(word, base / 64 + k)?;
