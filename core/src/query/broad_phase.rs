@@ -482,8 +482,9 @@ mod tests {
     use crate::storage::ArrayStorage;
     use crate::{Aabb, BinaryMasks, Grid, ObjectId};
 
-    /// 320 objects: 5 words per mask, past the small indexes' bit-parallel pairs.
-    const N: usize = 320;
+    /// 320 objects: 5 words per mask, past the small indexes' bit-parallel pairs (260,
+    /// still 5 words, under Miri, which runs the quadratic brute force slowly).
+    const N: usize = if cfg!(miri) { 260 } else { 320 };
 
     /// Boxes of side 0.05 to 0.1 in the unit cube, sorted by their lower x face (so `build`
     /// finds the sweep order along x), from a fixed seed.
@@ -522,10 +523,9 @@ mod tests {
             ControlFlow::<()>::Continue(())
         });
         let (mut brute, mut brute_sum, mut candidates) = (0usize, 0u64, 0usize);
-        for (a, box_a) in boxes.iter().enumerate() {
-            let range_a = grid.cover(box_a).expect("in the grid");
-            for (b, box_b) in boxes.iter().enumerate().skip(a + 1) {
-                let range_b = grid.cover(box_b).expect("in the grid");
+        let ranges = boxes.map(|b| grid.cover(&b).expect("in the grid"));
+        for (a, (box_a, range_a)) in boxes.iter().zip(&ranges).enumerate() {
+            for (b, (box_b, range_b)) in boxes.iter().zip(&ranges).enumerate().skip(a + 1) {
                 candidates += usize::from(
                     (0..3)
                         .all(|k| range_a.lo[k] <= range_b.hi[k] && range_b.lo[k] <= range_a.hi[k]),
