@@ -202,27 +202,27 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 let start = |r: Option<(u32, u32)>| r.map_or(m, |r| r.0.min(m));
                 let end = |r: Option<(u32, u32)>| r.map_or(0, |r| r.1.saturating_add(1).min(m));
                 let (was, is) = (start(old), start(new));
-                let (a, b) = (was.min(is), was.max(is));
-                self.set_run(self.low_mask_index(axis, a), a, b, id, is < was);
+                let first = self.low_mask_index(axis, was.min(is));
+                self.set_run(first, was.abs_diff(is), id, is < was);
                 let (was, is) = (end(old), end(new));
-                let (a, b) = (was.min(is), was.max(is));
-                self.set_run(self.high_mask_index(axis, a), a, b, id, is > was);
+                let first = self.high_mask_index(axis, was.min(is));
+                self.set_run(first, was.abs_diff(is), id, is > was);
             }
         }
     }
 
-    /// Sets (`on`) or clears bit `id` of the masks of slices `from..to` of one axis, the
-    /// first of them mask `first`, keeping their summaries exact: one pass over the
+    /// Sets (`on`) or clears bit `id` of the `count` masks from mask `first` on (a run of
+    /// one axis's slices), keeping their summaries exact: one pass over the
     /// object's word of each mask (every `W`-th word; for `W = 1` without summaries a
     /// contiguous run the compiler vectorises), each summary bit beside its word. A move in the
     /// prefix/suffix layout at `M = 80` rewrites about 160 masks; bit by bit, each with
     /// its own index arithmetic, bounds check and summary update, that cost 28
     /// instructions a mask.
     #[inline]
-    fn set_run(&mut self, first: usize, from: u32, to: u32, id: ObjectId, on: bool) {
+    fn set_run(&mut self, first: usize, count: u32, id: ObjectId, on: bool) {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
         let (word, shift) = (id as usize / 64, id % 64);
-        let count = to.saturating_sub(from) as usize;
+        let count = count as usize;
         if word >= w || count == 0 {
             return; // never for a live slot; an empty run
         }
@@ -245,11 +245,17 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             return;
         }
         // With summaries, each mask's summary bit after its word (fixed strides, no
-        // `skip`/`step_by` adapters: those cost 60% of a move at p = 1,024).
+        // `skip`/`step_by` adapters: those cost 60% of a move at p = 1,024). The summary
+        // chunks are taken by `next`, not zipped in: the zip's length divides by the chunk
+        // size, a division-by-zero panic path the firmware link check found once inlining
+        // changed.
         let (summary_word, summary_shift) = (word / 64, word % 64);
         let summaries = parts.summaries.get_mut(first.saturating_mul(sw)..);
-        let summaries = summaries.unwrap_or_default().chunks_exact_mut(sw.max(1));
-        for (mask, summary) in column.chunks_exact_mut(w.max(1)).zip(summaries) {
+        let mut summaries = summaries.unwrap_or_default().chunks_exact_mut(sw.max(1));
+        for mask in column.chunks_exact_mut(w.max(1)) {
+            let Some(summary) = summaries.next() else {
+                return; // never for a sound index
+            };
             if let (Some(x), Some(s)) = (mask.get_mut(word), summary.get_mut(summary_word)) {
                 *x = *x & keep | set;
                 *s = *s & !(1u64 << summary_shift) | u64::from(*x != 0) << summary_shift;

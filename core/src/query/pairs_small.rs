@@ -65,12 +65,6 @@ fn and_into(out: &mut [u64; 64], group: Group, mut objects: u64, value: u64) {
 }
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
-    /// Whether self pairs take the bit-parallel small path.
-    #[inline(always)]
-    pub(crate) fn small_pairs_apply(&self) -> bool {
-        self.is_small()
-    }
-
     /// The candidate partners of the objects of `group` in slot word `chunk` among the
     /// slots of slot word `word` (`word >= chunk`), written where `group` says: only live
     /// slots above the object, 0 for a dead slot. Two objects are candidates iff their slice
@@ -224,7 +218,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         boxes: Option<&B>,
         visit: &mut impl FnMut(ObjectId, ObjectId) -> ControlFlow<R>,
     ) -> Option<ControlFlow<R>> {
-        if !self.small_pairs_apply() {
+        if !self.is_small() {
             return None;
         }
         Some(self.visit_partner_words(boxes, |a, word, partners| {
@@ -245,7 +239,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The number of pairs [`Self::small_pairs`] visits, by popcount (through the ids
     /// with curve ids, so a corrupt map counts what is visited). `None` when not small.
     pub(crate) fn small_pair_count<B: BoxSource<D>>(&self, boxes: Option<&B>) -> Option<usize> {
-        if !self.small_pairs_apply() {
+        if !self.is_small() {
             return None;
         }
         let mut n = 0usize;

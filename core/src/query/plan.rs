@@ -166,7 +166,7 @@ pub(crate) const KEPT_BATCH: usize = 8;
 /// Non-zero result words per refill of a large index's candidate iterator: fewer than
 /// [`KEPT_BATCH`], since every word taken shifts the batch (with 8, a growable index's cell
 /// ids by the iterator at p = 1,024 cost 831 instructions a query against 678 by the
-/// visitor; with 4, 785).
+/// visitor; with 4, 784).
 pub(crate) const ITER_BATCH: usize = 4;
 
 /// Keeps the first `N` non-zero result words from where the evaluation starts, in

@@ -33,6 +33,9 @@ pub type Owned = ArrayStorage<3, { 2 * SLICES }, WORDS, 1, WORDS>;
 
 /// [`exercise`] over `storage` in both layouts, with and without summaries and curve
 /// ids: eight rounds.
+// `#[inline]`: compiled only where a binary calls it, not also in this library's own
+// code, whose copies of the core's functions (the index over `Owned`) are optimised
+// apart from the binaries' and were linked into `minimal` too (+816 B there).
 #[inline]
 pub fn every_option(out: &mut Console, grid: Grid<3>, storage: &mut Owned) {
     let mut round = 0u32;
