@@ -689,12 +689,18 @@ fn model_terms<const D: usize>(
     let bytes = bytes_of(n, slices, options) as f64;
     // The share of scattered reads that miss the cache: grows smoothly with the index.
     let cold = bytes / (bytes + COST.cache_bytes);
-    // Objects in one word (curve order) fill about this fraction of each axis.
+    // Objects in one word (curve order) fill about this fraction of each axis, and the
+    // 4,096 objects of one summary word about this one.
     let word_share = 1.0 / root(n.max(64.0) / 64.0, D);
+    let summary_share = 1.0 / root(n.max(4096.0) / 4096.0, D);
+    // Coarse summaries (a growable index's, past 4 summary words a mask): the summary
+    // words read are the survivors of the coarse level, not all of them.
+    let coarse_words = crate::storage::coarse_words_per_mask(summary_words as usize) as f64;
 
     // One region query over slices covering `edge(axis)` on every axis.
     let region = |edge: &dyn Fn(&Axis) -> f64| -> Terms {
         let (mut candidates, mut survivors, mut masks) = (n, words, 0.0);
+        let mut summary_survivors = summary_words;
         for (a, &m) in axes.iter().zip(slices.iter()) {
             let m = f64::from(m);
             let h = a.extent / m;
@@ -702,15 +708,22 @@ fn model_terms<const D: usize>(
             let reach = a.width + q + 2.0 * h;
             candidates *= a.share_within(reach);
             survivors *= ((reach + word_share * a.filled) / a.filled).min(1.0);
+            summary_survivors *= ((reach + summary_share * a.filled) / a.filled).min(1.0);
             masks += if prefix { 2.0 } else { (q / h + 1.0).min(m) };
         }
         let survivors = survivors.max(1.0).min(words);
+        let summary_survivors = summary_survivors.max(1.0).min(summary_words);
         let mut t = Terms {
             queries: 1.0,
             candidates,
             ..Terms::default()
         };
-        if summaries {
+        if summaries && coarse_words > 0.0 {
+            // The coarse words streamed, the surviving summary words read like mask words.
+            t.words = masks * coarse_words;
+            t.survivors = masks * (survivors + summary_survivors);
+            t.cold_survivors = cold * masks * survivors;
+        } else if summaries {
             t.words = masks * summary_words;
             t.survivors = masks * survivors;
             t.cold_survivors = cold * t.survivors;
@@ -964,8 +977,8 @@ fn axes_of<const D: usize>(
     })
 }
 
-/// Bytes of an index over `n` objects with `slices` and `options` (masks, summaries, live
-/// mask and id map).
+/// Bytes of an index over `n` objects with `slices` and `options` (masks, summaries and
+/// coarse summaries as a growable index keeps them, live mask and id map).
 pub fn bytes_of<const D: usize>(n: f64, slices: &[u32; D], options: &Options) -> u64 {
     let words = ceil(n / 64.0).max(1.0);
     let masks: f64 = slices
@@ -973,7 +986,9 @@ pub fn bytes_of<const D: usize>(n: f64, slices: &[u32; D], options: &Options) ->
         .map(|&m| options.masks_per_axis(m) as f64)
         .sum();
     let summary = if options.summaries {
-        ceil(words / 64.0) * masks
+        let summary_words = ceil(words / 64.0);
+        let coarse = crate::storage::coarse_words_per_mask(summary_words as usize) as f64;
+        (summary_words + coarse) * masks
     } else {
         0.0
     };

@@ -23,7 +23,8 @@ pub struct MemoryReport {
     /// Mask bytes this index holds: `k·M·W·8` exactly in the plain layout (twice that
     /// with prefix/suffix masks).
     pub bm_mask_bytes: usize,
-    /// Summary bytes: `masks · ceil(W/64) · 8`, or 0 without summaries.
+    /// Summary bytes: `masks · ceil(W/64) · 8`, or 0 without summaries, plus the coarse
+    /// summaries' `masks · ceil(W/4096) · 8` where the storage keeps them.
     pub bm_summary_bytes: usize,
     /// The id map of curve-ordered ids: `64·W·8`, or 0.
     pub bm_id_map_bytes: usize,
@@ -58,7 +59,9 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             cells,
             object_cells: touched,
             bm_mask_bytes: self.mask_count() * self.words_per_mask() * 8,
-            bm_summary_bytes: self.mask_count() * self.summary_words_per_mask() * 8,
+            bm_summary_bytes: self.mask_count()
+                * (self.summary_words_per_mask() + self.coarse_words_per_mask())
+                * 8,
             bm_id_map_bytes: if self.options.curve_ids {
                 self.capacity() * 8
             } else {

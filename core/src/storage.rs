@@ -8,6 +8,13 @@
 //! the id map (`64 · W` words: word `i` holds, in its low half, the caller's id of slot
 //! `i` and, in its high half, the slot of the caller's id `i`; `u32::MAX` for none).
 //!
+//! A storage may also keep *coarse summaries*, the summaries' own summaries
+//! ([`coarse_words_per_mask`]): a query over a large index then reads the few summary
+//! words whose coarse bits survive instead of every summary word of its masks (at 10^6
+//! objects, 6 · 245 summary words a box query, about a third of its time). [`ArrayStorage`],
+//! [`BufferStorage`] and [`RomStorage`] keep none (their indexes are small); `VecStorage` in
+//! `slicemask-std` does. They are derived words: [`write_coarse_summaries`] computes them.
+//!
 //! Apart from the words, a storage may keep the objects' boxes
 //! ([`Options::stored_boxes`](crate::Options::stored_boxes)): [`box_floats`]`(D, W)` floats
 //! as structure-of-arrays, the lower faces of axis `a` at `a · 64W ..`, the upper faces at
@@ -55,6 +62,9 @@ pub struct Parts<'a> {
     pub summaries: &'a [u64],
     /// The id map, `64 · W` words, or empty.
     pub id_map: &'a [u64],
+    /// Coarse summaries, [`coarse_words_per_mask`] words per mask, or empty (the index
+    /// then reads every summary word).
+    pub coarse: &'a [u64],
 }
 
 /// The parts of a storage, mutably.
@@ -68,6 +78,44 @@ pub struct PartsMut<'a> {
     pub summaries: &'a mut [u64],
     /// The id map, `64 · W` words, or empty.
     pub id_map: &'a mut [u64],
+    /// Coarse summaries, [`coarse_words_per_mask`] words per mask, or empty.
+    pub coarse: &'a mut [u64],
+}
+
+/// Coarse summary words per mask for `summary_words` summary words per mask: bit `j` of
+/// a mask's coarse summary is set iff its summary word `j` is non-zero. `ceil(summary_words
+/// / 64)` once a mask has more than 4 summary words (over 16,384 objects), else 0: up to
+/// 4 summary words a query reads them inline, as cheaply as a coarse word.
+pub const fn coarse_words_per_mask(summary_words: usize) -> usize {
+    if summary_words > 4 {
+        summary_words.div_ceil(64)
+    } else {
+        0
+    }
+}
+
+/// Writes the coarse summaries of `summaries` (`summary_words` words per mask) into
+/// `coarse` ([`coarse_words_per_mask`]`(summary_words)` words per mask), as many masks as
+/// both hold.
+pub fn write_coarse_summaries(summaries: &[u64], summary_words: usize, coarse: &mut [u64]) {
+    let cw = coarse_words_per_mask(summary_words);
+    if cw == 0 {
+        return;
+    }
+    // The coarse chunks taken by `next`, not zipped in: the zip's length divides by the
+    // chunk size, a division-by-zero panic path (the firmware link check).
+    let mut coarse = coarse.chunks_mut(cw.max(1));
+    for summary in summaries.chunks(summary_words.max(1)) {
+        let Some(coarse) = coarse.next() else {
+            return;
+        };
+        coarse.fill(0);
+        for (j, &word) in summary.iter().enumerate() {
+            if let Some(c) = coarse.get_mut(j / 64) {
+                *c |= u64::from(word != 0) << (j % 64);
+            }
+        }
+    }
 }
 
 /// Words for an index, read-only: enough for every query. The index checks, when it is
@@ -170,6 +218,12 @@ impl Shape {
         } else {
             0
         }
+    }
+
+    /// Coarse summary words per mask ([`coarse_words_per_mask`]), 0 without summaries.
+    /// Not part of [`Shape::words`]: only storages with room for them keep them.
+    pub const fn coarse_words_per_mask(&self) -> usize {
+        coarse_words_per_mask(self.summary_words_per_mask())
     }
 
     /// Id-map words: `64 · W`, or 0 without a map.
@@ -338,6 +392,7 @@ impl<
             masks: self.masks.as_flattened().as_flattened(),
             summaries: self.summaries.as_flattened().as_flattened(),
             id_map: self.id_map.as_flattened(),
+            coarse: &[],
         }
     }
     fn boxes(&self) -> &[f32] {
@@ -360,6 +415,7 @@ impl<
             masks: self.masks.as_flattened_mut().as_flattened_mut(),
             summaries: self.summaries.as_flattened_mut().as_flattened_mut(),
             id_map: self.id_map.as_flattened_mut(),
+            coarse: &mut [],
         }
     }
     fn boxes_mut(&mut self) -> &mut [f32] {
@@ -381,6 +437,8 @@ pub struct BufferStorage<'a> {
     masks: &'a mut [u64],
     summaries: &'a mut [u64],
     id_map: &'a mut [u64],
+    /// Always empty: a caller's buffer holds the words of [`Shape::words`] only.
+    coarse: &'a mut [u64],
     boxes: &'a mut [f32],
 }
 
@@ -444,6 +502,7 @@ impl<'a> BufferStorage<'a> {
             masks,
             summaries,
             id_map,
+            coarse: &mut [],
             boxes: &mut [],
         })
     }
@@ -478,6 +537,7 @@ macro_rules! slice_storage {
                     masks: self.masks,
                     summaries: self.summaries,
                     id_map: self.id_map,
+                    coarse: self.coarse,
                 }
             }
             fn boxes(&self) -> &[f32] {
@@ -496,6 +556,7 @@ impl StorageMut for BufferStorage<'_> {
             masks: self.masks,
             summaries: self.summaries,
             id_map: self.id_map,
+            coarse: self.coarse,
         }
     }
     fn boxes_mut(&mut self) -> &mut [f32] {
@@ -511,6 +572,8 @@ pub struct RomStorage<'a> {
     masks: &'a [u64],
     summaries: &'a [u64],
     id_map: &'a [u64],
+    /// Empty, unless this is a view of a storage that keeps coarse summaries.
+    coarse: &'a [u64],
     boxes: &'a [f32],
 }
 
@@ -541,6 +604,7 @@ impl<'a> RomStorage<'a> {
             masks,
             summaries,
             id_map,
+            coarse: &[],
             boxes: &[],
         })
     }
@@ -558,6 +622,7 @@ impl<'a> RomStorage<'a> {
             masks: parts.masks,
             summaries: parts.summaries,
             id_map: parts.id_map,
+            coarse: parts.coarse,
             boxes,
         }
     }

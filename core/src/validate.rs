@@ -49,6 +49,14 @@ pub enum Inconsistency {
         /// The word.
         word: usize,
     },
+    /// A coarse summary bit disagrees with its summary word (see
+    /// [`crate::storage::coarse_words_per_mask`]).
+    CoarseSummary {
+        /// The mask.
+        mask: usize,
+        /// The summary word.
+        summary_word: usize,
+    },
     /// The id map of curve-ordered ids disagrees with itself or with the live mask.
     IdMap {
         /// The slot (or, for a dangling id, the slot it names).
@@ -85,6 +93,10 @@ impl fmt::Display for Inconsistency {
             Inconsistency::Summary { mask, word } => {
                 write!(f, "summary of mask {mask} is wrong about word {word}")
             }
+            Inconsistency::CoarseSummary { mask, summary_word } => write!(
+                f,
+                "coarse summary of mask {mask} is wrong about summary word {summary_word}"
+            ),
             Inconsistency::IdMap { slot } => write!(f, "id map is inconsistent at slot {slot}"),
             Inconsistency::StoredBox { slot } => write!(
                 f,
@@ -259,6 +271,32 @@ impl<const D: usize, K: Kernel> BinaryMasks<D, RomStorage<'_>, K> {
                     word: words.len(),
                 });
             }
+            self.check_coarse(mask, summary)?;
+        }
+        Ok(())
+    }
+
+    /// Every coarse bit of `mask` says whether its summary word is non-zero, and none is
+    /// set past the last summary word.
+    fn check_coarse(&self, mask: usize, summary: &[u64]) -> Result<(), Inconsistency> {
+        let cw = self.coarse_words_per_mask();
+        if cw == 0 {
+            return Ok(());
+        }
+        let coarse = crate::storage::block(self.storage.parts().coarse, mask, cw);
+        let wrong = |summary_word| Inconsistency::CoarseSummary { mask, summary_word };
+        for (j, &s) in summary.iter().enumerate() {
+            if crate::index::bit(coarse, j) != (s != 0) {
+                return Err(wrong(j));
+            }
+        }
+        let tail = coarse
+            .len()
+            .saturating_mul(64)
+            .saturating_sub(summary.len());
+        let last = coarse.last().copied().unwrap_or(0);
+        if (1..64).contains(&tail) && last >> (64 - tail) != 0 {
+            return Err(wrong(summary.len()));
         }
         Ok(())
     }

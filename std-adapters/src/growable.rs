@@ -2,19 +2,21 @@
 
 use std::ops::Deref;
 
-use slicemask::storage::{Parts, PartsMut, Shape, MAX_WORDS};
+use slicemask::storage::{write_coarse_summaries, Parts, PartsMut, Shape, MAX_WORDS};
 use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage, StorageMut};
 
 use crate::broad_phase::ColumnPairs;
 use crate::DefaultKernel;
 
-/// Words on the heap: the live mask, the masks and the summaries.
+/// Words on the heap: the live mask, the masks, the summaries, the id map, and the coarse
+/// summaries of a large index's summaries.
 #[derive(Clone, Debug)]
 pub struct VecStorage {
     live: Vec<u64>,
     masks: Vec<u64>,
     summaries: Vec<u64>,
     id_map: Vec<u64>,
+    coarse: Vec<u64>,
 }
 
 impl VecStorage {
@@ -27,6 +29,7 @@ impl VecStorage {
             masks: vec![0; w * shape.masks],
             summaries: vec![0; shape.summary_words_per_mask() * shape.masks],
             id_map: vec![!0; shape.id_map_words()],
+            coarse: vec![0; shape.coarse_words_per_mask() * shape.masks],
         }
     }
 
@@ -41,25 +44,32 @@ impl VecStorage {
             masks: try_filled(words(w).ok_or(overflow)?, 0)?,
             summaries: try_filled(words(shape.summary_words_per_mask()).ok_or(overflow)?, 0)?,
             id_map: try_filled(shape.id_map_words(), !0)?,
+            coarse: try_filled(words(shape.coarse_words_per_mask()).ok_or(overflow)?, 0)?,
         })
     }
 }
 
 impl VecStorage {
-    /// Storage from its four parts as they are (the snapshot reader checks their lengths).
+    /// Storage from its four parts as they are (the snapshot reader checks their lengths)
+    /// and the coarse summaries computed from the summaries of `shape`.
     #[cfg(feature = "serde")]
     pub(crate) fn from_parts(
+        shape: Shape,
         live: Vec<u64>,
         masks: Vec<u64>,
         summaries: Vec<u64>,
         id_map: Vec<u64>,
-    ) -> Self {
-        Self {
+    ) -> Result<Self, Error> {
+        let coarse_words = shape.coarse_words_per_mask().saturating_mul(shape.masks);
+        let mut coarse = try_filled(coarse_words, 0)?;
+        write_coarse_summaries(&summaries, shape.summary_words_per_mask(), &mut coarse);
+        Ok(Self {
             live,
             masks,
             summaries,
             id_map,
-        }
+            coarse,
+        })
     }
 }
 
@@ -85,6 +95,7 @@ impl Storage for VecStorage {
             masks: &self.masks,
             summaries: &self.summaries,
             id_map: &self.id_map,
+            coarse: &self.coarse,
         }
     }
 }
@@ -96,6 +107,7 @@ impl StorageMut for VecStorage {
             masks: &mut self.masks,
             summaries: &mut self.summaries,
             id_map: &mut self.id_map,
+            coarse: &mut self.coarse,
         }
     }
 }
@@ -190,6 +202,7 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
             for (old, new) in old_summaries.zip(storage.summaries.chunks_mut(new_sw)) {
                 new[..sw].copy_from_slice(old);
             }
+            write_coarse_summaries(&storage.summaries, new_sw, &mut storage.coarse);
         }
         if options.curve_ids {
             // Ids and slots below the old capacity keep their entries; the rest are free.

@@ -92,7 +92,9 @@ impl<const D: usize> OwnedSnapshot<D> {
         if let Some((&expected, &got)) = expected.iter().zip(&got).find(|(e, g)| e != g) {
             return Err(SnapshotError::Shape(Error::BufferSize { expected, got }));
         }
-        let storage = VecStorage::from_parts(self.live, self.masks, self.summaries, self.id_map);
+        let storage =
+            VecStorage::from_parts(shape, self.live, self.masks, self.summaries, self.id_map)
+                .map_err(SnapshotError::Shape)?;
         let inner = BinaryMasks::open(self.grid, storage, self.options)
             .map_err(SnapshotError::Shape)?
             .with_kernel(DefaultKernel::default());

@@ -13,6 +13,7 @@ use slicemask::{
 use slicemask::{BufferMasks, Kernel};
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::synthetic::{uniform_boxes, SplitMix64 as Rng};
+use slicemask_std::GrowableMasks;
 
 const OPTIONS: [Options; 6] = [
     Options::PLAIN,
@@ -290,4 +291,132 @@ fn candidates_own_their_plan() {
     );
     assert_eq!(ids.collect::<BTreeSet<_>>(), want);
     assert!(!want.is_empty());
+}
+
+/// Ids of `live` objects whose slice range meets `range`.
+fn brute_live(
+    grid: &Grid<3>,
+    boxes: &[Aabb<3>],
+    live: &[bool],
+    range: &CellRange<3>,
+) -> BTreeSet<ObjectId> {
+    (0..boxes.len())
+        .filter(|&id| live[id] && grid.cover(&boxes[id]).unwrap().overlaps(range))
+        .map(|id| id as ObjectId)
+        .collect()
+}
+
+/// Every consumer of small and large box queries and of a sample of cells against brute
+/// force over the live objects.
+fn check_live<S: Storage, K: Kernel>(
+    bm: &BinaryMasks<3, S, K>,
+    boxes: &[Aabb<3>],
+    live: &[bool],
+    seed: u64,
+    what: &str,
+) {
+    let grid = *bm.grid();
+    let mut rng = Rng::new(seed);
+    for _ in 0..4 {
+        let cell = grid.slices().map(|m| rng.below(u64::from(m)) as u32);
+        let want = brute_live(&grid, boxes, live, &CellRange { lo: cell, hi: cell });
+        let c = bm.cell(cell).unwrap();
+        check_candidates(bm, c, boxes, &want, &format!("{what}: cell {cell:?}"));
+    }
+    for size in [0.01f32, 0.04, 0.3] {
+        for q in uniform_boxes::<3>(3, size, rng.next_u64()) {
+            let want = brute_live(&grid, boxes, live, &grid.cover(&q).unwrap());
+            let c = bm.overlapping(&q).unwrap();
+            check_candidates(bm, c, boxes, &want, &format!("{what}: box {q:?}"));
+        }
+    }
+    bm.validate().unwrap_or_else(|e| panic!("{what}: {e}"));
+}
+
+/// Over 16,384 objects a growable index keeps coarse summaries (one bit per summary word)
+/// and queries start from them: every consumer agrees with brute force after a build, after
+/// removing most objects (zero summary words), after moves, after growing by inserts (the
+/// coarse words rebuilt at each reserve) and after a snapshot round trip; past 262,144
+/// objects a mask has two coarse words.
+#[test]
+fn coarse_summaries_agree_with_brute_force() {
+    let grid = Grid::new(Aabb::new([0.0; 3], [1.0; 3]), [24, 20, 28]).unwrap();
+    let summaries = Options::PLAIN.with_summaries(true);
+    let cases = [
+        (20_000, summaries),
+        (20_000, summaries.with_curve_ids(true)),
+        (20_000, summaries.with_layout(Layout::PrefixSuffix)),
+        (
+            280_000,
+            summaries
+                .with_layout(Layout::PrefixSuffix)
+                .with_curve_ids(true),
+        ),
+    ];
+    for (k, (n, options)) in cases.into_iter().enumerate() {
+        let what = format!("{options:?}, {n} objects");
+        let mut boxes = uniform_boxes::<3>(n, 0.01, 40 + k as u64);
+        let mut live = vec![true; n];
+        let mut bm = GrowableMasks::with_options(grid, n, options).unwrap();
+        bm.build(&boxes).unwrap();
+        // The coarse words are there: the memory report counts them.
+        let w = bm.words_per_mask();
+        let (sw, cw) = (w.div_ceil(64), w.div_ceil(64 * 64));
+        assert!(sw > 4);
+        assert_eq!(
+            bm.memory_report().bm_summary_bytes,
+            bm.mask_count() * (sw + cw) * 8,
+            "{what}"
+        );
+        check_live(&bm, &boxes, &live, k as u64, &format!("{what}: built"));
+        // Nine in ten removed, in runs: whole summary words go to zero.
+        let mut rng = Rng::new(k as u64);
+        for id in 0..n {
+            if (id / 700) % 10 != 0 || rng.below(4) == 0 {
+                bm.remove(id as ObjectId).unwrap();
+                live[id] = false;
+            }
+        }
+        check_live(
+            &bm,
+            &boxes,
+            &live,
+            10 + k as u64,
+            &format!("{what}: removed"),
+        );
+        // Moves of live objects, far and near.
+        let targets = uniform_boxes::<3>(300, 0.01, 77 + k as u64);
+        let movers: Vec<usize> = (0..n).filter(|&id| live[id]).step_by(7).take(300).collect();
+        for (&id, b) in movers.iter().zip(&targets) {
+            bm.move_to(id as ObjectId, b).unwrap();
+            boxes[id] = *b;
+        }
+        check_live(&bm, &boxes, &live, 20 + k as u64, &format!("{what}: moved"));
+        // A snapshot reopens with the same answers (its coarse words recomputed).
+        let json = serde_json::to_string(&bm.snapshot()).unwrap();
+        let read: slicemask_std::snapshot::OwnedSnapshot<3> = serde_json::from_str(&json).unwrap();
+        let reopened = read.into_index().unwrap();
+        check_live(
+            &reopened,
+            &boxes,
+            &live,
+            30 + k as u64,
+            &format!("{what}: reopened"),
+        );
+    }
+    // Growing by inserts from a small capacity: each reserve rebuilds the coarse words.
+    let options = summaries.with_layout(Layout::PrefixSuffix);
+    let boxes = uniform_boxes::<3>(40_000, 0.01, 9);
+    let mut bm = GrowableMasks::with_options(grid, 64, options).unwrap();
+    for b in &boxes {
+        bm.insert(b).unwrap();
+    }
+    assert!(bm.words_per_mask() > 256);
+    check_live(
+        &bm,
+        &boxes,
+        &vec![true; boxes.len()],
+        50,
+        "grown by inserts",
+    );
 }

@@ -382,6 +382,24 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
     }
 
+    /// Coarse summary words per mask: [`crate::storage::coarse_words_per_mask`] when the
+    /// storage keeps coarse summaries for every mask, else 0 (none are read or written).
+    /// Always 0 on bare metal: only `slicemask-std`'s storage keeps them, and without the
+    /// paths for them the firmware test's `full` binary is 9.5 KB smaller.
+    #[inline]
+    pub(crate) fn coarse_words_per_mask(&self) -> usize {
+        if cfg!(target_os = "none") {
+            return 0;
+        }
+        let cw = crate::storage::coarse_words_per_mask(self.summary_words_per_mask());
+        let needed = self.mask_count().saturating_mul(cw);
+        if cw > 0 && self.storage.parts().coarse.len() >= needed {
+            cw
+        } else {
+            0
+        }
+    }
+
     /// The words of mask `m`.
     #[inline(always)]
     pub(crate) fn mask(&self, m: usize) -> &[u64] {

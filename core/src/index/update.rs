@@ -7,7 +7,7 @@ use crate::kernel::Kernel;
 use crate::layout::{IdOrder, Layout};
 use crate::query::broad_phase::{coordinate_key, SweepTracker};
 use crate::query::tiled::{TileCheck, Tiling};
-use crate::storage::{block_mut, StorageMut};
+use crate::storage::{block, block_mut, write_coarse_summaries, StorageMut};
 use crate::{Aabb, CellRange, Error};
 
 impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
@@ -221,6 +221,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     #[inline]
     fn set_run(&mut self, first: usize, count: u32, id: ObjectId, on: bool) {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let cw = self.coarse_words_per_mask();
         let (word, shift) = (id as usize / 64, id % 64);
         let count = count as usize;
         if word >= w || count == 0 {
@@ -252,13 +253,21 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let (summary_word, summary_shift) = (word / 64, word % 64);
         let summaries = parts.summaries.get_mut(first.saturating_mul(sw)..);
         let mut summaries = summaries.unwrap_or_default().chunks_exact_mut(sw.max(1));
-        for mask in column.chunks_exact_mut(w.max(1)) {
+        for (k, mask) in column.chunks_exact_mut(w.max(1)).enumerate() {
             let Some(summary) = summaries.next() else {
                 return; // never for a sound index
             };
             if let (Some(x), Some(s)) = (mask.get_mut(word), summary.get_mut(summary_word)) {
                 *x = *x & keep | set;
                 *s = *s & !(1u64 << summary_shift) | u64::from(*x != 0) << summary_shift;
+                if cw > 0 {
+                    let nonzero = *s != 0;
+                    set_bit(
+                        block_mut(parts.coarse, first + k, cw),
+                        summary_word,
+                        nonzero,
+                    );
+                }
             }
         }
     }
@@ -379,6 +388,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         read_old: bool,
     ) -> u64 {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let cw = self.coarse_words_per_mask();
         let read_old = read_old || sw > 0;
         let (word, shift) = (id as usize / 64, id % 64);
         let parts = self.storage.parts_mut();
@@ -412,11 +422,9 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 changed &= changed - 1;
                 let mask = block_mut(parts.masks, first.saturating_add(s), w);
                 let nonzero = mask.get(word).is_some_and(|&x| x != 0);
-                set_bit(
-                    block_mut(parts.summaries, first.saturating_add(s), sw),
-                    word,
-                    nonzero,
-                );
+                let m = first.saturating_add(s);
+                set_bit(block_mut(parts.summaries, m, sw), word, nonzero);
+                sync_coarse(parts.summaries, parts.coarse, m, word / 64, (sw, cw));
             }
         }
         before
@@ -426,6 +434,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     #[inline]
     fn set_mask_bit(&mut self, m: usize, id: ObjectId, on: bool) {
         let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        let cw = self.coarse_words_per_mask();
         let (word, bit) = (id as usize / 64, 1u64 << (id % 64));
         if word >= w {
             return; // never for a live slot
@@ -443,6 +452,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         if sw > 0 {
             let nonzero = *x != 0;
             set_bit(block_mut(parts.summaries, m, sw), word, nonzero);
+            sync_coarse(parts.summaries, parts.coarse, m, word / 64, (sw, cw));
         }
     }
 
@@ -562,6 +572,10 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 for (i, &word) in mask.iter().enumerate() {
                     set_bit(summary, i, word != 0);
                 }
+            }
+            if self.coarse_words_per_mask() > 0 {
+                let parts = self.storage.parts_mut();
+                write_coarse_summaries(parts.summaries, sw, parts.coarse);
             }
         }
     }
@@ -687,6 +701,9 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let summaries = self
             .mask_count()
             .saturating_mul(self.summary_words_per_mask());
+        let coarse = self
+            .mask_count()
+            .saturating_mul(self.coarse_words_per_mask());
         let parts = self.storage.parts_mut();
         parts.live.fill(0);
         parts.masks.iter_mut().take(used).for_each(|w| *w = 0);
@@ -695,6 +712,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
             .iter_mut()
             .take(summaries)
             .for_each(|w| *w = 0);
+        parts.coarse.iter_mut().take(coarse).for_each(|w| *w = 0);
         self.len = 0;
         // No slots: sorted along any axis, so inserts in sweep order keep the fast path.
         self.sweep_axis = Some(0);
@@ -768,4 +786,16 @@ fn or_block<K: Kernel>(kernel: K, words: &mut [u64], dst: usize, src: usize, w: 
     } else {
         kernel.or_into(high_block, low_block);
     }
+}
+
+/// Sets coarse bit `j` of mask `m` to whether summary word `j` of mask `m` is non-zero
+/// (`sw` summary and `cw` coarse words per mask; nothing when `cw` is 0).
+#[inline(always)]
+fn sync_coarse(summaries: &[u64], coarse: &mut [u64], m: usize, j: usize, shape: (usize, usize)) {
+    let (sw, cw) = shape;
+    if cw == 0 {
+        return;
+    }
+    let nonzero = block(summaries, m, sw).get(j).is_some_and(|&s| s != 0);
+    set_bit(block_mut(coarse, m, cw), j, nonzero);
 }

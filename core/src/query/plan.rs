@@ -7,7 +7,8 @@
 //! Evaluation takes one of three paths: a few words (`W = 1`, say: inline, no dispatch);
 //! every term a single mask (the fused kernel forms, no intermediate words); otherwise
 //! chunks of words on the stack. With summaries the same evaluation runs one level up first, over the
-//! summary words, and only the mask words whose summary bits survive are read.
+//! summary words, and only the mask words whose summary bits survive are read; with coarse
+//! summaries (large indexes) it starts one level higher still.
 
 use core::ops::ControlFlow;
 
@@ -319,13 +320,37 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             let summaries = self.storage.parts().summaries;
             let mut expand = Expand {
                 plan,
-                masks,
-                w,
+                words: masks,
+                len: w,
                 first_word,
                 head_mask,
                 inner: sink,
             };
             let head = !0u64 << (first_word % 64);
+            let cw = self.coarse_words_per_mask();
+            if cw > 0 {
+                // One level further up: the coarse summaries give the summary words
+                // worth reading.
+                let first_summary = first_word / 64;
+                let mut expand_summaries = Expand {
+                    plan,
+                    words: summaries,
+                    len: sw,
+                    first_word: first_summary,
+                    head_mask: head,
+                    inner: &mut expand,
+                };
+                let coarse = self.storage.parts().coarse;
+                let coarse_head = !0u64 << (first_summary % 64);
+                return self.run_level(
+                    plan,
+                    coarse,
+                    cw,
+                    first_summary / 64,
+                    coarse_head,
+                    &mut expand_summaries,
+                );
+            }
             return self.run_level(plan, summaries, sw, first_word / 64, head, &mut expand);
         }
         self.run_level(plan, masks, w, first_word, head_mask, sink)
@@ -421,12 +446,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     }
 }
 
-/// The sink of the summary level: every surviving summary bit names a mask word, which is
-/// computed and, if non-zero, handed to the inner sink.
+/// The sink of a summary level: every surviving summary bit names a word of the level
+/// below (a mask word, or a summary word under a coarse one), which is computed and, if
+/// non-zero, handed to the inner sink.
 struct Expand<'a, S> {
     plan: &'a Plan,
-    masks: &'a [u64],
-    w: usize,
+    /// The level below: `len` words per mask.
+    words: &'a [u64],
+    len: usize,
     first_word: usize,
     head_mask: u64,
     inner: &'a mut S,
@@ -437,10 +464,10 @@ impl<S> Expand<'_, S> {
     where
         S: Sink<K>,
     {
-        if i < self.first_word || i >= self.w {
+        if i < self.first_word || i >= self.len {
             return ControlFlow::Continue(());
         }
-        let mut word = plan_word(self.plan, self.masks, self.w, i);
+        let mut word = plan_word(self.plan, self.words, self.len, i);
         if i == self.first_word {
             word &= self.head_mask;
         }
