@@ -109,11 +109,18 @@ pub fn write_coarse_summaries(summaries: &[u64], summary_words: usize, coarse: &
         let Some(coarse) = coarse.next() else {
             return;
         };
-        coarse.fill(0);
-        for (j, &word) in summary.iter().enumerate() {
-            if let Some(c) = coarse.get_mut(j / 64) {
-                *c |= u64::from(word != 0) << (j % 64);
-            }
+        summarize(summary, coarse);
+    }
+}
+
+/// Writes the summary of one mask's `words` into `bits`: bit `i` set iff word `i` is
+/// non-zero, every other bit clear (a summary from its mask, or a coarse summary from its
+/// summary).
+pub(crate) fn summarize(words: &[u64], bits: &mut [u64]) {
+    bits.fill(0);
+    for (i, &word) in words.iter().enumerate() {
+        if let Some(b) = bits.get_mut(i / 64) {
+            *b |= u64::from(word != 0) << (i % 64);
         }
     }
 }

@@ -254,52 +254,33 @@ impl<const D: usize, K: Kernel> BinaryMasks<D, RomStorage<'_>, K> {
         if !self.options.summaries {
             return Ok(());
         }
+        let cw = self.coarse_words_per_mask();
         for mask in 0..self.mask_count() {
-            let words = self.mask(mask);
             let summary = self.summary(mask);
-            for (word, &w) in words.iter().enumerate() {
-                if crate::index::bit(summary, word) != (w != 0) {
-                    return Err(Inconsistency::Summary { mask, word });
+            if let Some(word) = wrong_summary_bit(self.mask(mask), summary) {
+                return Err(Inconsistency::Summary { mask, word });
+            }
+            if cw > 0 {
+                let coarse = crate::storage::block(self.storage.parts().coarse, mask, cw);
+                if let Some(summary_word) = wrong_summary_bit(summary, coarse) {
+                    return Err(Inconsistency::CoarseSummary { mask, summary_word });
                 }
             }
-            // No summary bit past the last word.
-            let tail = summary.len().saturating_mul(64).saturating_sub(words.len());
-            let last = summary.last().copied().unwrap_or(0);
-            if (1..64).contains(&tail) && last >> (64 - tail) != 0 {
-                return Err(Inconsistency::Summary {
-                    mask,
-                    word: words.len(),
-                });
-            }
-            self.check_coarse(mask, summary)?;
         }
         Ok(())
     }
+}
 
-    /// Every coarse bit of `mask` says whether its summary word is non-zero, and none is
-    /// set past the last summary word.
-    fn check_coarse(&self, mask: usize, summary: &[u64]) -> Result<(), Inconsistency> {
-        let cw = self.coarse_words_per_mask();
-        if cw == 0 {
-            return Ok(());
-        }
-        let coarse = crate::storage::block(self.storage.parts().coarse, mask, cw);
-        let wrong = |summary_word| Inconsistency::CoarseSummary { mask, summary_word };
-        for (j, &s) in summary.iter().enumerate() {
-            if crate::index::bit(coarse, j) != (s != 0) {
-                return Err(wrong(j));
-            }
-        }
-        let tail = coarse
-            .len()
-            .saturating_mul(64)
-            .saturating_sub(summary.len());
-        let last = coarse.last().copied().unwrap_or(0);
-        if (1..64).contains(&tail) && last >> (64 - tail) != 0 {
-            return Err(wrong(summary.len()));
-        }
-        Ok(())
+/// The first bit of `bits` (the summary of `words`) that does not say whether its word is
+/// non-zero, `words.len()` for a bit set past the last word, or `None`.
+fn wrong_summary_bit(words: &[u64], bits: &[u64]) -> Option<usize> {
+    let mut by_word = words.iter().enumerate();
+    if let Some((i, _)) = by_word.find(|&(i, &w)| crate::index::bit(bits, i) != (w != 0)) {
+        return Some(i);
     }
+    let tail = bits.len().saturating_mul(64).saturating_sub(words.len());
+    let last = bits.last().copied().unwrap_or(0);
+    ((1..64).contains(&tail) && last >> (64 - tail) != 0).then_some(words.len())
 }
 
 /// Word `i` of `words`, zero past the end (a mask is never shorter than the live mask in

@@ -392,8 +392,11 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return 0;
         }
         let cw = crate::storage::coarse_words_per_mask(self.summary_words_per_mask());
+        if cw == 0 {
+            return 0; // before the mask count: moves of small indexes ask on every run
+        }
         let needed = self.mask_count().saturating_mul(cw);
-        if cw > 0 && self.storage.parts().coarse.len() >= needed {
+        if self.storage.parts().coarse.len() >= needed {
             cw
         } else {
             0

@@ -7,7 +7,7 @@ use crate::kernel::Kernel;
 use crate::layout::{IdOrder, Layout};
 use crate::query::broad_phase::{coordinate_key, SweepTracker};
 use crate::query::tiled::{TileCheck, Tiling};
-use crate::storage::{block, block_mut, write_coarse_summaries, StorageMut};
+use crate::storage::{block, block_mut, summarize, write_coarse_summaries, StorageMut};
 use crate::{Aabb, CellRange, Error};
 
 impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
@@ -568,10 +568,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 .chunks(w.max(1))
                 .zip(parts.summaries.chunks_mut(sw))
             {
-                summary.fill(0);
-                for (i, &word) in mask.iter().enumerate() {
-                    set_bit(summary, i, word != 0);
-                }
+                summarize(mask, summary);
             }
             if self.coarse_words_per_mask() > 0 {
                 let parts = self.storage.parts_mut();
