@@ -127,7 +127,7 @@ fn box_hits<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> Vec<u32
     for q in &case.queries {
         let start = hits.len();
         if let Ok(found) = index.overlapping(q) {
-            hits.extend(found.exact(&case.boxes[..]).iter());
+            hits.extend(found.exact(index.boxes_or(&case.boxes)).iter());
         }
         hits[start..].sort_unstable();
         hits.push(u32::MAX);
@@ -140,7 +140,7 @@ fn time_boxes<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
         let mut n = 0usize;
         for q in &case.queries {
             if let Ok(found) = index.overlapping(q) {
-                n += found.exact(&case.boxes[..]).count();
+                n += found.exact(index.boxes_or(&case.boxes)).count();
             }
         }
         n
@@ -149,7 +149,7 @@ fn time_boxes<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
 
 fn pair_count<const D: usize>(index: &GrowableMasks<D>, boxes: &[Aabb<D>]) -> usize {
     let mut n = 0usize;
-    n += index.pairs().exact(boxes).count();
+    n += index.pairs().exact(index.boxes_or(boxes)).count();
     n
 }
 
@@ -233,6 +233,9 @@ fn options_name(o: &Options) -> String {
             _ => "curve",
         });
     }
+    if o.stored_boxes {
+        parts.push("boxes");
+    }
     parts.join("+")
 }
 
@@ -256,7 +259,13 @@ fn hand_configs<const D: usize>(base: &Config<D>, n: usize, q: Question) -> Vec<
         core::array::from_fn(|a| f64::from(base.domain.hi[a]) - f64::from(base.domain.lo[a]));
     let largest = extents.iter().copied().fold(0.0, f64::max);
     let mut out = Vec::new();
-    for options in CANDIDATE_OPTIONS {
+    // Stored boxes are tried where the chooser may keep them: box queries with curve ids
+    // on the large scenes (the model keeps them from 131,072 objects).
+    let stored = CANDIDATE_OPTIONS
+        .iter()
+        .filter(|o| q == Question::Boxes && n >= 50_000 && o.curve_ids)
+        .map(|o| o.with_stored_boxes(true));
+    for options in CANDIDATE_OPTIONS.into_iter().chain(stored) {
         if q == Question::Pairs && options.layout == Layout::PrefixSuffix && n > 100_000 {
             continue;
         }

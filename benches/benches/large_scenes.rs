@@ -69,7 +69,9 @@ fn rtree(boxes: &[Aabb<3>]) -> RTree<Entry> {
 }
 
 fn bm_hits(index: &GrowableMasks<3>, boxes: &[Aabb<3>], q: &Aabb<3>) -> usize {
-    index.overlapping(q).map_or(0, |c| c.exact(boxes).count())
+    index
+        .overlapping(q)
+        .map_or(0, |c| c.exact(index.boxes_or(boxes)).count())
 }
 
 fn rstar_hits(tree: &RTree<Entry>, q: &Aabb<3>) -> usize {

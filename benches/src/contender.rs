@@ -418,7 +418,7 @@ impl<const D: usize, I: MaskIndex<D>> Contender<D> for Bm<D, I> {
             let _ = index
                 .overlapping(q)
                 .expect("query inside the domain")
-                .exact(boxes)
+                .exact(index.boxes_or(boxes))
                 .for_each(|id| {
                     sink.hit(id);
                     ControlFlow::<()>::Continue(())
@@ -443,10 +443,14 @@ impl<const D: usize, I: MaskIndex<D>> Contender<D> for Bm<D, I> {
         out.extend(ids.iter().map(|&id| index.cells_of(id).expect("live id")));
     }
     fn pairs(&mut self, boxes: &[Aabb<D>], sink: &mut PairSink) {
-        let _ = self.index().pairs().exact(boxes).for_each(|a, b| {
-            sink.hit(a, b);
-            ControlFlow::<()>::Continue(())
-        });
+        let _ = self
+            .index()
+            .pairs()
+            .exact(self.index().boxes_or(boxes))
+            .for_each(|a, b| {
+                sink.hit(a, b);
+                ControlFlow::<()>::Continue(())
+            });
     }
     fn move_objects(&mut self, ids: &[u32], _from: &[Aabb<D>], to: &[Aabb<D>]) {
         let index = self.index.as_mut().expect("built");

@@ -373,6 +373,14 @@ const THRIFT_FLOOR: u32 = 32;
 /// The most objects for which [`choose`] trades slices for memory.
 const THRIFT_OBJECTS: f64 = 65_536.0;
 
+/// The fewest objects for which [`choose`] keeps the boxes in the index, for box queries
+/// with curve ids. The exact test then reads them by slot, and a query's candidates are
+/// neighbours on the curve, so their boxes share cache lines; the caller's boxes, by id,
+/// cost a miss each once they outgrow the cache. Measured with the chosen grid, both ways
+/// in one process (AMD EPYC): 1.01× at 65,536 objects, 1.14-1.26× at 262,144, 1.15-1.17×
+/// at 10^6.
+const STORED_BOXES_OBJECTS: f64 = 131_072.0;
+
 /// A chosen configuration: everything needed to build the index, and what the model
 /// expects of it. Print it (`{}` or `{:?}`) to see it and pin it.
 #[derive(Clone, Copy, PartialEq)]
@@ -390,7 +398,7 @@ pub struct Config<const D: usize> {
     pub objects: u64,
     /// Modelled cost of the workload, in nanoseconds.
     pub estimated_ns: f64,
-    /// Bytes of masks, summaries, live mask and id map at this object count.
+    /// Bytes of masks, summaries, live mask, id map and stored boxes at this object count.
     pub estimated_bytes: u64,
 }
 
@@ -438,7 +446,7 @@ impl<const D: usize> fmt::Display for Config<D> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "M = {:?}, layout {}, summaries {}, curve ids {} (for {} objects: ~{:.0} ns, {} bytes)",
+            "M = {:?}, layout {}, summaries {}, curve ids {}, stored boxes {} (for {} objects: ~{:.0} ns, {} bytes)",
             self.slices,
             layout_name(&self.options),
             if self.options.summaries { "on" } else { "off" },
@@ -448,6 +456,7 @@ impl<const D: usize> fmt::Display for Config<D> {
                 (true, IdOrder::Sweep) => "on (sweep order)",
                 (true, IdOrder::Tiled) => "on (tiled order)",
             },
+            if self.options.stored_boxes { "on" } else { "off" },
             self.objects,
             self.estimated_ns,
             self.estimated_bytes,
@@ -978,7 +987,7 @@ fn axes_of<const D: usize>(
 }
 
 /// Bytes of an index over `n` objects with `slices` and `options` (masks, summaries and
-/// coarse summaries as a growable index keeps them, live mask and id map).
+/// coarse summaries as a growable index keeps them, live mask, id map and stored boxes).
 pub fn bytes_of<const D: usize>(n: f64, slices: &[u32; D], options: &Options) -> u64 {
     let words = ceil(n / 64.0).max(1.0);
     let masks: f64 = slices
@@ -993,7 +1002,13 @@ pub fn bytes_of<const D: usize>(n: f64, slices: &[u32; D], options: &Options) ->
         0.0
     };
     let id_map = if options.curve_ids { 64.0 * words } else { 0.0 };
-    let total = 8.0 * (masks * words + summary + words + id_map);
+    // Stored boxes: `2·D` floats per slot, two to a word.
+    let boxes = if options.stored_boxes {
+        crate::storage::box_floats(D, words as usize) as f64 / 2.0
+    } else {
+        0.0
+    };
+    let total = 8.0 * (masks * words + summary + words + id_map + boxes);
     if total >= u64::MAX as f64 {
         u64::MAX
     } else {
@@ -1029,6 +1044,8 @@ pub fn choose_among<const D: usize>(
     let flat: [bool; D] =
         core::array::from_fn(|axis| summary.bounds.is_none_or(|b| b.lo[axis] >= b.hi[axis]));
     let mut workload = sanitized(workload);
+    // The default budget is for the masks; stored boxes, when they pay, come on top.
+    let budget_given = workload.memory_budget.is_some();
     if workload.memory_budget.is_none() {
         workload.memory_budget = Some(default_budget(summary.count, D));
     }
@@ -1153,7 +1170,22 @@ pub fn choose_among<const D: usize>(
             smallest = Some(tiny);
         }
     }
-    best.or(smallest).unwrap_or(Config {
+    let chosen = best.or(smallest).map(|config| {
+        let options = config.options.with_stored_boxes(true);
+        let keep_boxes = workload.boxes > 0.0
+            && n >= STORED_BOXES_OBJECTS
+            && config.options.curve_ids
+            && (!budget_given || fits(n, &config.slices, &options, workload.memory_budget));
+        if !keep_boxes {
+            return config;
+        }
+        Config {
+            options,
+            estimated_bytes: bytes_of(n, &config.slices, &options),
+            ..config
+        }
+    });
+    chosen.unwrap_or(Config {
         domain,
         slices: [1; D],
         options: Options::PLAIN,

@@ -61,7 +61,8 @@ pub use storage::{Storage, StorageMut};
 pub use validate::Inconsistency;
 
 pub use query::{
-    BoxSource, CandidateIds, Candidates, ExactCandidates, ExactPairs, Pairs, StoredBoxes,
+    BoxSource, CandidateIds, Candidates, ExactBoxes, ExactCandidates, ExactPairs, Pairs,
+    StoredBoxes,
 };
 
 /// An index in fixed arrays, no heap: up to `S` masks per axis on each of `D` axes and

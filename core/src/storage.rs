@@ -17,8 +17,11 @@
 //!
 //! Apart from the words, a storage may keep the objects' boxes
 //! ([`Options::stored_boxes`](crate::Options::stored_boxes)): [`box_floats`]`(D, W)` floats
-//! as structure-of-arrays, the lower faces of axis `a` at `a · 64W ..`, the upper faces at
-//! `(D + a) · 64W ..`, one float per object slot.
+//! as structure-of-arrays by mask word, so that one candidate word's boxes lie together:
+//! block `i` (`2 · D · 64` floats, for the slots `64 · i ..` of word `i`) holds 64 lower faces
+//! of axis 0, of axis 1, ..., then 64 upper faces of each axis. Slot `s`'s lower face on
+//! axis `a` is float `(s / 64 · 2D + a) · 64 + s % 64`, its upper face `D` lanes further.
+//! Growing `W` appends blocks.
 
 use crate::Error;
 
@@ -29,6 +32,16 @@ pub const MAX_WORDS: usize = (u32::MAX as usize) / 64;
 /// dimensions: `2 · dims · 64 · words_per_mask` (saturated).
 pub const fn box_floats(dims: usize, words_per_mask: usize) -> usize {
     dims.saturating_mul(128).saturating_mul(words_per_mask)
+}
+
+/// Where slot `slot`'s face on `axis` lies among stored-box floats of `dims` dimensions:
+/// the lower face (`side` 0) or the upper (`side` 1); see the [module docs](self).
+#[inline(always)]
+pub(crate) const fn box_float_at(dims: usize, slot: usize, side: usize, axis: usize) -> usize {
+    let lane = (slot / 64)
+        .saturating_mul(2 * dims)
+        .saturating_add(side * dims + axis);
+    lane.saturating_mul(64).saturating_add(slot % 64)
 }
 
 /// Block `i` of `words` (or of stored-box floats), in blocks of `len` (mask `i`, say);

@@ -2,14 +2,15 @@
 
 use std::ops::Deref;
 
-use slicemask::storage::{write_coarse_summaries, Parts, PartsMut, Shape, MAX_WORDS};
+use slicemask::storage::{box_floats, write_coarse_summaries, Parts, PartsMut, Shape, MAX_WORDS};
 use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage, StorageMut};
 
 use crate::broad_phase::ColumnPairs;
 use crate::DefaultKernel;
 
-/// Words on the heap: the live mask, the masks, the summaries, the id map, and the coarse
-/// summaries of a large index's summaries.
+/// Words on the heap: the live mask, the masks, the summaries, the id map, the coarse
+/// summaries of a large index's summaries, and the stored boxes of an index that keeps
+/// them ([`Options::stored_boxes`]).
 #[derive(Clone, Debug)]
 pub struct VecStorage {
     live: Vec<u64>,
@@ -17,6 +18,7 @@ pub struct VecStorage {
     summaries: Vec<u64>,
     id_map: Vec<u64>,
     coarse: Vec<u64>,
+    boxes: Vec<f32>,
 }
 
 impl VecStorage {
@@ -30,6 +32,7 @@ impl VecStorage {
             summaries: vec![0; shape.summary_words_per_mask() * shape.masks],
             id_map: vec![!0; shape.id_map_words()],
             coarse: vec![0; shape.coarse_words_per_mask() * shape.masks],
+            boxes: Vec::new(),
         }
     }
 
@@ -45,20 +48,29 @@ impl VecStorage {
             summaries: try_filled(words(shape.summary_words_per_mask()).ok_or(overflow)?, 0)?,
             id_map: try_filled(shape.id_map_words(), !0)?,
             coarse: try_filled(words(shape.coarse_words_per_mask()).ok_or(overflow)?, 0)?,
+            boxes: Vec::new(),
+        })
+    }
+
+    /// [`VecStorage::try_new`] with room for the boxes of `dims`-dimensional objects
+    /// ([`box_floats`]), zeroed.
+    pub fn try_with_boxes(shape: Shape, dims: usize) -> Result<Self, Error> {
+        let boxes = try_filled(box_floats(dims, shape.words_per_mask.max(1)), 0.0)?;
+        Ok(Self {
+            boxes,
+            ..Self::try_new(shape)?
         })
     }
 }
 
 impl VecStorage {
-    /// Storage from its four parts as they are (the snapshot reader checks their lengths)
-    /// and the coarse summaries computed from the summaries of `shape`.
+    /// Storage from its parts as they are (the snapshot reader checks their lengths) and
+    /// the coarse summaries computed from the summaries of `shape`.
     #[cfg(feature = "serde")]
     pub(crate) fn from_parts(
         shape: Shape,
-        live: Vec<u64>,
-        masks: Vec<u64>,
-        summaries: Vec<u64>,
-        id_map: Vec<u64>,
+        [live, masks, summaries, id_map]: [Vec<u64>; 4],
+        boxes: Vec<f32>,
     ) -> Result<Self, Error> {
         let coarse_words = shape.coarse_words_per_mask().saturating_mul(shape.masks);
         let mut coarse = try_filled(coarse_words, 0)?;
@@ -69,6 +81,7 @@ impl VecStorage {
             summaries,
             id_map,
             coarse,
+            boxes,
         })
     }
 }
@@ -98,6 +111,9 @@ impl Storage for VecStorage {
             coarse: &self.coarse,
         }
     }
+    fn boxes(&self) -> &[f32] {
+        &self.boxes
+    }
 }
 
 impl StorageMut for VecStorage {
@@ -109,6 +125,9 @@ impl StorageMut for VecStorage {
             id_map: &mut self.id_map,
             coarse: &mut self.coarse,
         }
+    }
+    fn boxes_mut(&mut self) -> &mut [f32] {
+        &mut self.boxes
     }
 }
 
@@ -154,7 +173,12 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         kernel: K,
     ) -> Result<Self, Error> {
         check_capacity(capacity)?;
-        let storage = VecStorage::try_new(options.shape(&grid, capacity))?;
+        let shape = options.shape(&grid, capacity);
+        let storage = if options.stored_boxes {
+            VecStorage::try_with_boxes(shape, D)?
+        } else {
+            VecStorage::try_new(shape)?
+        };
         let inner = BinaryMasks::with_options(grid, storage, options)?.with_kernel(kernel);
         Ok(Self { inner })
     }
@@ -182,7 +206,11 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         let (grid, options) = (*self.inner.grid(), self.inner.options());
         let old_shape = options.shape(&grid, 64 * w);
         let shape = options.shape(&grid, 64 * new_w);
-        let mut storage = VecStorage::try_new(shape)?;
+        let mut storage = if options.stored_boxes {
+            VecStorage::try_with_boxes(shape, D)?
+        } else {
+            VecStorage::try_new(shape)?
+        };
         storage.live[..w].copy_from_slice(self.inner.live_mask());
         // Mask by mask: the old words and summaries, then zeros for the new ids.
         for (old, new) in self
@@ -203,6 +231,11 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
                 new[..sw].copy_from_slice(old);
             }
             write_coarse_summaries(&storage.summaries, new_sw, &mut storage.coarse);
+        }
+        if options.stored_boxes {
+            // A block of faces per mask word: the old blocks, then zeroed new ones.
+            let old = &self.inner.as_storage().boxes;
+            storage.boxes[..old.len()].copy_from_slice(old);
         }
         if options.curve_ids {
             // Ids and slots below the old capacity keep their entries; the rest are free.

@@ -7,7 +7,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 use slicemask::snapshot::Snapshot;
-use slicemask::storage::MAX_WORDS;
+use slicemask::storage::{box_floats, MAX_WORDS};
 use slicemask::{BinaryMasks, Error, Grid, Inconsistency, Options};
 
 use crate::{DefaultKernel, GrowableMasks, VecStorage};
@@ -30,6 +30,9 @@ pub struct OwnedSnapshot<const D: usize> {
     pub summaries: Vec<u64>,
     /// The id map, or empty.
     pub id_map: Vec<u64>,
+    /// The stored boxes, or empty (absent from snapshots written before indexes kept them).
+    #[serde(default)]
+    pub boxes: Vec<f32>,
 }
 
 /// Why a snapshot cannot be reopened.
@@ -63,6 +66,7 @@ impl<const D: usize> From<Snapshot<'_, D>> for OwnedSnapshot<D> {
             masks: s.masks.to_vec(),
             summaries: s.summaries.to_vec(),
             id_map: s.id_map.to_vec(),
+            boxes: s.boxes.to_vec(),
         }
     }
 }
@@ -81,20 +85,26 @@ impl<const D: usize> OwnedSnapshot<D> {
             w.saturating_mul(shape.masks),
             shape.summary_words_per_mask().saturating_mul(shape.masks),
             shape.id_map_words(),
+            if self.options.stored_boxes {
+                box_floats(D, w)
+            } else {
+                0
+            },
         ];
         let got = [
             self.live.len(),
             self.masks.len(),
             self.summaries.len(),
             self.id_map.len(),
+            self.boxes.len(),
         ];
         // The first part whose length is wrong, named by its own lengths.
         if let Some((&expected, &got)) = expected.iter().zip(&got).find(|(e, g)| e != g) {
             return Err(SnapshotError::Shape(Error::BufferSize { expected, got }));
         }
+        let words = [self.live, self.masks, self.summaries, self.id_map];
         let storage =
-            VecStorage::from_parts(shape, self.live, self.masks, self.summaries, self.id_map)
-                .map_err(SnapshotError::Shape)?;
+            VecStorage::from_parts(shape, words, self.boxes).map_err(SnapshotError::Shape)?;
         let inner = BinaryMasks::open(self.grid, storage, self.options)
             .map_err(SnapshotError::Shape)?
             .with_kernel(DefaultKernel::default());

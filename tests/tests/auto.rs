@@ -186,6 +186,8 @@ fn ten_million_box_summary() {
         } else {
             assert!(c.options.summaries && c.options.curve_ids, "{w:?}: {c}");
         }
+        // Stored boxes serve the exact test of box queries only.
+        assert_eq!(c.options.stored_boxes, w == Workload::BOXES, "{w:?}: {c}");
         assert!(c.slices.iter().all(|&m| m >= 16), "{w:?}: {c}");
     }
     // Within a memory budget of 64 MB it still answers, and fits.
@@ -528,4 +530,46 @@ proptest! {
         check_config(&c);
         answers_as_brute_force(&c, &boxes);
     }
+}
+
+/// The chooser keeps the boxes in the index for box queries on large scenes only, counts
+/// them in the configuration's bytes, and leaves them out when a budget the caller gave
+/// has no room for them.
+#[test]
+fn stored_boxes_for_large_box_query_scenes_within_the_budget() {
+    let summary = |n: u64| {
+        let mut s = SceneSummary::<3>::empty();
+        s.count = n;
+        s.bounds = Some(Aabb::new([0.0; 3], [1.0; 3]));
+        for axis in 0..3 {
+            s.widths[axis][width_bucket(0.5 / (n as f32).cbrt())] = n as u32;
+            s.positions[axis] = [(n / POSITION_BUCKETS as u64) as u32; POSITION_BUCKETS];
+        }
+        s
+    };
+    let small = choose(&summary(20_000), &Workload::BOXES);
+    assert!(!small.options.stored_boxes, "{small}");
+    let large = choose(&summary(300_000), &Workload::BOXES);
+    assert!(large.options.stored_boxes, "{large}");
+    let without = slicemask::config::bytes_of(
+        300_000.0,
+        &large.slices,
+        &large.options.with_stored_boxes(false),
+    );
+    // 2·3 floats for each of the 64·W slots.
+    let words = 300_000u64.div_ceil(64);
+    assert_eq!(large.estimated_bytes - without, 24 * 64 * words, "{large}");
+    // A budget with no room for them: the same kind of index, without boxes, that fits.
+    let tight = Workload {
+        memory_budget: Some(without),
+        ..Workload::BOXES
+    };
+    let c = choose(&summary(300_000), &tight);
+    assert!(
+        !c.options.stored_boxes && c.estimated_bytes <= without,
+        "{c}"
+    );
+    // An index of the configuration keeps them.
+    let index = GrowableMasks::from_config(&large, 64).unwrap();
+    assert!(index.keeps_boxes());
 }

@@ -420,3 +420,127 @@ fn coarse_summaries_agree_with_brute_force() {
         "grown by inserts",
     );
 }
+
+/// Live objects' exact answers by brute force, for `check_exact`.
+fn brute_exact(boxes: &[Aabb<3>], live: &[bool], q: &Aabb<3>) -> Vec<ObjectId> {
+    (0..boxes.len())
+        .filter(|&i| live[i] && boxes[i].intersects(q))
+        .map(|i| i as ObjectId)
+        .collect()
+}
+
+/// Exact box queries and the exact pair count of a growable index that keeps its boxes:
+/// from its own boxes, through `boxes_or`, and from the caller's, all as brute force.
+fn check_exact(bm: &GrowableMasks<3>, boxes: &[Aabb<3>], live: &[bool], seed: u64, what: &str) {
+    let own = bm.boxes().unwrap_or_else(|e| panic!("{what}: {e}"));
+    for size in [0.01f32, 0.05, 0.3] {
+        for q in uniform_boxes::<3>(12, size, seed ^ size.to_bits() as u64) {
+            let want = brute_exact(boxes, live, &q);
+            let sorted = |mut v: Vec<ObjectId>| {
+                v.sort_unstable();
+                v
+            };
+            let c = bm.overlapping(&q).unwrap();
+            let stored = sorted(c.exact(own).iter().collect());
+            assert_eq!(stored, want, "{what}: stored boxes, {q:?}");
+            assert_eq!(c.exact(bm.boxes_or(boxes)).count(), want.len(), "{what}");
+            assert_eq!(c.exact(boxes).count(), want.len(), "{what}: caller's");
+        }
+    }
+    let mut pairs = 0;
+    for a in 0..boxes.len() {
+        for b in a + 1..boxes.len() {
+            pairs += usize::from(live[a] && live[b] && boxes[a].intersects(&boxes[b]));
+        }
+    }
+    assert_eq!(bm.pairs().exact(own).count(), pairs, "{what}: pairs");
+    for (id, b) in boxes.iter().enumerate() {
+        let kept = bm.stored_box(id as ObjectId);
+        assert_eq!(kept, live[id].then_some(*b), "{what}: stored box of {id}");
+    }
+    bm.validate().unwrap_or_else(|e| panic!("{what}: {e}"));
+}
+
+/// A growable index can keep its boxes (the chooser's pick for box queries on large
+/// scenes): grown by inserts from one word (the box blocks carried over at each reserve),
+/// after removals and moves, and reopened from a snapshot, its exact answers from its own
+/// boxes are the brute-force ones. Without the option `boxes_or` hands on the caller's.
+#[test]
+fn growable_stored_boxes_answer_as_brute_force() {
+    let grid = Grid::new(Aabb::new([0.0; 3], [1.0; 3]), [24, 20, 28]).unwrap();
+    let cases = [
+        Options::PLAIN.with_stored_boxes(true),
+        Options::PLAIN
+            .with_layout(Layout::PrefixSuffix)
+            .with_summaries(true)
+            .with_curve_ids(true)
+            .with_stored_boxes(true),
+    ];
+    for (k, options) in cases.into_iter().enumerate() {
+        let what = format!("{options:?}");
+        let n = 2_000;
+        let mut boxes = uniform_boxes::<3>(n, 0.03, 60 + k as u64);
+        let mut live = vec![true; n];
+        let mut bm = GrowableMasks::with_options(grid, 64, options).unwrap();
+        for b in &boxes {
+            bm.insert(b).unwrap();
+        }
+        assert!(bm.words_per_mask() >= n / 64, "{what}: grew");
+        assert_eq!(
+            bm.memory_report().bm_box_bytes,
+            24 * 64 * bm.words_per_mask(),
+            "{what}"
+        );
+        check_exact(&bm, &boxes, &live, k as u64, &format!("{what}: inserted"));
+        let mut rng = Rng::new(k as u64);
+        for id in (0..n).filter(|id| id % 5 == 0) {
+            bm.remove(id as ObjectId).unwrap();
+            live[id] = false;
+        }
+        let targets = uniform_boxes::<3>(200, 0.03, 90 + k as u64);
+        for b in &targets {
+            let id = loop {
+                let id = rng.below(n as u64) as usize;
+                if live[id] {
+                    break id;
+                }
+            };
+            bm.move_to(id as ObjectId, b).unwrap();
+            boxes[id] = *b;
+        }
+        check_exact(&bm, &boxes, &live, 10 + k as u64, &format!("{what}: moved"));
+        let json = serde_json::to_string(&bm.snapshot()).unwrap();
+        let read: slicemask_std::snapshot::OwnedSnapshot<3> = serde_json::from_str(&json).unwrap();
+        // A snapshot whose boxes were cut short is a shape error.
+        let mut short = read.clone();
+        short.boxes.pop();
+        assert!(short.into_index().is_err(), "{what}: short boxes");
+        let reopened = read.into_index().unwrap();
+        assert!(reopened.keeps_boxes());
+        check_exact(
+            &reopened,
+            &boxes,
+            &live,
+            20 + k as u64,
+            &format!("{what}: reopened"),
+        );
+    }
+    // Without stored boxes, `boxes_or` is the caller's slice.
+    let boxes = uniform_boxes::<3>(300, 0.05, 5);
+    let mut bm = GrowableMasks::with_options(grid, 300, Options::PLAIN).unwrap();
+    bm.build(&boxes).unwrap();
+    assert!(matches!(
+        bm.boxes_or(&boxes),
+        slicemask::ExactBoxes::Given(_)
+    ));
+    let q = Aabb::new([0.2; 3], [0.5; 3]);
+    let want = brute_exact(&boxes, &[true; 300], &q);
+    let mut got: Vec<ObjectId> = bm
+        .overlapping(&q)
+        .unwrap()
+        .exact(bm.boxes_or(&boxes))
+        .iter()
+        .collect();
+    got.sort_unstable();
+    assert_eq!(got, want);
+}

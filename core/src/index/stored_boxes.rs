@@ -1,11 +1,11 @@
 //! The objects' boxes kept in the storage ([`Options::stored_boxes`](crate::Options)), as
-//! `f32` structure-of-arrays beside the masks: the lower faces of axis `a` for every slot,
-//! then the next axis, then the upper faces (see [`crate::storage`]). The updates keep them
+//! `f32` structure-of-arrays beside the masks, one block of lanes per mask word (see
+//! [`crate::storage`]). The updates keep them
 //! equal to the boxes the masks were set from; [`BinaryMasks::validate`] checks that.
 
 use super::{BinaryMasks, ObjectId};
 use crate::kernel::Kernel;
-use crate::storage::{box_floats, Storage, StorageMut};
+use crate::storage::{box_float_at, box_floats, Storage, StorageMut};
 use crate::{Aabb, Error};
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
@@ -36,13 +36,8 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return None;
         }
         let floats = self.storage.boxes();
-        let cap = self.capacity();
-        let at = |side: usize, axis: usize| {
-            floats
-                .get((side * D + axis).saturating_mul(cap).saturating_add(slot))
-                .copied()
-        };
-        if slot >= cap {
+        let at = |side: usize, axis: usize| floats.get(box_float_at(D, slot, side, axis)).copied();
+        if slot >= self.capacity() {
             return None;
         }
         let mut b = Aabb::new([0.0; D], [0.0; D]);
@@ -66,15 +61,15 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         if !self.options.stored_boxes {
             return;
         }
-        let cap = self.capacity();
+        if slot >= self.capacity() {
+            return;
+        }
         let floats = self.storage.boxes_mut();
         for axis in 0..D {
-            let lo = axis.saturating_mul(cap).saturating_add(slot);
-            let hi = (D + axis).saturating_mul(cap).saturating_add(slot);
-            if let Some(x) = floats.get_mut(lo) {
+            if let Some(x) = floats.get_mut(box_float_at(D, slot, 0, axis)) {
                 *x = b.lo[axis];
             }
-            if let Some(x) = floats.get_mut(hi) {
+            if let Some(x) = floats.get_mut(box_float_at(D, slot, 1, axis)) {
                 *x = b.hi[axis];
             }
         }

@@ -36,10 +36,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 /// index's slots name other objects).
 #[derive(Clone, Copy, Debug)]
 pub struct StoredBoxes<'i, const D: usize> {
-    /// The lower and upper faces on each axis, 64 slots (one word) per lane array (`W`
-    /// arrays each; empty if the storage is short, which `open` rules out).
-    lo: [&'i [[f32; 64]]; D],
-    hi: [&'i [[f32; 64]]; D],
+    /// The faces, 64 slots (one word) per lane array: word `i`'s lower faces on each
+    /// axis, then its upper faces, at lanes `2D · i ..` (see [`crate::storage`]; short
+    /// if the storage is, which `open` rules out).
+    lanes: &'i [[f32; 64]],
     live: &'i [u64],
     /// The id map, `None` when ids are slots.
     ids: Option<IdMap<'i>>,
@@ -55,14 +55,71 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         if !self.options.stored_boxes {
             return Err(Error::NoStoredBoxes);
         }
-        let (floats, cap) = (self.storage.boxes(), self.capacity());
-        let part = |k: usize| crate::storage::block(floats, k, cap).as_chunks::<64>().0;
+        let floats = self.storage.boxes();
+        let n = crate::storage::box_floats(D, self.words_per_mask());
         Ok(StoredBoxes {
-            lo: core::array::from_fn(part),
-            hi: core::array::from_fn(|axis| part(D + axis)),
+            lanes: floats.get(..n).unwrap_or(floats).as_chunks::<64>().0,
             live: self.live_mask(),
             ids: self.options.curve_ids.then(|| self.ids_map()),
         })
+    }
+}
+
+impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
+    /// The boxes for `.exact(..)`: this index's own when it keeps them (the automatic
+    /// configuration does for large scenes), else `given` (box `id` at index `id`). For
+    /// code that takes whatever configuration the chooser picked: the exact test reads
+    /// the faster source without the caller asking which one it is.
+    #[inline]
+    pub fn boxes_or<'a>(&'a self, given: &'a [Aabb<D>]) -> ExactBoxes<'a, D> {
+        match self.boxes() {
+            Ok(stored) => ExactBoxes::Stored(stored),
+            Err(_) => ExactBoxes::Given(given),
+        }
+    }
+}
+
+/// The boxes an exact test reads, from [`BinaryMasks::boxes_or`]: an index's stored boxes
+/// or a caller's slice.
+#[derive(Clone, Copy, Debug)]
+pub enum ExactBoxes<'a, const D: usize> {
+    /// The index's own boxes, by slot.
+    Stored(StoredBoxes<'a, D>),
+    /// The caller's boxes, by id.
+    Given(&'a [Aabb<D>]),
+}
+
+impl<const D: usize> BoxSource<D> for ExactBoxes<'_, D> {
+    #[inline]
+    fn overlaps(&self, id: ObjectId, query: &Aabb<D>) -> bool {
+        match self {
+            ExactBoxes::Stored(stored) => stored.overlaps(id, query),
+            ExactBoxes::Given(given) => given.overlaps(id, query),
+        }
+    }
+
+    #[inline]
+    fn get(&self, id: ObjectId) -> Option<Aabb<D>> {
+        match self {
+            ExactBoxes::Stored(stored) => stored.get(id),
+            ExactBoxes::Given(given) => BoxSource::get(given, id),
+        }
+    }
+
+    #[inline(always)]
+    fn stored(&self) -> Option<StoredBoxes<'_, D>> {
+        match self {
+            ExactBoxes::Stored(stored) => Some(*stored),
+            ExactBoxes::Given(_) => None,
+        }
+    }
+
+    #[inline(always)]
+    fn by_id(&self) -> Option<&[Aabb<D>]> {
+        match self {
+            ExactBoxes::Stored(_) => None,
+            ExactBoxes::Given(given) => Some(given),
+        }
     }
 }
 
@@ -81,8 +138,8 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// `None` past the storage.
     #[inline(always)]
     fn lanes(&self, side: usize, axis: usize, word: usize) -> Option<Lanes<'_>> {
-        let faces = if side == 0 { &self.lo } else { &self.hi };
-        faces.get(axis)?.get(word)
+        let lane = word.saturating_mul(2 * D).saturating_add(side * D + axis);
+        self.lanes.get(lane)
     }
 
     /// The bits of `word` (candidate word `index`: slots `64 · index ..`) whose stored box
@@ -121,8 +178,8 @@ impl<const D: usize> StoredBoxes<'_, D> {
         let (word, bit) = (slot / 64, slot % 64);
         let mut b = Aabb::new([0.0; D], [0.0; D]);
         for axis in 0..D {
-            b.lo[axis] = self.lo[axis].get(word)?[bit];
-            b.hi[axis] = self.hi[axis].get(word)?[bit];
+            b.lo[axis] = self.lanes(0, axis, word)?[bit];
+            b.hi[axis] = self.lanes(1, axis, word)?[bit];
         }
         Some(b)
     }

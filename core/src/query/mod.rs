@@ -14,7 +14,7 @@ mod plan;
 pub(crate) mod tiled;
 
 pub use crate::ray::{RayMasks, RayScratch};
-pub use boxes::StoredBoxes;
+pub use boxes::{ExactBoxes, StoredBoxes};
 pub(crate) use candidates::SMALL_WORDS;
 pub use candidates::{BoxSource, CandidateIds, Candidates, ExactCandidates};
 pub use pairs::{ExactPairs, Pairs};
