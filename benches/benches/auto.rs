@@ -137,14 +137,23 @@ fn box_hits<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> Vec<u32
 
 fn time_boxes<const D: usize>(index: &GrowableMasks<D>, case: &Case<D>) -> f64 {
     time(case.queries.len(), || {
-        let mut n = 0usize;
-        for q in &case.queries {
-            if let Ok(found) = index.overlapping(q) {
-                n += found.exact(index.boxes_or(&case.boxes)).count();
-            }
-        }
-        n
+        exact_count(index, &case.boxes, &case.queries)
     })
+}
+
+/// The exact hits of `queries`, summed.
+fn exact_count<const D: usize>(
+    index: &GrowableMasks<D>,
+    boxes: &[Aabb<D>],
+    queries: &[Aabb<D>],
+) -> usize {
+    let mut n = 0usize;
+    for q in queries {
+        if let Ok(found) = index.overlapping(q) {
+            n += found.exact(index.boxes_or(boxes)).count();
+        }
+    }
+    n
 }
 
 fn pair_count<const D: usize>(index: &GrowableMasks<D>, boxes: &[Aabb<D>]) -> usize {
@@ -260,7 +269,7 @@ fn hand_configs<const D: usize>(base: &Config<D>, n: usize, q: Question) -> Vec<
     let largest = extents.iter().copied().fold(0.0, f64::max);
     let mut out = Vec::new();
     // Stored boxes are tried where the chooser may keep them: box queries with curve ids
-    // on the large scenes (the model keeps them from 131,072 objects).
+    // on the large scenes (the chooser keeps them from 65,536 objects).
     let stored = CANDIDATE_OPTIONS
         .iter()
         .filter(|o| q == Question::Boxes && n >= 50_000 && o.curve_ids)
@@ -491,20 +500,38 @@ fn peers_row(case: &Case<3>) -> PeerRow {
         ours.pop();
         assert_eq!(sink.groups(), ours, "{} disagrees with BM", peer.name());
     }
-    let peer_time = |peer: &mut Box<dyn slicemask_benches::contender::Contender<3>>| {
-        time(case.queries.len(), || {
+    // Every timed round on queries of its own (`PEER_SETS` sets, each contender taking
+    // them in the same order): a set timed again finds the words and nodes its first pass
+    // brought into the cache, and on 10^5-10^6 objects that made both trees and BM look
+    // up to 2x faster than on new queries (a smaller set more so).
+    let sets: Vec<&[Aabb<3>]> = case
+        .queries
+        .chunks(case.queries.len().div_ceil(PEER_SETS))
+        .collect();
+    let fresh = |first: usize, f: &mut dyn FnMut(&[Aabb<3>]) -> usize| {
+        let mut best = f64::INFINITY;
+        for set in sets.iter().skip(first).take(rounds()) {
+            let start = Instant::now();
+            black_box(f(set));
+            best = best.min(start.elapsed().as_nanos() as f64 / set.len().max(1) as f64);
+        }
+        best
+    };
+    let peer_time = |peer: &mut Box<dyn slicemask_benches::contender::Contender<3>>, first| {
+        fresh(first, &mut |qs| {
             let mut sink = Sink::counting();
-            peer.box_queries(&case.queries, &case.boxes, &mut sink);
+            peer.box_queries(qs, &case.boxes, &mut sink);
             sink.count
         })
     };
     // Alternately, three times, each keeping its fastest: a load spike during one
     // contender's turn does not decide the ratio.
     let (mut parry_ns, mut rstar_ns, mut bm_ns) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
-    for _ in 0..if quick() { 1 } else { 3 } {
-        bm_ns = bm_ns.min(time_boxes(&bm, case));
-        parry_ns = parry_ns.min(peer_time(&mut parry));
-        rstar_ns = rstar_ns.min(peer_time(&mut rstar));
+    for turn in 0..if quick() { 1 } else { 3 } {
+        let first = turn * rounds();
+        bm_ns = bm_ns.min(fresh(first, &mut |qs| exact_count(&bm, &case.boxes, qs)));
+        parry_ns = parry_ns.min(peer_time(&mut parry, first));
+        rstar_ns = rstar_ns.min(peer_time(&mut rstar, first));
     }
     let w = case.boxes.len().div_ceil(64);
     let plain_bytes: usize = chosen.slices.iter().map(|&m| m as usize).sum::<usize>() * w * 8;
@@ -529,6 +556,16 @@ fn peers_row(case: &Case<3>) -> PeerRow {
         row.rstar_ns / row.bm_ns
     );
     row
+}
+
+/// Query sets of the large-scene table: one per timed round of each of the three turns.
+const PEER_SETS: usize = 9;
+
+/// The uniform scene of `p` boxes with `PEER_SETS` sets of queries for the peers table.
+fn peers_case(p: usize) -> Case<3> {
+    let s = scene::uniform(p);
+    let per_set = if p >= 500_000 { 1000 } else { 2000 };
+    case(&s.name, s.boxes, PEER_SETS * per_set, 0)
 }
 
 fn uniform_case(p: usize) -> Case<3> {
@@ -577,7 +614,7 @@ fn suite() {
             auto_vs_hand(&c, Question::Rays, &mut rows);
         }
         if (p >= 4096 || quick()) && selected(&c.name, Question::Boxes) {
-            peer_rows.push(peers_row(&c));
+            peer_rows.push(peers_row(&peers_case(p)));
         }
         progress(&rows, &peer_rows);
     }
@@ -638,7 +675,7 @@ fn peers_only() {
     } else {
         &[65_536, 262_144, 1_000_000]
     };
-    let rows: Vec<PeerRow> = sizes.iter().map(|&p| peers_row(&uniform_case(p))).collect();
+    let rows: Vec<PeerRow> = sizes.iter().map(|&p| peers_row(&peers_case(p))).collect();
     let mut out = tables(&[], &rows, started);
     // Only the second table: the first is empty here.
     if let Some(at) = out.find("## Box queries beside") {
@@ -646,7 +683,8 @@ fn peers_only() {
             "# Large scenes: chosen configuration beside parry3d and rstar\n\nGenerated by \
              `cargo bench -p slicemask-benches --bench auto -- peers`; do not edit by hand. \
              {}\n\nBM, parry3d and rstar timed alternately three times, each keeping its \
-             fastest (minimum of {} rounds each time).\n\n#{}",
+             fastest (minimum of {} rounds each time, every round on new queries: 1,000 a \
+             round at 10^6 objects, 2,000 below).\n\n#{}",
             header(),
             rounds(),
             &out[at..]

@@ -377,9 +377,21 @@ const THRIFT_OBJECTS: f64 = 65_536.0;
 /// with curve ids. The exact test then reads them by slot, and a query's candidates are
 /// neighbours on the curve, so their boxes share cache lines; the caller's boxes, by id,
 /// cost a miss each once they outgrow the cache. Measured with the chosen grid, both ways
-/// in one process (AMD EPYC): 1.01× at 65,536 objects, 1.14-1.26× at 262,144, 1.15-1.17×
-/// at 10^6.
-const STORED_BOXES_OBJECTS: f64 = 131_072.0;
+/// in one process (AMD EPYC): 1.01× on 65,536 uniform boxes, 1.09-1.26× on 262,144,
+/// 1.13-1.17× on 10^6; the auto bench's hand search, 1.16× on 65,536 clustered boxes
+/// (many candidates a query: 2,698 against 2,317 ns at M = 256). Below 65,536 the caller's
+/// boxes stay in the cache.
+const STORED_BOXES_OBJECTS: f64 = 65_536.0;
+
+/// The fewest objects from which [`choose`] does not offer the prefix/suffix layout: its
+/// twice as many masks take twice the memory, and on scenes this large the extra misses
+/// cost more than its fewer masks a query save, which the model does not price. Measured
+/// with the chosen grids on uniform boxes (AMD EPYC, one process; "warm": one index's
+/// queries repeated, "cold": the indexes alternating every 100 queries), slices layout
+/// over prefix/suffix: 10^6 objects 1.05-1.09× faster warm, 1.24× cold, 97 MB against
+/// 167 MB; 262,144 objects 0.97× warm, 1.19× cold, 18 MB against 44 MB; 65,536 objects
+/// 0.88× warm (so prefix/suffix stays offered there), 1.07× cold.
+const PREFIX_SUFFIX_MAX_OBJECTS: f64 = 131_072.0;
 
 /// A chosen configuration: everything needed to build the index, and what the model
 /// expects of it. Print it (`{}` or `{:?}`) to see it and pin it.
@@ -1068,7 +1080,9 @@ pub fn choose_among<const D: usize>(
             // query per object) are not offered either: the auto bench measured them 5.5×
             // slower than sweep order at 16,384 uniform boxes (35 ms against 6.4 ms), about
             // 8× more than this model predicts for them.
-            || (pairs_dominate && options.curve_ids && !sweep_order(options));
+            || (pairs_dominate && options.curve_ids && !sweep_order(options))
+            // Large scenes: see `PREFIX_SUFFIX_MAX_OBJECTS`.
+            || (n >= PREFIX_SUFFIX_MAX_OBJECTS && options.layout == Layout::PrefixSuffix);
         !pays_nothing
     };
     // When the caller's list holds nothing offered, every entry is priced as it is.
