@@ -765,10 +765,11 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
     );
     let _ = writeln!(
         out,
-        "## Box queries beside parry3d 0.31 Bvh and rstar 0.14 (chosen configuration)\n\nSame \
-         queries as above on the uniform scenes; (×) is the peer's time over BM's (above 1: BM \
-         faster). Memory: BM's measured heap of the chosen configuration (masks, summaries, id \
-         map, live mask), plain BM's `k·M·W·8` at the same M, and the trees' measured heap (counting \
+        "## Box queries beside parry3d 0.31 Bvh and rstar 0.14 (chosen configuration)\n\nBox \
+         queries as above on the uniform scenes (edge twice the median object size), each timed \
+         round on new ones; (×) is the peer's time over BM's (above 1: BM faster). Memory: BM's \
+         measured heap of the chosen configuration (masks, summaries, id map, live mask, stored \
+         boxes), plain BM's `k·M·W·8` at the same M, and the trees' measured heap (counting \
          allocator).\n\n| p | chosen | BM | parry3d | rstar | BM heap | plain k·M·W·8 | parry3d heap | rstar heap |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mb = |b: Option<usize>| b.map_or("?".into(), |b| format!("{:.2} MB", b as f64 / 1e6));

@@ -1,7 +1,7 @@
 //! The objects' boxes kept in the storage ([`Options::stored_boxes`](crate::Options)), as
 //! `f32` structure-of-arrays beside the masks, one block of lanes per mask word (see
-//! [`crate::storage`]). The updates keep them
-//! equal to the boxes the masks were set from; [`BinaryMasks::validate`] checks that.
+//! [`crate::storage`]). The updates keep them equal to the boxes the masks were set from;
+//! [`BinaryMasks::validate`] checks that.
 
 use super::{BinaryMasks, ObjectId};
 use crate::kernel::Kernel;

@@ -63,9 +63,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             ids: self.options.curve_ids.then(|| self.ids_map()),
         })
     }
-}
 
-impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The boxes for `.exact(..)`: this index's own when it keeps them (the automatic
     /// configuration does for large scenes), else `given` (box `id` at index `id`). For
     /// code that takes whatever configuration the chooser picked: the exact test reads
