@@ -1015,11 +1015,7 @@ pub fn bytes_of<const D: usize>(n: f64, slices: &[u32; D], options: &Options) ->
     };
     let id_map = if options.curve_ids { 64.0 * words } else { 0.0 };
     // Stored boxes: `2·D` floats per slot, two to a word.
-    let boxes = if options.stored_boxes {
-        crate::storage::box_floats(D, words as usize) as f64 / 2.0
-    } else {
-        0.0
-    };
+    let boxes = options.box_floats(D, words as usize) as f64 / 2.0;
     let total = 8.0 * (masks * words + summary + words + id_map + boxes);
     if total >= u64::MAX as f64 {
         u64::MAX

@@ -119,6 +119,16 @@ impl Options {
         grid.slices().iter().map(|&m| self.masks_per_axis(m)).sum()
     }
 
+    /// Stored-box floats these options need for `words_per_mask` words of `dims`-dimensional
+    /// objects: [`box_floats`](crate::storage::box_floats), or 0 without stored boxes.
+    pub const fn box_floats(&self, dims: usize, words_per_mask: usize) -> usize {
+        if self.stored_boxes {
+            crate::storage::box_floats(dims, words_per_mask)
+        } else {
+            0
+        }
+    }
+
     /// The storage shape for `grid` and `capacity` objects (rounded up to 64).
     pub fn shape<const D: usize>(&self, grid: &Grid<D>, capacity: usize) -> Shape {
         Shape {

@@ -68,11 +68,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 0
             },
             bm_live_bytes: self.words_per_mask() * 8,
-            bm_box_bytes: if self.options.stored_boxes {
-                crate::storage::box_floats(D, self.words_per_mask()) * 4
-            } else {
-                0
-            },
+            bm_box_bytes: self.options.box_floats(D, self.words_per_mask()) * 4,
         }
     }
 }

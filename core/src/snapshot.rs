@@ -40,12 +40,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             masks: parts.masks,
             summaries: parts.summaries,
             id_map: parts.id_map,
-            boxes: if self.options.stored_boxes {
-                let n = crate::storage::box_floats(D, self.words_per_mask());
+            boxes: {
+                let n = self.options.box_floats(D, self.words_per_mask());
                 let all = self.as_storage().boxes();
                 all.get(..n).unwrap_or(all)
-            } else {
-                &[]
             },
         }
     }

@@ -34,14 +34,22 @@ pub const fn box_floats(dims: usize, words_per_mask: usize) -> usize {
     dims.saturating_mul(128).saturating_mul(words_per_mask)
 }
 
-/// Where slot `slot`'s face on `axis` lies among stored-box floats of `dims` dimensions:
-/// the lower face (`side` 0) or the upper (`side` 1); see the [module docs](self).
+/// The lane (64 floats, one per slot of word `word`) of the faces on `axis` among
+/// stored-box floats of `dims` dimensions: lower faces (`side` 0) or upper (`side` 1); see
+/// the [module docs](self).
+#[inline(always)]
+pub(crate) const fn box_lane(dims: usize, word: usize, side: usize, axis: usize) -> usize {
+    word.saturating_mul(2 * dims)
+        .saturating_add(side * dims + axis)
+}
+
+/// Where slot `slot`'s face on `axis` (`side` as for [`box_lane`]) lies among stored-box
+/// floats of `dims` dimensions.
 #[inline(always)]
 pub(crate) const fn box_float_at(dims: usize, slot: usize, side: usize, axis: usize) -> usize {
-    let lane = (slot / 64)
-        .saturating_mul(2 * dims)
-        .saturating_add(side * dims + axis);
-    lane.saturating_mul(64).saturating_add(slot % 64)
+    box_lane(dims, slot / 64, side, axis)
+        .saturating_mul(64)
+        .saturating_add(slot % 64)
 }
 
 /// Block `i` of `words` (or of stored-box floats), in blocks of `len` (mask `i`, say);

@@ -2,7 +2,7 @@
 
 use std::ops::Deref;
 
-use slicemask::storage::{box_floats, write_coarse_summaries, Parts, PartsMut, Shape, MAX_WORDS};
+use slicemask::storage::{write_coarse_summaries, Parts, PartsMut, Shape, MAX_WORDS};
 use slicemask::{Aabb, BinaryMasks, Error, Grid, Kernel, ObjectId, Options, Storage, StorageMut};
 
 use crate::broad_phase::ColumnPairs;
@@ -52,10 +52,10 @@ impl VecStorage {
         })
     }
 
-    /// [`VecStorage::try_new`] with room for the boxes of `dims`-dimensional objects
-    /// ([`box_floats`]), zeroed.
-    pub fn try_with_boxes(shape: Shape, dims: usize) -> Result<Self, Error> {
-        let boxes = try_filled(box_floats(dims, shape.words_per_mask.max(1)), 0.0)?;
+    /// [`VecStorage::try_new`] with room for `box_floats` stored-box floats, zeroed
+    /// ([`Options::box_floats`]: 0 for an index that keeps no boxes).
+    pub fn try_with_boxes(shape: Shape, box_floats: usize) -> Result<Self, Error> {
+        let boxes = try_filled(box_floats, 0.0)?;
         Ok(Self {
             boxes,
             ..Self::try_new(shape)?
@@ -174,11 +174,8 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
     ) -> Result<Self, Error> {
         check_capacity(capacity)?;
         let shape = options.shape(&grid, capacity);
-        let storage = if options.stored_boxes {
-            VecStorage::try_with_boxes(shape, D)?
-        } else {
-            VecStorage::try_new(shape)?
-        };
+        let storage =
+            VecStorage::try_with_boxes(shape, options.box_floats(D, shape.words_per_mask))?;
         let inner = BinaryMasks::with_options(grid, storage, options)?.with_kernel(kernel);
         Ok(Self { inner })
     }
@@ -206,11 +203,8 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
         let (grid, options) = (*self.inner.grid(), self.inner.options());
         let old_shape = options.shape(&grid, 64 * w);
         let shape = options.shape(&grid, 64 * new_w);
-        let mut storage = if options.stored_boxes {
-            VecStorage::try_with_boxes(shape, D)?
-        } else {
-            VecStorage::try_new(shape)?
-        };
+        let mut storage =
+            VecStorage::try_with_boxes(shape, options.box_floats(D, shape.words_per_mask))?;
         storage.live[..w].copy_from_slice(self.inner.live_mask());
         // Mask by mask: the old words and summaries, then zeros for the new ids.
         for (old, new) in self
@@ -232,11 +226,9 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
             }
             write_coarse_summaries(&storage.summaries, new_sw, &mut storage.coarse);
         }
-        if options.stored_boxes {
-            // A block of faces per mask word: the old blocks, then zeroed new ones.
-            let old = &self.inner.as_storage().boxes;
-            storage.boxes[..old.len()].copy_from_slice(old);
-        }
+        // Stored boxes, a block of faces per mask word: the old blocks, then zeroed new ones.
+        let old_boxes = &self.inner.as_storage().boxes;
+        storage.boxes[..old_boxes.len()].copy_from_slice(old_boxes);
         if options.curve_ids {
             // Ids and slots below the old capacity keep their entries; the rest are free.
             let old = self.inner.capacity();

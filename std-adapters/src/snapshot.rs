@@ -7,7 +7,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 use slicemask::snapshot::Snapshot;
-use slicemask::storage::{box_floats, MAX_WORDS};
+use slicemask::storage::MAX_WORDS;
 use slicemask::{BinaryMasks, Error, Grid, Inconsistency, Options};
 
 use crate::{DefaultKernel, GrowableMasks, VecStorage};
@@ -85,11 +85,7 @@ impl<const D: usize> OwnedSnapshot<D> {
             w.saturating_mul(shape.masks),
             shape.summary_words_per_mask().saturating_mul(shape.masks),
             shape.id_map_words(),
-            if self.options.stored_boxes {
-                box_floats(D, w)
-            } else {
-                0
-            },
+            self.options.box_floats(D, w),
         ];
         let got = [
             self.live.len(),

@@ -17,10 +17,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
     /// `Ok` if the storage has room for the boxes the options ask for.
     pub(crate) fn check_box_room(storage: &S, options: crate::Options) -> Result<(), Error> {
-        if !options.stored_boxes {
-            return Ok(());
-        }
-        let needed = box_floats(D, storage.words_per_mask());
+        let needed = options.box_floats(D, storage.words_per_mask());
         let got = storage.boxes().len();
         if got < needed {
             return Err(Error::BoxFloats { needed, got });

@@ -56,7 +56,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Err(Error::NoStoredBoxes);
         }
         let floats = self.storage.boxes();
-        let n = crate::storage::box_floats(D, self.words_per_mask());
+        let n = self.options.box_floats(D, self.words_per_mask());
         Ok(StoredBoxes {
             lanes: floats.get(..n).unwrap_or(floats).as_chunks::<64>().0,
             live: self.live_mask(),
@@ -136,8 +136,8 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// `None` past the storage.
     #[inline(always)]
     fn lanes(&self, side: usize, axis: usize, word: usize) -> Option<Lanes<'_>> {
-        let lane = word.saturating_mul(2 * D).saturating_add(side * D + axis);
-        self.lanes.get(lane)
+        self.lanes
+            .get(crate::storage::box_lane(D, word, side, axis))
     }
 
     /// The bits of `word` (candidate word `index`: slots `64 · index ..`) whose stored box
