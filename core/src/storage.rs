@@ -16,12 +16,10 @@
 //! `slicemask-std` does. They are derived words: [`write_coarse_summaries`] computes them.
 //!
 //! Apart from the words, a storage may keep the objects' boxes
-//! ([`Options::stored_boxes`](crate::Options::stored_boxes)): [`box_floats`]`(D, W)` floats
-//! as structure-of-arrays by mask word, so that one candidate word's boxes lie together:
-//! block `i` (`2 · D · 64` floats, for the slots `64 · i ..` of word `i`) holds 64 lower faces
-//! of axis 0, of axis 1, ..., then 64 upper faces of each axis. Slot `s`'s lower face on
-//! axis `a` is float `(s / 64 · 2D + a) · 64 + s % 64`, its upper face `D` lanes further.
-//! Growing `W` appends blocks.
+//! ([`Options::stored_boxes`](crate::Options::stored_boxes)): [`box_floats`]`(D, W)` floats,
+//! one box after another by slot, so that a candidate's box is one read of `2 · D`
+//! neighbouring floats (one cache line, two for some): slot `s`'s lower face on axis `a` is
+//! float `2D · s + a`, its upper face float `2D · s + D + a`. Growing `W` appends slots.
 
 use crate::Error;
 
@@ -34,22 +32,12 @@ pub const fn box_floats(dims: usize, words_per_mask: usize) -> usize {
     dims.saturating_mul(128).saturating_mul(words_per_mask)
 }
 
-/// The lane (64 floats, one per slot of word `word`) of the faces on `axis` among
-/// stored-box floats of `dims` dimensions: lower faces (`side` 0) or upper (`side` 1); see
-/// the [module docs](self).
-#[inline(always)]
-pub(crate) const fn box_lane(dims: usize, word: usize, side: usize, axis: usize) -> usize {
-    word.saturating_mul(2 * dims)
-        .saturating_add(side * dims + axis)
-}
-
-/// Where slot `slot`'s face on `axis` (`side` as for [`box_lane`]) lies among stored-box
-/// floats of `dims` dimensions.
+/// Where slot `slot`'s face on `axis` lies among stored-box floats of `dims` dimensions:
+/// its lower face (`side` 0) or upper (`side` 1); see the [module docs](self).
 #[inline(always)]
 pub(crate) const fn box_float_at(dims: usize, slot: usize, side: usize, axis: usize) -> usize {
-    box_lane(dims, slot / 64, side, axis)
-        .saturating_mul(64)
-        .saturating_add(slot % 64)
+    slot.saturating_mul(2 * dims)
+        .saturating_add(side * dims + axis)
 }
 
 /// Block `i` of `words` (or of stored-box floats), in blocks of `len` (mask `i`, say);

@@ -326,8 +326,8 @@ fn validate_catches_a_corrupted_stored_box() {
         bm.build(&boxes).unwrap();
         bm.validate().unwrap();
     }
-    // Slot 1's upper face on axis 2 (floats (D + 2) · 64 + 1) moved to another slice.
-    let at = (3 + 2) * 64 + 1;
+    // Slot 1's upper face on axis 2 (float 2D · 1 + D + 2) moved to another slice.
+    let at = 2 * 3 + 3 + 2;
     storage.boxes_mut()[at] = 0.95;
     let bm = BinaryMasks::open(grid(), &storage, options).unwrap();
     assert_eq!(bm.validate(), Err(Inconsistency::StoredBox { slot: 1 }));

@@ -31,22 +31,18 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
 
 /// An index's stored boxes ([`Options::stored_boxes`](crate::Options::stored_boxes)), as a
 /// [`BoxSource`] for [`Candidates::exact`] and [`Pairs::exact`](super::Pairs::exact): the
-/// exact test then reads the boxes by slot, next to the candidate words, and tests a whole
-/// word's candidates at a time. Pass an index's boxes to that index's queries only (another
-/// index's slots name other objects).
+/// exact test then reads the boxes by slot, a whole candidate word at a time, with no id
+/// lookup. Pass an index's boxes to that index's queries only (another index's slots name
+/// other objects).
 #[derive(Clone, Copy, Debug)]
 pub struct StoredBoxes<'i, const D: usize> {
-    /// The faces, 64 slots (one word) per lane array: word `i`'s lower faces on each
-    /// axis, then its upper faces, at lanes `2D · i ..` (see [`crate::storage`]; short
-    /// if the storage is, which `open` rules out).
-    lanes: &'i [[f32; 64]],
+    /// The faces, `2D` floats a slot: lower faces, then upper (see [`crate::storage`];
+    /// short if the storage is, which `open` rules out).
+    floats: &'i [f32],
     live: &'i [u64],
     /// The id map, `None` when ids are slots.
     ids: Option<IdMap<'i>>,
 }
-
-/// The 64 lower (or upper) faces of one word's slots on one axis.
-type Lanes<'a> = &'a [f32; 64];
 
 impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// The boxes this index keeps, for `.exact(index.boxes()?)`; [`Error::NoStoredBoxes`]
@@ -58,7 +54,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         let floats = self.storage.boxes();
         let n = self.options.box_floats(D, self.words_per_mask());
         Ok(StoredBoxes {
-            lanes: floats.get(..n).unwrap_or(floats).as_chunks::<64>().0,
+            floats: floats.get(..n).unwrap_or(floats),
             live: self.live_mask(),
             ids: self.options.curve_ids.then(|| self.ids_map()),
         })
@@ -132,38 +128,28 @@ impl<const D: usize> StoredBoxes<'_, D> {
         crate::index::bit(self.live, slot).then_some(slot)
     }
 
-    /// The faces of word `word`'s 64 slots on `axis`, lower (`side = 0`) or upper (`1`);
-    /// `None` past the storage.
+    /// Slot `slot`'s lower and upper faces; `None` past the storage.
     #[inline(always)]
-    fn lanes(&self, side: usize, axis: usize, word: usize) -> Option<Lanes<'_>> {
-        self.lanes
-            .get(crate::storage::box_lane(D, word, side, axis))
+    fn faces(&self, slot: usize) -> Option<(&[f32; D], &[f32; D])> {
+        faces_at(self.floats, slot)
     }
 
     /// The bits of `word` (candidate word `index`: slots `64 · index ..`) whose stored box
-    /// overlaps `query`. The faces are read as 64-lane arrays once per word, so the test
-    /// per candidate is `2·D` compares without a bounds check or a branch.
+    /// overlaps `query`. The word's boxes are bounds-checked once, as one block, so the
+    /// test per candidate is one read of `2·D` neighbouring floats and `2·D` compares,
+    /// without a branch.
     #[inline(always)]
     pub(crate) fn filter_word(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
-        if word == 0 {
+        let start = crate::storage::box_float_at(D, index.saturating_mul(64), 0, 0);
+        let block = self.floats.get(start..).and_then(|f| f.get(..128 * D));
+        let Some(block) = block else {
             return 0;
-        }
-        let mut lo: [Lanes<'_>; D] = [&NO_LANES; D];
-        let mut hi: [Lanes<'_>; D] = [&NO_LANES; D];
-        for axis in 0..D {
-            match (self.lanes(0, axis, index), self.lanes(1, axis, index)) {
-                (Some(l), Some(h)) => (lo[axis], hi[axis]) = (l, h),
-                _ => return 0,
-            }
-        }
+        };
         let mut out = 0u64;
         let mut bits = word;
         while bits != 0 {
-            let bit = bits.trailing_zeros() as usize & 63;
-            let mut hit = true;
-            for axis in 0..D {
-                hit &= (lo[axis][bit] <= query.hi[axis]) & (hi[axis][bit] >= query.lo[axis]);
-            }
+            let bit = bits.trailing_zeros() & 63;
+            let hit = faces_at(block, bit as usize).is_some_and(|f| faces_meet(f, query));
             out |= u64::from(hit) << bit;
             bits &= bits - 1;
         }
@@ -173,24 +159,35 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// The stored box of slot `slot`.
     #[inline]
     pub(crate) fn slot_box(&self, slot: usize) -> Option<Aabb<D>> {
-        let (word, bit) = (slot / 64, slot % 64);
-        let mut b = Aabb::new([0.0; D], [0.0; D]);
-        for axis in 0..D {
-            b.lo[axis] = self.lanes(0, axis, word)?[bit];
-            b.hi[axis] = self.lanes(1, axis, word)?[bit];
-        }
-        Some(b)
+        let (lo, hi) = self.faces(slot)?;
+        Some(Aabb::new(*lo, *hi))
     }
 
     /// Whether slot `slot`'s stored box overlaps `query`.
     #[inline]
     pub(crate) fn slot_overlaps(&self, slot: usize, query: &Aabb<D>) -> bool {
-        self.filter_word(1u64 << (slot % 64), slot / 64, query) != 0
+        self.faces(slot).is_some_and(|f| faces_meet(f, query))
     }
 }
 
-/// Lanes for an axis not yet read (never used: every axis is read before the test).
-static NO_LANES: [f32; 64] = [0.0; 64];
+/// Slot `slot`'s lower and upper faces among stored-box floats `floats` (see
+/// [`crate::storage`]); `None` past their end.
+#[inline(always)]
+fn faces_at<const D: usize>(floats: &[f32], slot: usize) -> Option<(&[f32; D], &[f32; D])> {
+    let rest = floats.get(crate::storage::box_float_at(D, slot, 0, 0)..)?;
+    let (lo, rest) = rest.split_first_chunk::<D>()?;
+    Some((lo, rest.first_chunk::<D>()?))
+}
+
+/// Whether faces `(lo, hi)` meet `query`: every compare made, no branch.
+#[inline(always)]
+fn faces_meet<const D: usize>((lo, hi): (&[f32; D], &[f32; D]), query: &Aabb<D>) -> bool {
+    let mut hit = true;
+    for axis in 0..D {
+        hit &= (lo[axis] <= query.hi[axis]) & (hi[axis] >= query.lo[axis]);
+    }
+    hit
+}
 
 impl<const D: usize> BoxSource<D> for StoredBoxes<'_, D> {
     #[inline]

@@ -4,7 +4,7 @@
 //! at once (see `chunk_partners`), the AND over the axes is the candidate word of each
 //! object (what a box query over its own slices gives, masked to the slots above it), and
 //! with boxes the exact test narrows it before a single pair is visited: with the index's
-//! stored boxes a word at a time, from the `f32` lanes beside the masks. No object's
+//! stored boxes a word at a time, from the `f32` faces beside the masks. No object's
 //! slices are read back one by one, no box is re-covered, and no sweep order, scratch or
 //! plan is needed.
 //!
