@@ -28,20 +28,10 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// (its value is meaningful for live slots only).
     #[inline]
     pub(crate) fn slot_box(&self, slot: usize) -> Option<Aabb<D>> {
-        if !self.options.stored_boxes {
-            return None;
-        }
-        let floats = self.storage.boxes();
-        let at = |side: usize, axis: usize| floats.get(box_float_at(D, slot, side, axis)).copied();
         if slot >= self.capacity() {
             return None;
         }
-        let mut b = Aabb::new([0.0; D], [0.0; D]);
-        for axis in 0..D {
-            b.lo[axis] = at(0, axis)?;
-            b.hi[axis] = at(1, axis)?;
-        }
-        Some(b)
+        self.boxes().ok()?.slot_box(slot)
     }
 
     /// The stored box of object `id`, if the index keeps boxes and `id` is live.
