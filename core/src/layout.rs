@@ -57,8 +57,8 @@ pub struct Options {
     pub curve_ids: bool,
     /// Which order curve ids follow.
     pub id_order: IdOrder,
-    /// Keep each object's box in the storage, as `f32` structure-of-arrays beside the
-    /// masks (`2 · D · 4` bytes per object slot), so exact queries need no caller boxes:
+    /// Keep each object's box in the storage, as `f32` faces by slot beside the masks
+    /// (`2 · D · 4` bytes per object slot), so exact queries need no caller boxes:
     /// see [`BinaryMasks::boxes`](crate::BinaryMasks::boxes). Absent in serialized options
     /// written before it existed: off.
     #[cfg_attr(feature = "serde", serde(default))]
