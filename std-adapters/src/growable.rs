@@ -226,7 +226,7 @@ impl<const D: usize, K: Kernel> GrowableMasks<D, K> {
             }
             write_coarse_summaries(&storage.summaries, new_sw, &mut storage.coarse);
         }
-        // Stored boxes, a block of faces per mask word: the old blocks, then zeroed new ones.
+        // Stored boxes, by slot: the old slots' faces, then zeroed new ones.
         let old_boxes = &self.inner.as_storage().boxes;
         storage.boxes[..old_boxes.len()].copy_from_slice(old_boxes);
         if options.curve_ids {

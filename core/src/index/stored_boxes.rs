@@ -1,5 +1,6 @@
 //! The objects' boxes kept in the storage ([`Options::stored_boxes`](crate::Options)), as
-//! `f32` faces beside the masks, one box after another by slot (see [`crate::storage`]). The updates keep them equal to the boxes the masks were set from;
+//! `f32` faces beside the masks, one box after another by slot (see [`crate::storage`]).
+//! The updates keep them equal to the boxes the masks were set from;
 //! [`BinaryMasks::validate`] checks that.
 
 use super::{BinaryMasks, ObjectId};

@@ -141,7 +141,8 @@ impl<const D: usize> StoredBoxes<'_, D> {
     #[inline(always)]
     pub(crate) fn filter_word(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
         let start = crate::storage::box_float_at(D, index.saturating_mul(64), 0, 0);
-        let block = self.floats.get(start..).and_then(|f| f.get(..128 * D));
+        let word_floats = crate::storage::box_floats(D, 1);
+        let block = self.floats.get(start..).and_then(|f| f.get(..word_floats));
         let Some(block) = block else {
             return 0;
         };
