@@ -203,7 +203,8 @@ fn main() {
          rendered by `slicemask render` ({WIDTH}×{HEIGHT}, primary and shadow rays, one rayon \
          thread; time of the whole run: read, build, trace, write the PNG; fastest of {} \
          rounds, one when a render takes over 2 s; the sweep's two fastest and the default \
-         then rendered again twice, alternately, each keeping its fastest) with its default grid (the configuration chooser's, `Workload::RAYS`) and with \
+         then rendered again twice, alternately, each keeping its fastest) with its default grid (the configuration chooser's for the render's rays, \
+         `Workload::render(lights)`: a camera ray a pixel and a shadow ray to each light) and with \
          each `-m` of {:?} (slices on the longest axis, the others by the aspect). Target: \
          default within 1.5× of the best.\n\n| scene | objects | default grid | default | best \
          `-m` | its grid | best | default/best |\n|---|---:|---|---:|---:|---|---:|---:|",

@@ -196,8 +196,13 @@ pub struct Workload {
     pub boxes: f32,
     /// Full self-pair passes (broad phase).
     pub pairs: f32,
-    /// Rays cast through the scene.
+    /// Rays that start anywhere in the scene or outside it (camera rays, probes).
     pub rays: f32,
+    /// Rays that start on an object's surface (shadow, reflected and other secondary
+    /// rays): each starts in a cell as full as those around objects, so it tests more
+    /// candidates than a ray from anywhere, and finer slices pay more for it.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub rays_from_surfaces: f32,
     /// Objects moved.
     pub moves: f32,
     /// Edge of a box query as a multiple of the median object width, per axis.
@@ -215,17 +220,29 @@ impl Workload {
         boxes: 1.0,
         pairs: 0.0,
         rays: 0.0,
+        rays_from_surfaces: 0.0,
         moves: 0.0,
         query_scale: 2.0,
         memory_budget: None,
     };
 
-    /// Only rays.
+    /// Only rays, from anywhere in the scene.
     pub const RAYS: Workload = Workload {
         rays: 1.0,
         boxes: 0.0,
         ..Workload::BOXES
     };
+
+    /// Rendering with shadows: one camera ray a pixel and, where it hits, a shadow ray to
+    /// each of `lights` lights from the surface it hit.
+    pub const fn render(lights: f32) -> Workload {
+        Workload {
+            rays: 1.0,
+            rays_from_surfaces: lights,
+            boxes: 0.0,
+            ..Workload::BOXES
+        }
+    }
 
     /// Only self pairs.
     pub const PAIRS: Workload = Workload {
@@ -324,10 +341,6 @@ const MEAN_ABS_COSINE: [f64; 9] = [
     0.3125,
     0.2910,
 ];
-
-/// The share of rays the model takes to start on an object's surface (the rest start
-/// anywhere in the scene); see the ray terms in `model_terms`.
-const SURFACE_RAYS: f64 = 0.2;
 
 /// The option combinations the chooser considers. Summaries without curve ids are left
 /// out: with random ids nearly every word holds some object of every slab, so they only
@@ -825,7 +838,8 @@ fn model_terms<const D: usize>(
         }
         total.add_scaled(&per_object, f64::from(workload.pairs) * n);
     }
-    if workload.rays > 0.0 {
+    let all_rays = f64::from(workload.rays) + f64::from(workload.rays_from_surfaces);
+    if all_rays > 0.0 {
         // A ray crosses the domain along a line in a random direction (camera and shadow
         // rays do not follow the scene's aspect). By Cauchy's mean-chord formula its mean
         // travel along every axis is 2V/S = 1 / sum(1/extent), so it crosses
@@ -911,13 +925,10 @@ fn model_terms<const D: usize>(
             })
             .sum();
         let path = n * (start_share + cosine * to_hit * section_share);
-        // Some rays start on an object's surface (shadow and secondary rays), in a cell
-        // as full as the ones around objects are. The two ray benches pull apart here:
-        // priced as if every ray started anywhere, SPD balls (a flake of spheres on a
-        // floor) got 20×20×1 slices and rendered 1.95× slower than the best grid; with
-        // half the rays on surfaces it got 56×56×3 and the auto bench's rays from random
-        // points were 1.78× slower than its best. A fifth keeps both within 1.5×.
-        let tested = (path + SURFACE_RAYS * per_cell_candidates).min(n);
+        // A ray that starts on an object's surface (a shadow or secondary ray) starts in a
+        // cell as full as the ones around objects are and tests that cell's objects too.
+        let from_surfaces = f64::from(workload.rays_from_surfaces) / all_rays;
+        let tested = (path + from_surfaces * per_cell_candidates).min(n);
         // Ray summaries find a cell's words in a few reads when ids follow the curve;
         // with random ids a cell's objects are spread over its slices' words (the auto
         // bench measured 2.7-5.8× slower rays).
@@ -935,7 +946,7 @@ fn model_terms<const D: usize>(
             ray_candidates: tested,
             ..Terms::default()
         };
-        total.add_scaled(&ray, f64::from(workload.rays));
+        total.add_scaled(&ray, all_rays);
     }
     if workload.moves > 0.0 {
         let bits: f64 = slices
@@ -1062,7 +1073,13 @@ pub fn choose_among<const D: usize>(
     let mut smallest: Option<Config<D>> = None;
     // A pair pass is one region query per object.
     let pairs_dominate = f64::from(workload.pairs) * n
-        >= f64::from(workload.boxes + workload.cells + workload.rays + workload.moves);
+        >= f64::from(
+            workload.boxes
+                + workload.cells
+                + workload.rays
+                + workload.rays_from_surfaces
+                + workload.moves,
+        );
     let offered = |options: &Options| {
         let pays_nothing =
             // One word: nothing to summarise, no order to keep.
@@ -1255,6 +1272,7 @@ fn sanitized(w: &Workload) -> Workload {
         boxes: clean(w.boxes),
         pairs: clean(w.pairs),
         rays: clean(w.rays),
+        rays_from_surfaces: clean(w.rays_from_surfaces),
         moves: clean(w.moves),
         query_scale: if w.query_scale.is_finite() && w.query_scale >= 0.0 {
             w.query_scale
@@ -1263,7 +1281,7 @@ fn sanitized(w: &Workload) -> Workload {
         },
         memory_budget: w.memory_budget,
     };
-    if out.cells + out.boxes + out.pairs + out.rays + out.moves <= 0.0 {
+    if out.cells + out.boxes + out.pairs + out.rays + out.rays_from_surfaces + out.moves <= 0.0 {
         out.boxes = 1.0;
     }
     out
@@ -1387,6 +1405,35 @@ mod tests {
         assert!(c.slices[2] * 6 <= c.slices[0].min(c.slices[1]), "{c}");
         assert!(c.slices[0] >= 16 && c.slices[1] >= 16, "{c}");
         assert!(c.grid().is_ok());
+    }
+
+    #[test]
+    fn rays_from_surfaces_pay_for_finer_cells() {
+        // A shadow ray starts in a cell as full as those around objects: a render (a camera
+        // ray and three shadow rays a pixel) gets finer slices than rays from anywhere, and
+        // its pricing of the same grid is higher.
+        let boxes = floor_and_clump();
+        let summary = SceneSummary::from_boxes(&boxes);
+        let anywhere = choose(&summary, &Workload::RAYS);
+        let render = choose(&summary, &Workload::render(3.0));
+        let cells = |c: &Config<3>| c.slices.iter().map(|&m| u64::from(m)).product::<u64>();
+        assert!(cells(&render) > cells(&anywhere), "{render} vs {anywhere}");
+        let tested = |w: &Workload| terms(&summary, w, &anywhere.slices, &anywhere.options);
+        let (a, r) = (tested(&Workload::RAYS), tested(&Workload::render(3.0)));
+        assert!(r.ray_candidates > a.ray_candidates, "{r:?} vs {a:?}");
+        // Four rays a pixel are priced as four rays.
+        assert!((r.queries - 4.0).abs() < 1e-9 && (a.queries - 1.0).abs() < 1e-9);
+        // Rays from surfaces alone are a workload too, and bad weights count as none.
+        let only = Workload {
+            rays: f32::NAN,
+            ..Workload::render(1.0)
+        };
+        assert!(choose(&summary, &only).grid().is_ok());
+        let negative = Workload {
+            rays_from_surfaces: -5.0,
+            ..Workload::RAYS
+        };
+        assert_eq!(choose(&summary, &negative), anywhere);
     }
 
     #[test]

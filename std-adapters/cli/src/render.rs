@@ -20,6 +20,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
+use slicemask::config::Workload;
 use slicemask::query::{RayMasks, RayScratch};
 use slicemask::ray::{cross, dot, sub, Ray, RayStats, WatertightRay};
 use slicemask::Kernel;
@@ -134,7 +135,15 @@ pub fn run(args: &RenderArgs) -> Result<String, RenderError> {
         what,
         source,
     };
-    let rs = RayScene::new(&scene.primitives, args.slices).map_err(prepare)?;
+    // The chooser is told the rays this render casts: a camera ray a pixel and, where it
+    // hits, a shadow ray from the surface to each light.
+    let shadow_rays = match (args.no_shadows, scene.lights.len()) {
+        (true, _) => 0,
+        (false, 0) => DEFAULT_LIGHTS,
+        (false, lights) => lights,
+    };
+    let workload = Workload::render(shadow_rays as f32);
+    let rs = RayScene::for_workload(&scene.primitives, args.slices, &workload).map_err(prepare)?;
     let materials: Vec<Material> = rs.original.iter().map(|&i| materials[i as usize]).collect();
     let bm = rs.build_bm().map_err(|e| index_error("BM build", e))?;
     let index = bm.as_inner();
@@ -301,6 +310,9 @@ fn load(args: &RenderArgs) -> Result<(Scene, String, Vec<Material>), RenderError
     }
 }
 
+/// How many lights [`default_lights`] places.
+const DEFAULT_LIGHTS: usize = 2;
+
 /// A key light above and to the right of the camera, and a dim fill from the left.
 fn default_lights(camera: &slicemask_std::scene::Camera) -> Vec<Light> {
     let back = sub(camera.from, camera.at);
@@ -317,7 +329,7 @@ fn default_lights(camera: &slicemask_std::scene::Camera) -> Vec<Light> {
             ),
         )
     };
-    vec![
+    let lights: [Light; DEFAULT_LIGHTS] = [
         Light {
             position: place(0.6, 0.9, 0.8),
             color: Some([1.0, 0.97, 0.9]),
@@ -326,7 +338,8 @@ fn default_lights(camera: &slicemask_std::scene::Camera) -> Vec<Light> {
             position: place(-0.9, 0.2, 0.5),
             color: Some([0.35, 0.38, 0.45]),
         },
-    ]
+    ];
+    lights.to_vec()
 }
 
 struct Shader<'a> {

@@ -1,6 +1,7 @@
 //! Getting a scene ready for rays: ids along a Morton curve, a grid sized to the scene,
 //! the indexes (BM with its ray summaries, SS), and cameras.
 
+use slicemask::config::Workload;
 use slicemask::curve::morton_key;
 use slicemask::ray::{cross, sub, Ray, WatertightRay};
 use slicemask::{Aabb, Error, Grid, ObjectId};
@@ -31,10 +32,20 @@ pub struct RayScene {
 
 impl RayScene {
     /// Numbers `primitives` along a Morton curve and sizes a grid for them: by default the
-    /// configuration chooser's grid for rays (`chosen_grid`); with `long_slices` the long
-    /// axis of the bounds gets that many slices, the others as many as keeps cells
-    /// near-cubic.
+    /// configuration chooser's grid for rays from anywhere (`chosen_grid`); with
+    /// `long_slices` the long axis of the bounds gets that many slices, the others as many
+    /// as keeps cells near-cubic.
     pub fn new(primitives: &[Primitive], long_slices: Option<u32>) -> Result<Self, PrepError> {
+        Self::for_workload(primitives, long_slices, &Workload::RAYS)
+    }
+
+    /// As [`RayScene::new`], with the chooser told which rays will be cast (a renderer's
+    /// shadow rays start on surfaces: [`Workload::render`]).
+    pub fn for_workload(
+        primitives: &[Primitive],
+        long_slices: Option<u32>,
+        workload: &Workload,
+    ) -> Result<Self, PrepError> {
         let boxes: Vec<Aabb<3>> = primitives.iter().map(Primitive::aabb).collect();
         let bounds = boxes
             .iter()
@@ -51,7 +62,7 @@ impl RayScene {
         }
         let grid = match long_slices {
             Some(_) => grid_for(&bounds, boxes.len(), long_slices)?,
-            None => chosen_grid(&boxes)?,
+            None => chosen_grid(&boxes, workload)?,
         };
         let order = morton_order(&boxes, &bounds);
         Ok(Self {
@@ -185,11 +196,11 @@ pub fn grid_for(bounds: &Aabb<3>, n: usize, long: Option<u32>) -> Result<Grid<3>
     }
 }
 
-/// The grid the configuration chooser picks for rays on `boxes` (slices per axis by the
-/// spread of sizes and positions along it), scaled down if SS would need more than 2^24
-/// cells.
-pub fn chosen_grid(boxes: &[Aabb<3>]) -> Result<Grid<3>, PrepError> {
-    let config = slicemask_std::auto::choose_for(boxes, &slicemask::config::Workload::RAYS);
+/// The grid the configuration chooser picks for `workload`'s rays on `boxes` (slices per
+/// axis by the spread of sizes and positions along it), scaled down if SS would need more
+/// than 2^24 cells.
+pub fn chosen_grid(boxes: &[Aabb<3>], workload: &Workload) -> Result<Grid<3>, PrepError> {
+    let config = slicemask_std::auto::choose_for(boxes, workload);
     let mut slices = config.slices.map(|m| m as usize);
     while slices.iter().map(|&m| m as u64).product::<u64>() > MAX_CELLS {
         slices = slices.map(|m| (m * 9 / 10).max(1));
