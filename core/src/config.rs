@@ -234,7 +234,8 @@ impl Workload {
     };
 
     /// Rendering with shadows: one camera ray a pixel and, where it hits, a shadow ray to
-    /// each of `lights` lights from the surface it hit.
+    /// each of `lights` lights from the surface it hit (priced as if every camera ray hit:
+    /// a scene that fills the picture).
     pub const fn render(lights: f32) -> Workload {
         Workload {
             rays: 1.0,
