@@ -140,12 +140,8 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// without a branch.
     #[inline(always)]
     pub(crate) fn filter_word(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
-        let start = crate::storage::box_float_at(D, index.saturating_mul(64), 0, 0);
-        let word_floats = crate::storage::box_floats(D, 1);
-        let block = self.floats.get(start..).and_then(|f| f.get(..word_floats));
-        let Some(block) = block else {
-            return 0;
-        };
+        // Empty past the storage: no face is found there, so no bit is kept.
+        let block = crate::storage::block(self.floats, index, crate::storage::box_floats(D, 1));
         let mut out = 0u64;
         let mut bits = word;
         while bits != 0 {
