@@ -344,7 +344,7 @@ fn main() {
              bounds; closest hit with the watertight ray-triangle test (ray-sphere, ray-cone for the \
              SPD scenes), the same test for every method, and every method checked to return the same \
              hits (object and distance) before timing. Single-thread figures are rays per second of the \
-             thread's CPU time (the machine is shared; wall time for the all-core column). Ids in Morton order of the box centres; grid \
+             thread's CPU time (the machine is shared; wall time for the all-core column). Ids in Hilbert order of the box centres; grid \
              `2·cbrt(N)` slices on the long axis, the others scaled to the bounds. Median of {runs} \
              passes. BM: `RayMasks` (packed slice sets with two summary levels, mailbox mask), kernel \
              `{backend}`; SS: `UniformGrid` + the same cell walk + ray-stamp mailboxing; bvh: \

@@ -479,6 +479,7 @@ impl<const D: usize> fmt::Display for Config<D> {
             match (self.options.curve_ids, self.options.id_order) {
                 (false, _) => "off",
                 (true, IdOrder::Morton) => "on (Morton order)",
+                (true, IdOrder::Hilbert) => "on (Hilbert order)",
                 (true, IdOrder::Sweep) => "on (sweep order)",
                 (true, IdOrder::Tiled) => "on (tiled order)",
             },
@@ -1090,7 +1091,7 @@ pub fn choose_among<const D: usize>(
             // A pair pass on prefix/suffix masks lost to the plain layout on every scene of
             // the auto bench (1.6-2.2×), more than this model explains: not offered.
             || (workload.pairs > 0.0 && options.layout == Layout::PrefixSuffix)
-            // When the pair pass is most of the work, Morton ids with summaries (one region
+            // When the pair pass is most of the work, curve ids with summaries (one region
             // query per object) are not offered either: the auto bench measured them 5.5×
             // slower than sweep order at 16,384 uniform boxes (35 ms against 6.4 ms), about
             // 8× more than this model predicts for them.

@@ -26,10 +26,16 @@ pub enum Layout {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum IdOrder {
-    /// Along the Morton curve of the box centres: near objects share words, which makes
-    /// summaries sparse for cell and box queries.
-    #[default]
+    /// Along the Z (Morton) curve of the box centres: near objects share words, which
+    /// makes summaries sparse for cell and box queries. The curve jumps between distant
+    /// regions, so one word can hold objects from two of them (see [`IdOrder::Hilbert`]).
     Morton,
+    /// Along the Hilbert curve of the box centres ([`crate::curve::hilbert_key`]): as
+    /// Morton order, but the curve never jumps, so a word's objects stay in one region and
+    /// fewer words pass a query's summaries (at 10^6 uniform boxes, 4.5 words against
+    /// Morton's 7.2 a box query).
+    #[default]
+    Hilbert,
     /// By the lower box face along the axis whose extent, in slices, is largest relative
     /// to the boxes' mean width (the order of sort-and-sweep). Self pairs then read only a
     /// contiguous run of words per object (see [`crate::query::broad_phase`]).
@@ -37,7 +43,7 @@ pub enum IdOrder {
     /// Tiled sweep order: by column (tiles about one widest box wide on every axis but
     /// the sweep axis), then by the lower face on the sweep axis. Exact self pairs then
     /// read `O(1)` boxes per object (see [`crate::query::broad_phase`]); cell and box
-    /// queries find near objects in few words, as with Morton order.
+    /// queries find near objects in few words, as with curve order.
     Tiled,
 }
 
@@ -51,7 +57,7 @@ pub struct Options {
     /// Keep a summary bit per mask word (is it non-zero?), so queries touch only the
     /// words that can hold an answer. Costs `1/64` more memory.
     pub summaries: bool,
-    /// Number objects internally along a Morton curve of their box centres at `build`
+    /// Number objects internally along a curve of their box centres at `build`
     /// (and `reorder`), so that near objects share words; callers keep their own ids
     /// through an id map of 8 bytes per object slot.
     pub curve_ids: bool,
@@ -71,7 +77,7 @@ impl Options {
         layout: Layout::Slices,
         summaries: false,
         curve_ids: false,
-        id_order: IdOrder::Morton,
+        id_order: IdOrder::Hilbert,
         stored_boxes: false,
     };
 

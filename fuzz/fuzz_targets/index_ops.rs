@@ -21,7 +21,9 @@ use std::ops::ControlFlow;
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use slicemask::storage::{ArrayStorage, BufferStorage, Shape};
-use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, Layout, ObjectId, Options};
+use slicemask::{
+    Aabb, BinaryMasks, CellRange, Error, Grid, IdOrder, Layout, ObjectId, Options,
+};
 use slicemask_fuzz::{
     check_unordered, expected_prefix, ids_of_mask, mask_of, visit_box, visit_cell, visit_pairs,
     BmView, Subject,
@@ -115,10 +117,14 @@ fn options_of(pick: u8) -> Options {
     } else {
         Layout::PrefixSuffix
     };
-    Options::PLAIN
+    let options = Options::PLAIN
         .with_layout(layout)
-        .with_summaries(pick & 2 != 0)
-        .with_curve_ids(pick & 4 != 0)
+        .with_summaries(pick & 2 != 0);
+    match (pick & 4 != 0, pick & 8 != 0) {
+        (false, _) => options,
+        (true, false) => options.with_id_order(IdOrder::Hilbert),
+        (true, true) => options.with_id_order(IdOrder::Morton),
+    }
 }
 
 fn kernel(pick: u8) -> AnyKernel {

@@ -224,7 +224,10 @@ fn display_names_the_id_order() {
     let pairs = choose_for(&boxes, &Workload::PAIRS).to_string();
     assert!(pairs.contains("curve ids on (sweep order)"), "{pairs}");
     let queries = choose_for(&boxes, &Workload::BOXES).to_string();
-    assert!(queries.contains("curve ids on (Morton order)"), "{queries}");
+    assert!(
+        queries.contains("curve ids on (Hilbert order)"),
+        "{queries}"
+    );
 }
 
 #[test]

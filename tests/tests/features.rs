@@ -104,7 +104,7 @@ fn serde_round_trips_every_value_type() {
     for layout in [Layout::Slices, Layout::PrefixSuffix] {
         assert_eq!(json_round_trip(&layout), layout);
     }
-    for order in [IdOrder::Morton, IdOrder::Sweep] {
+    for order in [IdOrder::Hilbert, IdOrder::Morton, IdOrder::Sweep] {
         assert_eq!(json_round_trip(&order), order);
     }
     let options = Options {
@@ -254,6 +254,10 @@ fn snapshot_round_trip_answers_the_same_queries() {
             curve_ids: true,
             id_order: IdOrder::Morton,
             stored_boxes: false,
+        },
+        Options {
+            curve_ids: true,
+            ..Options::PLAIN
         },
         Options {
             summaries: true,

@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use slicemask::storage::{ArrayStorage, BufferStorage};
-use slicemask::{Aabb, BinaryMasks, Grid, Layout, Options};
+use slicemask::{Aabb, BinaryMasks, Grid, IdOrder, Layout, Options};
 use slicemask_simd::{AnyKernel, Backend};
 use slicemask_std::baseline::{BruteForce, ResidencyMasks, UniformGrid};
 use slicemask_std::GrowableMasks;
@@ -72,10 +72,10 @@ fn check_all<const D: usize>(slices: [usize; D], boxes: &[Aabb<D>], queries: &[A
 }
 
 /// Both layouts, with and without summaries, with and without curve-ordered ids.
-const ALL_OPTIONS: [Options; 8] = {
-    let mut all = [Options::PLAIN; 8];
+const ALL_OPTIONS: [Options; 12] = {
+    let mut all = [Options::PLAIN; 12];
     let mut i = 0;
-    while i < 8 {
+    while i < 12 {
         let layout = if i & 1 == 0 {
             Layout::Slices
         } else {
@@ -84,7 +84,11 @@ const ALL_OPTIONS: [Options; 8] = {
         all[i] = Options::PLAIN
             .with_layout(layout)
             .with_summaries(i & 2 != 0)
-            .with_curve_ids(i & 4 != 0);
+            .with_curve_ids(i & 4 != 0 || i >= 8);
+        if i >= 8 {
+            // The default curve is Hilbert's; Morton order stays an option.
+            all[i] = all[i].with_id_order(IdOrder::Morton);
+        }
         i += 1;
     }
     all

@@ -24,6 +24,7 @@ fn all_options() -> Vec<Options> {
         for summaries in [false, true] {
             let base = Options::PLAIN.with_layout(layout).with_summaries(summaries);
             out.push(base);
+            out.push(base.with_id_order(IdOrder::Hilbert));
             out.push(base.with_id_order(IdOrder::Morton));
             out.push(base.with_id_order(IdOrder::Sweep));
             out.push(base.with_id_order(IdOrder::Tiled));

@@ -2,7 +2,7 @@
 
 use super::id_map::{low, IdMapMut, NONE};
 use super::{set_bit, BinaryMasks, ObjectId};
-use crate::curve::morton_key;
+use crate::curve::{hilbert_key, morton_key};
 use crate::kernel::Kernel;
 use crate::layout::{IdOrder, Layout};
 use crate::query::broad_phase::{coordinate_key, SweepTracker};
@@ -577,7 +577,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
     }
 
-    /// With curve ids: gives the live objects new slots along the Morton curve of their
+    /// With curve ids: gives the live objects new slots along the curve of their
     /// boxes' centres, restoring coherence after inserts. `boxes[id]` is object `id`'s
     /// box; ids do not change. Without curve ids this does nothing.
     pub fn reorder(&mut self, boxes: &[Aabb<D>]) -> Result<(), Error> {
@@ -607,7 +607,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let grid = self.grid;
         let mut tiling = None;
         let sweep_axis = match self.options.id_order {
-            IdOrder::Morton => None,
+            IdOrder::Morton | IdOrder::Hilbert => None,
             IdOrder::Sweep | IdOrder::Tiled => {
                 let mut spread = SweepTracker::new();
                 let map = self.storage.parts().id_map;
@@ -628,11 +628,12 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 Some(spread.best_axis())
             }
         };
+        let hilbert = self.options.id_order == IdOrder::Hilbert;
         let map = self.storage.parts_mut().id_map;
         let n = n.min(map.len());
         let (placed, free) = map.split_at_mut(n);
-        // Key: the top 32 bits of the Morton code (or the lower face on the sweep axis, or
-        // the tiled column) above the id, so one u64 sort orders by curve position, ties
+        // Key: the curve position (or the lower face on the sweep axis, or the tiled
+        // column) above the id, so one u64 sort orders by curve position, ties
         // by id. An id without a box (not so for any caller) sorts last and is placed
         // nowhere.
         for w in placed.iter_mut() {
@@ -642,6 +643,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 .map_or(u32::MAX, |b| match (&tiling, sweep_axis) {
                     (Some(t), _) => u32::try_from(t.column(b)).unwrap_or(u32::MAX),
                     (None, Some(axis)) => b.lo.get(axis).map_or(u32::MAX, |&x| coordinate_key(x)),
+                    (None, None) if hilbert => hilbert_key(grid.domain(), b),
                     (None, None) => morton_key(grid.domain(), b),
                 });
             *w = (u64::from(key) << 32) | id as u64;

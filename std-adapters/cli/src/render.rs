@@ -27,7 +27,7 @@ use slicemask::Kernel;
 
 pub use error::{PrepError, RenderError};
 pub use flake::sphereflake;
-pub use prep::{grid_for, morton_order, RayScene, View};
+pub use prep::{curve_order, grid_for, RayScene, View};
 pub use shapes::{hit_primitive, normal_at, ray_cone};
 
 use slicemask_std::scene::{read_path_with, Light, Limits, Primitive, Scene};

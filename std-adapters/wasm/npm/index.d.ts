@@ -12,7 +12,7 @@ export type Workload = 'boxes' | 'pairs' | 'cells';
 /** How the slice masks are stored. */
 export type MaskLayout = 'slices' | 'prefix-suffix';
 /** The order curve ids follow. */
-export type IdOrder = 'morton' | 'sweep';
+export type IdOrder = 'hilbert' | 'morton' | 'sweep';
 
 /** Where the module's bytes come from, if not the file beside the loader. */
 export type WasmSource = BufferSource | WebAssembly.Module | Response | URL | string;
@@ -36,7 +36,7 @@ export interface IndexOptions {
   curveIds?: boolean;
   /** Default 'slices'. */
   layout?: MaskLayout;
-  /** Curve ids along the Morton curve, or in sweep order (fast self pairs; implies curveIds). Default 'morton'. */
+  /** Curve ids along the Hilbert or Morton curve, or in sweep order (fast self pairs; implies curveIds). Default 'hilbert'. */
   idOrder?: IdOrder;
 }
 
@@ -58,7 +58,7 @@ export declare class Index {
     summaries: boolean,
     curveIds: boolean,
     prefixSuffix: boolean,
-    sweepIds: boolean,
+    idOrder: IdOrder,
   );
   /** An index over `boxes` (ids 0..n-1) configured for `workload` by the core's chooser. */
   static auto(dims: Dims, boxes: Float32Array, workload: Workload): Index;

@@ -50,12 +50,12 @@ function api(glue, variant) {
     backend: glue.backend(),
     Index,
     BroadPhase,
-    createIndex({ dims, domain, slices, summaries = false, curveIds = false, idOrder = 'morton', layout = 'slices' }) {
+    createIndex({ dims, domain, slices, summaries = false, curveIds = false, idOrder = 'hilbert', layout = 'slices' }) {
       if (layout !== 'slices' && layout !== 'prefix-suffix') {
         throw new TypeError(`layout: "slices" or "prefix-suffix", got ${JSON.stringify(layout)}`);
       }
-      if (idOrder !== 'morton' && idOrder !== 'sweep') {
-        throw new TypeError(`idOrder: "morton" or "sweep", got ${JSON.stringify(idOrder)}`);
+      if (idOrder !== 'hilbert' && idOrder !== 'morton' && idOrder !== 'sweep') {
+        throw new TypeError(`idOrder: "hilbert", "morton" or "sweep", got ${JSON.stringify(idOrder)}`);
       }
       return new Index(
         dims,
@@ -64,7 +64,7 @@ function api(glue, variant) {
         Boolean(summaries),
         Boolean(curveIds),
         layout === 'prefix-suffix',
-        idOrder === 'sweep',
+        idOrder,
       );
     },
     autoIndex(dims, boxes, workload = 'boxes') {

@@ -189,7 +189,7 @@ impl<const D: usize> Masks<D> {
         let mut config = slicemask_std::auto::choose_for(&boxes, workload);
         if workload.pairs > 0.0 {
             // Self pairs sweep along one axis when the slots are in sweep order (see
-            // `slicemask::query::broad_phase`); the chooser's options know only Morton.
+            // `slicemask::query::broad_phase`); the chooser picks a curve for box queries.
             config.options = config
                 .options
                 .with_curve_ids(true)
@@ -281,7 +281,7 @@ impl<const D: usize> Masks<D> {
         }
     }
 
-    /// With curve ids, gives the objects new slots along their curve (Morton or sweep
+    /// With curve ids, gives the objects new slots along their curve (Hilbert, Morton or sweep
     /// order) from their current boxes; ids do not change. Restores fast pairs after
     /// many moves ([`Masks::sweep_axis`] is back).
     pub fn reorder(&mut self) -> Outcome<()> {

@@ -79,8 +79,8 @@ pub struct Index {
 
 #[wasm_bindgen]
 impl Index {
-    /// An empty index over `domain` (`2·dims` numbers) with `slices` per axis; with
-    /// `sweep_ids`, curve ids in sweep order (fast self pairs).
+    /// An empty index over `domain` (`2·dims` numbers) with `slices` per axis; `id_order`
+    /// is `hilbert`, `morton` or `sweep` (sweep turns curve ids on: fast self pairs).
     #[wasm_bindgen(constructor)]
     pub fn new(
         dims: u32,
@@ -89,8 +89,18 @@ impl Index {
         summaries: bool,
         curve_ids: bool,
         prefix_suffix: bool,
-        sweep_ids: bool,
+        id_order: &str,
     ) -> Result<Index, JsError> {
+        let (id_order, sweep_ids) = match id_order {
+            "hilbert" => (IdOrder::Hilbert, false),
+            "morton" => (IdOrder::Morton, false),
+            "sweep" => (IdOrder::Sweep, true),
+            other => {
+                return Err(JsError::new(&format!(
+                    "idOrder: \"hilbert\", \"morton\" or \"sweep\", got {other:?}"
+                )))
+            }
+        };
         let layout = if prefix_suffix {
             Layout::PrefixSuffix
         } else {
@@ -100,11 +110,7 @@ impl Index {
             .with_layout(layout)
             .with_summaries(summaries)
             .with_curve_ids(curve_ids || sweep_ids)
-            .with_id_order(if sweep_ids {
-                IdOrder::Sweep
-            } else {
-                IdOrder::Morton
-            });
+            .with_id_order(id_order);
         let inner = by_dims!(
             dims,
             batch::grid_from(domain, slices)

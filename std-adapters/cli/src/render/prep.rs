@@ -1,8 +1,8 @@
-//! Getting a scene ready for rays: ids along a Morton curve, a grid sized to the scene,
+//! Getting a scene ready for rays: ids along a Hilbert curve, a grid sized to the scene,
 //! the indexes (BM with its ray summaries, SS), and cameras.
 
 use slicemask::config::Workload;
-use slicemask::curve::morton_key;
+use slicemask::curve::hilbert_key;
 use slicemask::ray::{cross, sub, Ray, WatertightRay};
 use slicemask::{Aabb, Error, Grid, ObjectId};
 use slicemask_std::baseline::UniformGrid;
@@ -15,7 +15,7 @@ use super::shapes::{hit_primitive, normalize, scale};
 /// The most cells the chosen grid may have (SS keeps a list header per cell).
 const MAX_CELLS: u64 = 1 << 24;
 
-/// Primitives numbered for rays: object `id` is `primitives[id]`, in Morton order of the
+/// Primitives numbered for rays: object `id` is `primitives[id]`, in Hilbert order of the
 /// box centres, so ids close in number are close in space and a cell's candidates sit in
 /// few mask words.
 #[derive(Clone, Debug)]
@@ -31,7 +31,7 @@ pub struct RayScene {
 }
 
 impl RayScene {
-    /// Numbers `primitives` along a Morton curve and sizes a grid for them: by default the
+    /// Numbers `primitives` along a Hilbert curve and sizes a grid for them: by default the
     /// configuration chooser's grid for rays from anywhere (`chosen_grid`); with
     /// `long_slices` the long axis of the bounds gets that many slices, the others as many
     /// as keeps cells near-cubic.
@@ -64,7 +64,7 @@ impl RayScene {
             Some(_) => grid_for(&bounds, boxes.len(), long_slices)?,
             None => chosen_grid(&boxes, workload)?,
         };
-        let order = morton_order(&boxes, &bounds);
+        let order = curve_order(&boxes, &bounds);
         Ok(Self {
             primitives: order.iter().map(|&i| primitives[i as usize]).collect(),
             boxes: order.iter().map(|&i| boxes[i as usize]).collect(),
@@ -208,13 +208,13 @@ pub fn chosen_grid(boxes: &[Aabb<3>], workload: &Workload) -> Result<Grid<3>, Pr
     Grid::new(config.domain, slices).map_err(PrepError::Grid)
 }
 
-/// The permutation sorting `boxes` by the Morton code of their centres over `bounds`
-/// (the core's curve, [`morton_key`]), ties by input order.
-pub fn morton_order(boxes: &[Aabb<3>], bounds: &Aabb<3>) -> Vec<u32> {
+/// The permutation sorting `boxes` by the Hilbert key of their centres over `bounds`
+/// (the core's curve, [`hilbert_key`]), ties by input order.
+pub fn curve_order(boxes: &[Aabb<3>], bounds: &Aabb<3>) -> Vec<u32> {
     let mut keyed: Vec<(u32, u32)> = boxes
         .iter()
         .enumerate()
-        .map(|(i, b)| (morton_key(bounds, b), i as u32))
+        .map(|(i, b)| (hilbert_key(bounds, b), i as u32))
         .collect();
     keyed.sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
@@ -285,11 +285,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn morton_orders_by_curve() {
+    fn curve_order_follows_the_hilbert_curve() {
         let b = |x: f32, y: f32, z: f32| Aabb::new([x, y, z], [x, y, z]);
         let boxes = [b(1.0, 1.0, 1.0), b(0.0, 0.0, 0.0), b(1.0, 0.0, 0.0)];
         let bounds = Aabb::new([0.0; 3], [1.0; 3]);
-        assert_eq!(morton_order(&boxes, &bounds), [1, 2, 0]);
+        // The 3D curve starts at the origin's corner and ends at (1, 0, 0).
+        assert_eq!(curve_order(&boxes, &bounds), [1, 0, 2]);
     }
 
     #[test]

@@ -80,7 +80,7 @@ for (const variant of VARIANTS) {
     assert.throws(() => sm.createIndex({ dims: 2, domain: [0, 1, 1, 1], slices: 4 }), /empty on axis 1/);
     assert.throws(() => sm.createIndex({ dims: 2, domain: [0, NAN, 1, 1], slices: 4 }), /NaN or infinite/);
     assert.throws(() => sm.createIndex({ dims: 2, domain: [0, 0, 1, 1], slices: 4, layout: 'zigzag' }), /layout/);
-    assert.throws(() => sm.createIndex({ dims: 2, domain: [0, 0, 1, 1], slices: 4, idOrder: 'hilbert' }), /idOrder/);
+    assert.throws(() => sm.createIndex({ dims: 2, domain: [0, 0, 1, 1], slices: 4, idOrder: 'peano' }), /idOrder/);
     assert.throws(() => sm.autoIndex(2, new Float32Array([0, 0, 1, 1]), 'rays?'), /unknown "rays\?"/);
     assert.throws(() => sm.autoIndex(3, new Float32Array([0, 0, NAN, 1, 1, 1])), /boxes: box 0: coordinate on axis 2/);
     assert.throws(() => sm.autoBroadPhase(2, new Float32Array(6)), /6 numbers/);

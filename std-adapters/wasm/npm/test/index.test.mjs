@@ -8,6 +8,7 @@ import { Model, VARIANTS, boxAt, pairList, randomBoxes, rng, sorted } from './su
 const CONFIGS = [
   { name: 'plain', options: {} },
   { name: 'summaries + curve ids', options: { summaries: true, curveIds: true } },
+  { name: 'summaries + Morton ids', options: { summaries: true, curveIds: true, idOrder: 'morton' } },
   { name: 'prefix-suffix', options: { layout: 'prefix-suffix' } },
   { name: 'summaries + sweep ids', options: { summaries: true, idOrder: 'sweep' } },
 ];
