@@ -408,16 +408,18 @@ fn auto_vs_hand<const D: usize>(case: &Case<D>, q: Question, rows: &mut Vec<Row>
         }
         timed.push((ns, c));
     }
-    // On a shared machine the fastest of many one-off timings is partly luck. So the
-    // search's three fastest and the chosen configuration are timed again, alternately,
-    // and each keeps its fastest time: both sides of the ratio get the same chances.
+    // On a shared machine the fastest of many one-off timings is partly luck, and the
+    // search's three fastest are picked for that luck. So their search times are dropped
+    // and they and the chosen configuration are timed afresh, alternately, each keeping
+    // its fastest: both sides of the ratio get the same chances.
     timed.sort_by(|a, b| a.0.total_cmp(&b.0));
     timed.truncate(3);
-    let mut chosen_ns = chosen_ns;
+    let mut chosen_ns = f64::INFINITY;
+    timed.iter_mut().for_each(|t| t.0 = f64::INFINITY);
     let finalists: Vec<GrowableMasks<D>> =
         timed.iter().map(|(_, c)| index(c, &case.boxes)).collect();
     let chosen_index = index(&chosen, &case.boxes);
-    for _ in 0..if quick() { 1 } else { 2 } {
+    for _ in 0..if quick() { 1 } else { 3 } {
         chosen_ns = chosen_ns.min(measure(&chosen_index, case, q));
         for (t, idx) in timed.iter_mut().zip(&finalists) {
             t.0 = t.0.min(measure(idx, case, q));
@@ -608,10 +610,8 @@ fn suite() {
     };
     for &p in sizes {
         let c = uniform_case(p);
-        auto_vs_hand(&c, Question::Boxes, &mut rows);
-        if p <= 65_536 {
-            auto_vs_hand(&c, Question::Pairs, &mut rows);
-            auto_vs_hand(&c, Question::Rays, &mut rows);
+        for q in [Question::Boxes, Question::Pairs, Question::Rays] {
+            auto_vs_hand(&c, q, &mut rows);
         }
         if (p >= 4096 || quick()) && selected(&c.name, Question::Boxes) {
             peer_rows.push(peers_row(&peers_case(p)));
@@ -649,9 +649,6 @@ fn suite() {
                 Ok(s) => {
                     let c = case(name, s.boxes, 2000, 300);
                     for q in [Question::Boxes, Question::Pairs, Question::Rays] {
-                        if q == Question::Pairs && c.boxes.len() > 100_000 {
-                            continue;
-                        }
                         auto_vs_hand(&c, q, &mut rows);
                     }
                     progress(&rows, &peer_rows);
@@ -713,8 +710,9 @@ fn tables(rows: &[Row], peer_rows: &[PeerRow], started: Instant) -> String {
          scaled by each axis' share of the largest extent; configurations over 400 MB skipped. \
          Each configuration's answers are checked in one cold pass first; one whose check took \
          over {SCREEN}× the fastest time so far (chosen included) cannot be the fastest and keeps \
-         that time untimed (\"screened\" in the tried column). The search's three fastest and the chosen configuration are then timed again, twice \
-         alternately, each keeping its fastest. Box queries: edge twice the median object size, exact \
+         that time untimed (\"screened\" in the tried column). The search's three fastest and the chosen configuration are then timed afresh, three times \
+         alternately, each keeping its fastest of those (the search's own times are dropped: picked as the \
+         fastest of many, they are biased low). Box queries: edge twice the median object size, exact \
          test included; pairs: one full self-pair pass with the exact test; rays: closest hit \
          (slab test on the boxes) of rays from random points of the scene's bounds in directions \
          uniform on the sphere. Ratio = \

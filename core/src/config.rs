@@ -837,6 +837,13 @@ fn model_terms<const D: usize>(
             // not from probing the masks.
         } else {
             per_object.bits += probes;
+            if options.curve_ids {
+                // The pass asks in slot order, which is curve order: each object's region
+                // is next to the one before, so its surviving words are mostly in cache
+                // (measured at 10^6 uniform boxes: 0.47 s a pass at 48-96 slices an axis,
+                // a third of what cold survivors would cost).
+                per_object.cold_survivors = 0.0;
+            }
         }
         total.add_scaled(&per_object, f64::from(workload.pairs) * n);
     }
@@ -1073,15 +1080,6 @@ pub fn choose_among<const D: usize>(
 
     let mut best: Option<Config<D>> = None;
     let mut smallest: Option<Config<D>> = None;
-    // A pair pass is one region query per object.
-    let pairs_dominate = f64::from(workload.pairs) * n
-        >= f64::from(
-            workload.boxes
-                + workload.cells
-                + workload.rays
-                + workload.rays_from_surfaces
-                + workload.moves,
-        );
     let offered = |options: &Options| {
         let pays_nothing =
             // One word: nothing to summarise, no order to keep.
@@ -1091,11 +1089,6 @@ pub fn choose_among<const D: usize>(
             // A pair pass on prefix/suffix masks lost to the plain layout on every scene of
             // the auto bench (1.6-2.2×), more than this model explains: not offered.
             || (workload.pairs > 0.0 && options.layout == Layout::PrefixSuffix)
-            // When the pair pass is most of the work, curve ids with summaries (one region
-            // query per object) are not offered either: the auto bench measured them 5.5×
-            // slower than sweep order at 16,384 uniform boxes (35 ms against 6.4 ms), about
-            // 8× more than this model predicts for them.
-            || (pairs_dominate && options.curve_ids && !sweep_order(options))
             // Large scenes: see `PREFIX_SUFFIX_MAX_OBJECTS`.
             || (n >= PREFIX_SUFFIX_MAX_OBJECTS && options.layout == Layout::PrefixSuffix);
         !pays_nothing

@@ -177,14 +177,12 @@ fn ten_million_box_summary() {
         let c = choose(&s, &w);
         check_config(&c);
         assert_eq!(c.objects, 10_000_000);
+        assert!(c.options.summaries && c.options.curve_ids, "{w:?}: {c}");
         if w == Workload::PAIRS {
-            // The broad phase's order: one contiguous run of words per object.
-            assert!(
-                c.options.curve_ids && c.options.id_order == IdOrder::Sweep,
-                "{w:?}: {c}"
-            );
-        } else {
-            assert!(c.options.summaries && c.options.curve_ids, "{w:?}: {c}");
+            // Not the sweep: its run of partner words per object grows with the count, so
+            // past a few 10^5 uniform boxes one region query per object in curve order
+            // wins (the auto bench at 10^6: 0.47 s a pass against 1.0-1.3 s swept).
+            assert_eq!(c.options.id_order, IdOrder::Hilbert, "{w:?}: {c}");
         }
         // Stored boxes serve the exact test of box queries only.
         assert_eq!(c.options.stored_boxes, w == Workload::BOXES, "{w:?}: {c}");
@@ -497,8 +495,8 @@ fn sweep_order_only_for_pairs() {
             "{w:?}: {c}"
         );
     }
-    // The pair pass: sweep order (measured 5.5× faster than Morton ids with summaries on
-    // these boxes in the auto bench).
+    // The pair pass: sweep order (measured 1.7× faster than curve ids with summaries on
+    // 16,384 uniform boxes in the auto bench).
     let c = choose_for(&boxes, &Workload::PAIRS);
     assert!(
         c.options.curve_ids && c.options.id_order == IdOrder::Sweep,

@@ -186,15 +186,9 @@ impl<const D: usize> Masks<D> {
     /// An index over `flat` boxes (ids `0..n`) configured by the core's chooser.
     pub fn auto(flat: &[f32], workload: &Workload) -> Outcome<Self> {
         let boxes = boxes_from::<D>(flat, "boxes")?;
-        let mut config = slicemask_std::auto::choose_for(&boxes, workload);
-        if workload.pairs > 0.0 {
-            // Self pairs sweep along one axis when the slots are in sweep order (see
-            // `slicemask::query::broad_phase`); the chooser picks a curve for box queries.
-            config.options = config
-                .options
-                .with_curve_ids(true)
-                .with_id_order(IdOrder::Sweep);
-        }
+        // For pairs the chooser picks sweep order (see `slicemask::query::broad_phase`) or,
+        // on large scenes where the sweep's runs grow long, curve order with summaries.
+        let config = slicemask_std::auto::choose_for(&boxes, workload);
         let mut index = GrowableMasks::from_config(&config, boxes.len())?;
         index.build(&boxes)?;
         Ok(Self {
