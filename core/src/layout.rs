@@ -30,12 +30,6 @@ pub enum IdOrder {
     /// makes summaries sparse for cell and box queries. The curve jumps between distant
     /// regions, so one word can hold objects from two of them (see [`IdOrder::Hilbert`]).
     Morton,
-    /// Along the Hilbert curve of the box centres ([`crate::curve::hilbert_key`]): as
-    /// Morton order, but the curve never jumps, so a word's objects stay in one region and
-    /// fewer words pass a query's summaries (at 10^6 uniform boxes, 4.5 words against
-    /// Morton's 7.2 a box query).
-    #[default]
-    Hilbert,
     /// By the lower box face along the axis whose extent, in slices, is largest relative
     /// to the boxes' mean width (the order of sort-and-sweep). Self pairs then read only a
     /// contiguous run of words per object (see [`crate::query::broad_phase`]).
@@ -45,6 +39,13 @@ pub enum IdOrder {
     /// read `O(1)` boxes per object (see [`crate::query::broad_phase`]); cell and box
     /// queries find near objects in few words, as with curve order.
     Tiled,
+    // Last, so the variants before it keep their indices (serde's in compact formats).
+    /// Along the Hilbert curve of the box centres ([`crate::curve::hilbert_key`]): as
+    /// Morton order, but the curve never jumps, so a word's objects stay in one region and
+    /// fewer words pass a query's summaries (at 10^6 uniform boxes, 4.5 words against
+    /// Morton's 7.2 a box query).
+    #[default]
+    Hilbert,
 }
 
 /// Construction options of a [`BinaryMasks`](crate::BinaryMasks) index.
