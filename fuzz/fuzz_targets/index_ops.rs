@@ -21,9 +21,7 @@ use std::ops::ControlFlow;
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use slicemask::storage::{ArrayStorage, BufferStorage, Shape};
-use slicemask::{
-    Aabb, BinaryMasks, CellRange, Error, Grid, IdOrder, Layout, ObjectId, Options,
-};
+use slicemask::{Aabb, BinaryMasks, CellRange, Error, Grid, IdOrder, Layout, ObjectId, Options};
 use slicemask_fuzz::{
     check_unordered, expected_prefix, ids_of_mask, mask_of, visit_box, visit_cell, visit_pairs,
     BmView, Subject,
