@@ -194,6 +194,14 @@ impl<const D: usize> Grid<D> {
     /// outside the domain), or why the box is bad (NaN, infinite, inverted).
     #[inline(always)]
     pub fn cover(&self, b: &Aabb<D>) -> Result<CellRange<D>, Error> {
+        #[cfg(any(
+            target_feature = "sse2",
+            target_feature = "simd128",
+            all(target_arch = "aarch64", target_feature = "neon")
+        ))]
+        if D <= 4 {
+            return self.cover_in_lanes(b);
+        }
         b.check()?;
         let mut range = CellRange {
             lo: [0; D],
@@ -204,6 +212,54 @@ impl<const D: usize> Grid<D> {
             *lo = self.slice_of(axis, b_lo);
             *hi = self.slice_of(axis, b_hi);
         }
+        Ok(range)
+    }
+
+    /// [`Grid::cover`] for up to four axes, each step of the rule on all axes and both
+    /// faces in one vector instruction (the scalar form spent about 80 instructions of a
+    /// 3D move, most of them clamping six saturating float-to-int conversions). Same
+    /// rounding as [`slice_in`]: the subtraction and multiplication are the same IEEE
+    /// operations, and clamping to `0..=M-1` before truncating (NaN to 0) gives what the
+    /// saturating `as u32` and `min` give (`M - 1 < 2^16` is exact in `f32`).
+    #[cfg(any(
+        target_feature = "sse2",
+        target_feature = "simd128",
+        all(target_arch = "aarch64", target_feature = "neon")
+    ))]
+    #[inline(always)]
+    fn cover_in_lanes(&self, b: &Aabb<D>) -> Result<CellRange<D>, Error> {
+        use wide::{f32x4, i32x4, CmpGe, CmpLe};
+        let lanes = |x: &[f32; D]| {
+            let mut a = [0f32; 4];
+            a.iter_mut().zip(x).for_each(|(a, &x)| *a = x);
+            f32x4::from(a)
+        };
+        let (lo, hi) = (lanes(&b.lo), lanes(&b.hi));
+        let sound = lo.is_finite() & hi.is_finite() & lo.cmp_le(hi);
+        if !sound.all() {
+            // The padding lanes (0 <= 0) are sound: the fault is on a real axis.
+            b.check()?;
+        }
+        // `M - 1 < 2^16`: an `i32` lane, exact in `f32`.
+        let mut last = [0i32; 4];
+        last.iter_mut()
+            .zip(&self.slices)
+            .for_each(|(l, &m)| *l = m.saturating_sub(1) as i32);
+        let (origin, scale) = (lanes(&self.domain.lo), lanes(&self.scale));
+        let last = i32x4::from(last).round_float();
+        // `t & (t >= 0)`: negative and NaN (`0 · ∞`) lanes to 0, on every backend alike;
+        // then no lane is NaN, so `fast_min` is exact.
+        let slice = |x: f32x4| {
+            let t = (x - origin) * scale;
+            (t & t.cmp_ge(f32x4::ZERO)).fast_min(last).fast_trunc_int()
+        };
+        let (lo, hi) = (slice(lo).to_array(), slice(hi).to_array());
+        let mut range = CellRange {
+            lo: [0; D],
+            hi: [0; D],
+        };
+        range.lo.iter_mut().zip(lo).for_each(|(r, s)| *r = s as u32);
+        range.hi.iter_mut().zip(hi).for_each(|(r, s)| *r = s as u32);
         Ok(range)
     }
 
@@ -648,6 +704,80 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Per axis, what `cover` must give: the scalar rule on each face, or the first bad
+    /// axis's error.
+    fn cover_by_axes<const D: usize>(g: &Grid<D>, b: &Aabb<D>) -> Result<CellRange<D>, Error> {
+        b.check()?;
+        Ok(CellRange {
+            lo: core::array::from_fn(|axis| g.slice_of(axis, b.lo[axis])),
+            hi: core::array::from_fn(|axis| g.slice_of(axis, b.hi[axis])),
+        })
+    }
+
+    /// A coordinate for `cover`'s tests: near the domain, on a boundary, far outside,
+    /// signed zero, or (rarely) NaN or infinite.
+    fn coordinate(gen: &mut Gen, g: &Grid<1>) -> f32 {
+        let (lo, hi) = (g.domain().lo[0], g.domain().hi[0]);
+        match gen.below(12) {
+            0 => gen.any_finite(),
+            1 => g
+                .boundary(0, gen.below(u64::from(g.slices()[0])) as u32)
+                .unwrap_or(lo),
+            2 => [lo, hi, -0.0, 0.0, f32::MAX, -f32::MAX][gen.below(6) as usize],
+            3 if gen.below(8) == 0 => {
+                [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][gen.below(3) as usize]
+            }
+            _ => lo + (hi - lo) * (gen.below(1 << 20) as f32 / (1 << 20) as f32),
+        }
+    }
+
+    fn cover_matches_the_rule_in<const D: usize>(gen: &mut Gen, rounds: usize) {
+        for _ in 0..rounds {
+            let axes: [Grid<1>; D] = core::array::from_fn(|_| random_grid(gen));
+            let g = Grid::<D>::new(
+                Aabb::<D>::new(
+                    core::array::from_fn(|a| axes[a].domain().lo[0]),
+                    core::array::from_fn(|a| axes[a].domain().hi[0]),
+                ),
+                core::array::from_fn(|a| axes[a].slices()[0] as usize),
+            )
+            .unwrap();
+            let mut b = Aabb::<D>::new(
+                core::array::from_fn(|a| coordinate(gen, &axes[a])),
+                core::array::from_fn(|a| coordinate(gen, &axes[a])),
+            );
+            if gen.below(4) != 0 {
+                // Mostly sound boxes, so most rounds reach the slices.
+                for a in 0..D {
+                    if b.lo[a] > b.hi[a] {
+                        core::mem::swap(&mut b.lo[a], &mut b.hi[a]);
+                    }
+                }
+            }
+            assert_eq!(g.cover(&b), cover_by_axes(&g, &b), "{b:?} in {g:?}");
+        }
+    }
+
+    #[test]
+    fn cover_matches_the_rule_on_every_axis() {
+        // `cover` takes a vector path for up to four axes: it must give the scalar rule's
+        // slices and errors, whatever the domain's scale (tiny domains: an infinite scale,
+        // `0 · ∞` at the lower face) and whatever the box.
+        let mut gen = Gen(0xc0de_2026_1225);
+        let rounds = if cfg!(miri) { 20 } else { 3000 };
+        cover_matches_the_rule_in::<1>(&mut gen, rounds);
+        cover_matches_the_rule_in::<2>(&mut gen, rounds);
+        cover_matches_the_rule_in::<3>(&mut gen, rounds);
+        cover_matches_the_rule_in::<4>(&mut gen, rounds);
+        cover_matches_the_rule_in::<5>(&mut gen, rounds);
+        // An infinite scale: the lower face itself is `0 · ∞`, slice 0 by the rule.
+        let tiny = f32::from_bits(1);
+        let g = Grid::uniform(Aabb::new([0.0; 3], [tiny; 3]), MAX_SLICES_PER_AXIS).unwrap();
+        let b = Aabb::new([0.0; 3], [tiny; 3]);
+        assert_eq!(g.cover(&b), cover_by_axes(&g, &b));
+        assert_eq!(g.cover(&b).map(|r| r.lo), Ok([0; 3]));
     }
 
     #[test]

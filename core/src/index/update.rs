@@ -90,21 +90,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         self.in_domain &= self.grid.holds(b);
         self.write_slot_box(slot as usize, b);
         let sweep_axis = self.known_sweep_axis();
-        let moved_on_sweep_axis = if (0..D).all(|axis| self.small_column(axis)) {
-            // Every column in a few words: rewriting the object's bit in all of them costs
-            // no more than finding first whether its slices changed, and has no branch on
-            // the box. With `assign_run`, a teleport at p = 64, M = 7 went from 46 to 34 ns.
-            let mut moved = false;
-            for axis in 0..D {
-                let is = (new.lo[axis], new.hi[axis]);
-                let on_sweep_axis = sweep_axis == Some(axis);
-                let was = self.rewrite_small_column(axis, slot, is, on_sweep_axis);
-                moved |= on_sweep_axis && was.is_some_and(|was| was.0 != is.0);
-            }
-            moved
-        } else {
-            self.move_columns(slot, &new, sweep_axis)
-        };
+        let moved_on_sweep_axis = self.move_columns(slot, &new, sweep_axis);
         self.sweep_exact = false;
         self.tiling = None;
         if moved_on_sweep_axis {
@@ -113,8 +99,11 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         Ok(())
     }
 
-    /// `move_to`'s general path: each axis whose slices changed, by the cheapest way its
-    /// column allows. Returns whether the first slice on `sweep_axis` changed.
+    /// `move_to`'s work on the masks: each axis whose slices changed (at most four bit
+    /// reads tell), by the cheapest way its column allows. The check comes first on small
+    /// columns too: a step that keeps the object's slices then writes nothing (p = 64,
+    /// M = 7: 34 -> 21 ns), and a teleport costs no more than the full rewrite did alone.
+    /// Returns whether the first slice on `sweep_axis` changed.
     fn move_columns(
         &mut self,
         slot: ObjectId,
