@@ -1,10 +1,10 @@
 //! Small scenes (issue 11): 64 to 4,096 boxes in the unit cube, box queries of the objects'
 //! size (about two exact hits each), all pairs, cell count, cell ids into a caller's
-//! buffer (iterator and visitor), and moving one object; slicemask in each option (with the
+//! buffer (iterator and visitor), and moving one object (anywhere, and a small step); slicemask in each option (with the
 //! caller's boxes, and with the boxes stored in the index, `Options::stored_boxes`) beside a
 //! brute-force loop over structure-of-arrays `f32` boxes, parry3d's `Bvh` and rstar.
 //!
-//! - `cargo bench -p slicemask-benches --bench small`: every size, 7 rounds; writes
+//! - `cargo bench -p slicemask-benches --bench small`: every size, 25 rounds; writes
 //!   `benches/results/small.md`.
 //! - `... --bench small -- --test` (CI): the two smallest sizes, one round, answers
 //!   checked, nothing written.
@@ -39,7 +39,7 @@ fn rounds() -> usize {
     if quick() {
         1
     } else {
-        7
+        25
     }
 }
 
@@ -71,8 +71,11 @@ struct Case {
     boxes: Vec<Aabb<3>>,
     queries: Vec<Aabb<3>>,
     cells: Vec<[u32; 3]>,
-    /// Two boxes per moved object, alternated.
+    /// Two boxes per moved object, alternated: its own and one anywhere (a teleport).
     moves: Vec<(u32, Aabb<3>, Aabb<3>)>,
+    /// The same objects and their own boxes, alternated with the box a hundredth of a side
+    /// away on every axis (one frame of a slow body in a broad phase).
+    steps: Vec<(u32, Aabb<3>, Aabb<3>)>,
 }
 
 fn case(p: usize) -> Case {
@@ -93,6 +96,14 @@ fn case(p: usize) -> Case {
             let id = (i * 7919 % p) as u32;
             (id, boxes[id as usize], to)
         })
+        .collect::<Vec<_>>();
+    let step = 0.01 * s;
+    let steps = moves
+        .iter()
+        .map(|&(id, from, _)| {
+            let to = Aabb::new(from.lo.map(|x| x + step), from.hi.map(|x| x + step));
+            (id, from, to)
+        })
         .collect();
     Case {
         p,
@@ -101,6 +112,7 @@ fn case(p: usize) -> Case {
         queries,
         cells,
         moves,
+        steps,
     }
 }
 
@@ -255,7 +267,7 @@ fn time_bm<S: StorageMut, K: Kernel>(
     bm: &mut BinaryMasks<3, S, K>,
     c: &Case,
     want: &Truth,
-    rows: &mut [Row; 6],
+    rows: &mut [Row; 7],
 ) {
     time_bm_on(name, bm, c, want, rows, true);
 }
@@ -268,7 +280,7 @@ fn time_bm_on<S: StorageMut, K: Kernel>(
     bm: &mut BinaryMasks<3, S, K>,
     c: &Case,
     want: &Truth,
-    rows: &mut [Row; 6],
+    rows: &mut [Row; 7],
     same_grid: bool,
 ) {
     let boxes = c.boxes.as_slice();
@@ -395,26 +407,28 @@ fn time_bm_on<S: StorageMut, K: Kernel>(
             }),
         ));
     }
-    let nm = 2 * c.moves.len();
-    rows[5].times.push((
-        name.into(),
-        time(nm, || {
-            for (id, from, to) in &c.moves {
-                let _ = bm.move_to(*id, to);
-                let _ = bm.move_to(*id, from);
-            }
-        }),
-    ));
-    bm.validate().expect("consistent after the moves");
+    for (row, moves) in [(5, &c.moves), (6, &c.steps)] {
+        rows[row].times.push((
+            name.into(),
+            time(2 * moves.len(), || {
+                for (id, from, to) in moves {
+                    let _ = bm.move_to(*id, to);
+                    let _ = bm.move_to(*id, from);
+                }
+            }),
+        ));
+        bm.validate().expect("consistent after the moves");
+    }
 }
 
-const WORKLOADS: [&str; 6] = [
+const WORKLOADS: [&str; 7] = [
     "box query, exact",
     "all pairs, exact",
     "cell count",
     "cell ids into a buffer (iter)",
     "cell ids into a buffer (for_each)",
     "move one object",
+    "move one object a small step",
 ];
 
 fn p_aabb(b: &Aabb<3>) -> PAabb {
@@ -423,7 +437,7 @@ fn p_aabb(b: &Aabb<3>) -> PAabb {
 
 type RItem = GeomWithData<Rectangle<[f32; 3]>, u32>;
 
-fn peers(c: &Case, soa: &mut Soa, want: &Truth, rows: &mut [Row; 6]) {
+fn peers(c: &Case, soa: &mut Soa, want: &Truth, rows: &mut [Row; 7]) {
     let nq = c.queries.len();
     let nc = c.cells.len();
     // Brute force.
@@ -456,16 +470,17 @@ fn peers(c: &Case, soa: &mut Soa, want: &Truth, rows: &mut [Row; 6]) {
     });
     rows[3].times.push(("brute SoA".into(), ids_time));
     rows[4].times.push(("brute SoA".into(), ids_time));
-    let nm = 2 * c.moves.len();
-    rows[5].times.push((
-        "brute SoA".into(),
-        time(nm, || {
-            for (id, from, to) in &c.moves {
-                soa.write(*id as usize, black_box(to));
-                soa.write(*id as usize, black_box(from));
-            }
-        }),
-    ));
+    for (row, moves) in [(5, &c.moves), (6, &c.steps)] {
+        rows[row].times.push((
+            "brute SoA".into(),
+            time(2 * moves.len(), || {
+                for (id, from, to) in moves {
+                    soa.write(*id as usize, black_box(to));
+                    soa.write(*id as usize, black_box(from));
+                }
+            }),
+        ));
+    }
 
     // parry3d's Bvh: box queries (its AABB test is the exact test for boxes).
     let leaves: Vec<PAabb> = c.boxes.iter().map(p_aabb).collect();
@@ -516,8 +531,8 @@ fn peers(c: &Case, soa: &mut Soa, want: &Truth, rows: &mut [Row; 6]) {
     };
     assert_eq!(pairs(), want.pairs, "rstar pairs");
     rows[1].times.push(("rstar".into(), time(1, pairs)));
-    let moves = |tree: &mut RTree<RItem>| {
-        for (id, from, to) in &c.moves {
+    let moves = |tree: &mut RTree<RItem>, moves: &[(u32, Aabb<3>, Aabb<3>)]| {
+        for (id, from, to) in moves {
             let old = GeomWithData::new(Rectangle::from_corners(from.lo, from.hi), *id);
             let new = GeomWithData::new(Rectangle::from_corners(to.lo, to.hi), *id);
             tree.remove(&old);
@@ -526,14 +541,17 @@ fn peers(c: &Case, soa: &mut Soa, want: &Truth, rows: &mut [Row; 6]) {
             tree.insert(old);
         }
     };
-    rows[5]
-        .times
-        .push(("rstar".into(), time(nm, || moves(&mut tree))));
+    for (row, list) in [(5, &c.moves), (6, &c.steps)] {
+        let nm = 2 * list.len();
+        rows[row]
+            .times
+            .push(("rstar".into(), time(nm, || moves(&mut tree, list))));
+    }
     assert_eq!(tree.size(), c.p, "rstar moves kept every object");
 }
 
 /// The slicemask configurations measured at `p`.
-fn slicemask_rows(c: &Case, want: &Truth, rows: &mut [Row; 6]) {
+fn slicemask_rows(c: &Case, want: &Truth, rows: &mut [Row; 7]) {
     let grid = c.grid;
     // The no_std core over fixed arrays, scalar kernel: W a constant.
     macro_rules! fixed {
@@ -654,8 +672,9 @@ fn table(rows: &[Row]) -> String {
         out,
         "{}\n\nUniform boxes in the unit cube, side `0.5·(2/p)^(1/3)` (about two exact hits \
          per query of the same size), `M = ceil(1/side)` slices per axis; 1,000 box queries, \
-         1,000 random cells, 256 objects moved there and back. ns per operation (minimum of \
-         7 rounds); in brackets the brute-force time divided by this one (above 1: faster \
+         1,000 random cells, 256 objects moved there and back (to a box anywhere, and by \
+         a hundredth of their side on every axis). ns per operation (minimum of \
+         25 rounds); in brackets the brute-force time divided by this one (above 1: faster \
          than brute force). `fixed` is the no_std core over `ArrayStorage` (scalar kernel, \
          W a constant); `growable` is slicemask-std's index with the dispatched SIMD kernel; \
          `buffer` is the core over a caller's buffers (W known at run time) with the \
@@ -723,7 +742,7 @@ fn suite() {
         let c = case(p);
         let mut soa = Soa::new(&c.grid, &c.boxes);
         let want = truth(&c, &soa);
-        let mut rows: [Row; 6] = core::array::from_fn(|i| Row {
+        let mut rows: [Row; 7] = core::array::from_fn(|i| Row {
             workload: WORKLOADS[i],
             p,
             ..Row::default()
