@@ -1,8 +1,9 @@
 //! Small scenes (issue 11): 64 to 4,096 boxes in the unit cube, box queries of the objects'
 //! size (about two exact hits each), all pairs, cell count, cell ids into a caller's
-//! buffer (iterator and visitor), and moving one object (anywhere, and a small step); slicemask in each option (with the
-//! caller's boxes, and with the boxes stored in the index, `Options::stored_boxes`) beside a
-//! brute-force loop over structure-of-arrays `f32` boxes, parry3d's `Bvh` and rstar.
+//! buffer (iterator and visitor), and moving one object (anywhere, and a small step);
+//! slicemask in each option (with the caller's boxes, and with the boxes stored in the
+//! index, `Options::stored_boxes`) beside a brute-force loop over structure-of-arrays `f32`
+//! boxes, parry3d's `Bvh` and rstar.
 //!
 //! - `cargo bench -p slicemask-benches --bench small`: every size, 25 rounds; writes
 //!   `benches/results/small.md`.
