@@ -220,6 +220,10 @@ macro_rules! with_sources {
                 let $s = Fixed::new([a, b, c, d]);
                 $body
             }
+            &[a, b, c, d, e, f] => {
+                let $s = Fixed::new([a, b, c, d, e, f]);
+                $body
+            }
             many => {
                 let $s = Dyn::new(many);
                 $body
