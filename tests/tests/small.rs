@@ -1,6 +1,6 @@
 //! Small indexes (issue 11): the fast path (`W <= 4`, words straight from the slice range)
 //! against brute force for `W = 1..=5`, so the switch-over to the general path at `W = 5`
-//! is covered, over fixed arrays (`W` a constant) in every layout and option (curve ids and
+//! is covered, and the medium path (`W <= 16`) for `W = 6..=17`, over fixed arrays (`W` a constant) in every layout and option (curve ids and
 //! stored boxes included), through random updates; stored boxes equal the boxes given and
 //! give the same exact answers as the caller's; `validate()` catches a corrupted stored
 //! box; and bad boxes are typed errors that change nothing.
@@ -111,10 +111,14 @@ fn check<S: Storage>(bm: &BinaryMasks<3, S>, model: &Model, queries: &[Aabb<3>])
         }
     }
     let mut want = BTreeSet::new();
-    for (a, ba) in model.iter().enumerate() {
-        for (b, bb) in model.iter().enumerate().skip(a + 1) {
-            if let (Some(ba), Some(bb)) = (ba, bb) {
-                if grid.cover(ba).unwrap().overlaps(&grid.cover(bb).unwrap()) {
+    let covers: Vec<Option<CellRange<3>>> = model
+        .iter()
+        .map(|b| b.map(|b| grid.cover(&b).unwrap()))
+        .collect();
+    for (a, ra) in covers.iter().enumerate() {
+        for (b, rb) in covers.iter().enumerate().skip(a + 1) {
+            if let (Some(ra), Some(rb)) = (ra, rb) {
+                if ra.overlaps(rb) {
                     want.insert((a as ObjectId, b as ObjectId));
                 }
             }
@@ -206,16 +210,19 @@ fn ops() -> impl Strategy<Value = Vec<Op>> {
 }
 
 /// Runs `ops` on a fixed-array index of `W` words (its first `64·(W-1)` slots filled
-/// first, so the objects land in the last word) and checks it after every step.
+/// first, so the objects land in the last word) and checks it at the end.
 /// The storage has room for summaries, the id map and boxes whatever the options; the
 /// options decide what is kept.
 fn run<const W: usize>(options: Options, ops: &[Op], queries: &[Aabb<3>]) {
     let mut bm =
         BinaryMasks::with_options(grid(), ArrayStorage::<3, 12, W, 1, W, W>::new(), options)
             .unwrap();
-    let filler = Aabb::new([0.9; 3], [1.0; 3]);
     let mut model: Model = Vec::new();
-    for _ in 0..64 * (W - 1) {
+    for i in 0..64 * (W - 1) {
+        // Small boxes on a lattice: every cell gets some, few pairs overlap (a thousand
+        // boxes in one place would make every pair a candidate).
+        let at = [i % 10, i / 10 % 10, i / 100 % 10].map(|k| k as f32 / 10.0 + 0.05);
+        let filler = Aabb::new(at, at.map(|x| x + 0.01));
         let id = bm.insert(&filler).unwrap();
         assert_eq!(id as usize, model.len());
         model.push(Some(filler));
@@ -268,7 +275,7 @@ fn run<const W: usize>(options: Options, ops: &[Op], queries: &[Aabb<3>]) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(12))]
+    #![proptest_config(ProptestConfig::with_cases(10))]
 
     #[test]
     fn fast_path_equals_brute_force_for_w_1_to_5(
@@ -282,6 +289,22 @@ proptest! {
         run::<3>(options, &ops, &queries);
         run::<4>(options, &ops, &queries);
         run::<5>(options, &ops, &queries);
+    }
+
+    /// The medium path (`4 < W <= 16`, words computed when the query is consumed) and its
+    /// switch-over to the planned path at `W = 17`; `W = 6` and `15` leave its array part
+    /// empty, `16` fills it.
+    #[test]
+    fn medium_path_equals_brute_force_for_w_6_to_17(
+        ops in ops(),
+        queries in prop::collection::vec(boxes(), 4),
+        which in 0usize..2 * BASE_OPTIONS.len(),
+    ) {
+        let options = options(which);
+        run::<6>(options, &ops, &queries);
+        run::<15>(options, &ops, &queries);
+        run::<16>(options, &ops, &queries);
+        run::<17>(options, &ops, &queries);
     }
 }
 

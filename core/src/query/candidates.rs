@@ -111,6 +111,25 @@ impl WordCount for usize {
     }
 }
 
+/// Past the small paths, indexes of up to this many words a mask compute a query's
+/// candidate words on the stack when it is consumed, straight from the slice masks: no
+/// query plan, sink or kernel call (those cost a box query at p = 1,024, 16 words a mask,
+/// about 600 of its 1,000 instructions). Not on bare metal ([`COMPACT`]).
+pub(crate) const MEDIUM_WORDS: usize = 16;
+
+/// The candidate words of a medium index (`SMALL_WORDS < W <= MEDIUM_WORDS`).
+pub(crate) struct MediumWords {
+    words: [u64; MEDIUM_WORDS],
+    len: usize,
+}
+
+impl MediumWords {
+    #[inline(always)]
+    fn words(&self) -> &[u64] {
+        self.words.get(..self.len).unwrap_or(&self.words)
+    }
+}
+
 /// The candidate words of a small index (`W <= SMALL_WORDS`), word `i` at `words[i]`;
 /// the words past `W` are zero.
 #[derive(Clone, Copy, Debug)]
@@ -203,10 +222,78 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
     /// one-slice axis (every axis of a cell) reads one mask.
     #[inline(always)]
     fn small_words_of(&self, masks: &[u64], n: impl WordCount, range: &CellRange<D>) -> SmallWords {
+        SmallWords {
+            words: self.words_of(masks, n, range),
+            len: n.get(),
+        }
+    }
+
+    /// The candidate words of `range` when `SMALL_WORDS < W <= MEDIUM_WORDS` (not on bare
+    /// metal), else `None`.
+    #[inline(always)]
+    pub(crate) fn medium_words(&self, range: &CellRange<D>) -> Option<MediumWords> {
+        let w = self.words_per_mask();
+        if COMPACT || w <= SMALL_WORDS || w > MEDIUM_WORDS {
+            return None;
+        }
+        let masks = self.storage.parts().masks;
+        // Each mask's row taken once (one bounds check a row, not a word) and combined in
+        // loops of fixed length where `W` fills the array, which become vector code.
+        let row = |m: usize| {
+            let start = m.saturating_mul(w);
+            masks
+                .get(start..start.saturating_add(w))
+                .unwrap_or_default()
+        };
+        let combine = |acc: &mut [u64; MEDIUM_WORDS], row: &[u64], and: bool| {
+            let op = |a: &mut u64, x: u64| *a = if and { *a & x } else { *a | x };
+            match <&[u64; MEDIUM_WORDS]>::try_from(row) {
+                Ok(row) => acc.iter_mut().zip(row).for_each(|(a, &x)| op(a, x)),
+                Err(_) => acc.iter_mut().zip(row).for_each(|(a, &x)| op(a, x)),
+            }
+            if and && row.len() < w {
+                acc.fill(0); // a short row: only a corrupt index has one
+            }
+        };
+        // All ones; the words past `w` are never read (`MediumWords::words`).
+        let mut words = [!0u64; MEDIUM_WORDS];
+        for axis in 0..D {
+            let (lo, hi) = (range.lo[axis], range.hi[axis]);
+            match self.options.layout {
+                // One slice (every axis of a cell, most of a small box): its mask alone.
+                Layout::Slices if lo == hi => {
+                    combine(&mut words, row(self.low_mask_index(axis, lo)), true);
+                }
+                Layout::Slices => {
+                    let mut any = [0u64; MEDIUM_WORDS];
+                    let first = self.low_mask_index(axis, lo);
+                    for m in first..=self.low_mask_index(axis, hi) {
+                        combine(&mut any, row(m), false);
+                    }
+                    combine(&mut words, &any, true);
+                }
+                Layout::PrefixSuffix => {
+                    combine(&mut words, row(self.high_mask_index(axis, lo)), true);
+                    combine(&mut words, row(self.low_mask_index(axis, hi)), true);
+                }
+            }
+        }
+        Some(MediumWords { words, len: w })
+    }
+
+    /// The first `n` candidate words of `range` (the rest of the `N` zero), read straight
+    /// from the masks.
+    #[inline(always)]
+    fn words_of<const N: usize>(
+        &self,
+        masks: &[u64],
+        n: impl WordCount,
+        range: &CellRange<D>,
+    ) -> [u64; N] {
         let word = |m: usize, i: usize| mask_word(masks, n.get(), m, i);
         // All ones in the first `n` words, zeros after: a fixed-length loop (one over a
         // runtime `W` became a `memset` call whose wide stores the first AND then waited on).
-        let mut words = [0u64; SMALL_WORDS];
+        let mut words = [0u64; N];
         for (i, x) in words.iter_mut().enumerate() {
             *x = u64::from(i < n.get()).wrapping_neg();
         }
@@ -238,10 +325,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 }
             }
         }
-        SmallWords {
-            words,
-            len: n.get(),
-        }
+        words
     }
 
     /// [`Self::small_words`] for one cell (`cell` in the grid).
@@ -359,24 +443,33 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
 pub(crate) fn visit_small<B>(
     words: &SmallWords,
     first_slot: usize,
+    visit: impl FnMut(usize) -> ControlFlow<B>,
+) -> ControlFlow<B> {
+    words.with_words(|words| visit_words(words, first_slot, visit))
+}
+
+/// Runs `visit` on every set bit of `words` (word `i` holding slots `64·i..`) from slot
+/// `first_slot` on.
+#[inline(always)]
+fn visit_words<B>(
+    words: &[u64],
+    first_slot: usize,
     mut visit: impl FnMut(usize) -> ControlFlow<B>,
 ) -> ControlFlow<B> {
-    words.with_words(|words| {
-        for (i, &word) in words.iter().enumerate() {
-            let mut word = if i == first_slot / 64 {
-                word & (!0u64 << (first_slot % 64))
-            } else if i < first_slot / 64 {
-                0
-            } else {
-                word
-            };
-            while word != 0 {
-                visit(64 * i + word.trailing_zeros() as usize)?;
-                word &= word - 1;
-            }
+    for (i, &word) in words.iter().enumerate() {
+        let mut word = if i == first_slot / 64 {
+            word & (!0u64 << (first_slot % 64))
+        } else if i < first_slot / 64 {
+            0
+        } else {
+            word
+        };
+        while word != 0 {
+            visit(64 * i + word.trailing_zeros() as usize)?;
+            word &= word - 1;
         }
-        ControlFlow::Continue(())
-    })
+    }
+    ControlFlow::Continue(())
 }
 
 /// Runs `visit` on every candidate slot of `range` (from slot `first_slot` on), turning its
@@ -392,6 +485,9 @@ pub(crate) fn visit_slots<const D: usize, S: Storage, K: Kernel, B>(
 ) -> ControlFlow<B> {
     if let Some(small) = small {
         return visit_small(small, first_slot, visit);
+    }
+    if let Some(medium) = index.medium_words(range) {
+        return visit_words(medium.words(), first_slot, visit);
     }
     visit_plan(index, range, first_slot, &mut visit)
 }
@@ -471,8 +567,12 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
     /// Number of candidates.
     #[inline(always)]
     pub fn count(&self) -> usize {
-        match &self.small {
-            Some(small) => small.count(),
+        if let Some(small) = &self.small {
+            return small.count();
+        }
+        match self.index.medium_words(&self.range()) {
+            // By the kernel: a dispatched one counts with the CPU's popcount instruction.
+            Some(medium) => self.index.kernel.popcount(medium.words()) as usize,
             None => self.index.count_planned(&self.range()),
         }
     }
@@ -611,6 +711,22 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
                 }
                 ControlFlow::Continue(())
             });
+        }
+        if let Some(medium) = index.medium_words(&self.candidates.range()) {
+            // As the small words, from words computed now: the non-zero ones are few (a
+            // query meets a few of the index's objects), so each is narrowed and visited.
+            let query = self.query;
+            for (i, &word) in medium.words().iter().enumerate() {
+                if word == 0 {
+                    continue;
+                }
+                let mut bits = keep_word(index, &self.boxes, &query, word, i);
+                while bits != 0 {
+                    visit(64 * i + bits.trailing_zeros() as usize)?;
+                    bits &= bits - 1;
+                }
+            }
+            return ControlFlow::Continue(());
         }
         // The closure takes copies of the boxes' handle and the query where it can, not a
         // pointer into `self`: a `self` whose address is taken is kept in memory on the
@@ -837,6 +953,12 @@ fn next_batch<const D: usize, S: Storage, K: Kernel>(
 ) -> WordBatch<ITER_BATCH> {
     let range = CellRange { lo, hi };
     let mut batch = WordBatch::DONE;
+    if let Some(medium) = index.medium_words(&range) {
+        // A full batch stops here and says where to resume.
+        let mut words = medium.words().iter().enumerate().skip(from);
+        let _ = words.try_for_each(|(i, &word)| batch.push(word, i));
+        return batch;
+    }
     let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
     batch
 }

@@ -235,7 +235,7 @@ impl<const N: usize> WordBatch<N> {
 
     /// Adds word `i` if it is non-zero; a full batch stops the evaluation there.
     #[inline(always)]
-    fn push(&mut self, word: u64, i: usize) -> ControlFlow<()> {
+    pub(crate) fn push(&mut self, word: u64, i: usize) -> ControlFlow<()> {
         if word == 0 {
             return ControlFlow::Continue(());
         }
