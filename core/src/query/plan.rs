@@ -26,14 +26,6 @@ const CHUNK: usize = if cfg!(target_os = "none") { 32 } else { 64 };
 /// Levels of at most this many words are evaluated inline, word by word.
 const INLINE_WORDS: usize = 4;
 
-/// Levels of at most this many words whose terms are single masks are evaluated on the
-/// stack, without the kernel.
-const MEDIUM_WORDS: usize = 16;
-
-/// Whether that path is compiled in: not on bare metal, where flash is small and one
-/// evaluation serves every size.
-const MEDIUM_PATH: bool = !cfg!(target_os = "none");
-
 /// The OR of masks `first..first + count`.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Term {
@@ -388,27 +380,6 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
                 }
             }
             return ControlFlow::Continue(());
-        }
-        let n = len.saturating_sub(first);
-        if MEDIUM_PATH && n <= MEDIUM_WORDS && plan.iter().all(|t| t.count == 1) {
-            // A few cache lines a mask and one mask a term (a box query on prefix/suffix
-            // masks): the AND on the stack, with no kernel call and no table of sources
-            // (p = 1,024, 16 words: 1,186 -> 1,000 instructions a box query, 122 -> 104 ns).
-            let mut acc = [!0u64; MEDIUM_WORDS];
-            for t in plan {
-                let from = t.first.saturating_mul(len).saturating_add(first);
-                let row = words.get(from..from.saturating_add(n)).unwrap_or_default();
-                if row.len() < n {
-                    acc.fill(0); // a short row: only a corrupt plan makes one
-                }
-                match <&[u64; MEDIUM_WORDS]>::try_from(row) {
-                    // A whole block: a loop of fixed length, in vector instructions.
-                    Ok(row) => acc.iter_mut().zip(row).for_each(|(a, &x)| *a &= x),
-                    Err(_) => acc.iter_mut().zip(row).for_each(|(a, &x)| *a &= x),
-                }
-            }
-            acc[0] &= head_mask;
-            return sink.words(self.kernel, acc.get(..n).unwrap_or_default(), 64 * first);
         }
         if plan.iter().all(|t| t.count == 1) {
             let mut start = first;
