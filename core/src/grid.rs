@@ -33,7 +33,7 @@ use crate::{Aabb, Error};
 pub const MAX_SLICES_PER_AXIS: usize = 1 << 16;
 
 /// A domain box and a number of slices per axis.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, PartialEq)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -49,6 +49,58 @@ pub struct Grid<const D: usize> {
     /// Slices per unit of length on each axis, `M / (hi - lo)`: derived from the two
     /// fields above once, so that [`Grid::slice_of`] does not divide.
     scale: [f32; D],
+    /// The same constants as 4-lane rows for [`Grid::cover`] (up to four axes), derived once
+    /// so that a cover loads them instead of assembling them from the fields above.
+    #[cfg(any(
+        target_feature = "sse2",
+        target_feature = "simd128",
+        all(target_arch = "aarch64", target_feature = "neon")
+    ))]
+    lanes: CoverLanes,
+}
+
+// By hand: the lanes repeat the fields and stay out of the output.
+impl<const D: usize> core::fmt::Debug for Grid<D> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Grid")
+            .field("domain", &self.domain)
+            .field("slices", &self.slices)
+            .field("scale", &self.scale)
+            .finish()
+    }
+}
+
+/// [`Grid::cover`]'s constants, one lane an axis (the lanes past `D` zero): the domain's
+/// low faces, the scales, and the last slice `M - 1` as an `f32` (exact: `M <= 2^16`).
+#[cfg(any(
+    target_feature = "sse2",
+    target_feature = "simd128",
+    all(target_arch = "aarch64", target_feature = "neon")
+))]
+#[derive(Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+struct CoverLanes {
+    origin: [f32; 4],
+    scale: [f32; 4],
+    last: [f32; 4],
+}
+
+#[cfg(any(
+    target_feature = "sse2",
+    target_feature = "simd128",
+    all(target_arch = "aarch64", target_feature = "neon")
+))]
+impl CoverLanes {
+    fn new<const D: usize>(origin: &[f32; D], scale: &[f32; D], slices: &[u32; D]) -> Self {
+        let lane = |x: Option<f32>| x.unwrap_or(0.0);
+        Self {
+            origin: core::array::from_fn(|i| lane(origin.get(i).copied())),
+            scale: core::array::from_fn(|i| lane(scale.get(i).copied())),
+            last: core::array::from_fn(|i| {
+                lane(slices.get(i).map(|&m| m.saturating_sub(1) as f32))
+            }),
+        }
+    }
 }
 
 /// An inclusive range of slices on every axis: the cells `lo[a]..=hi[a]`. It is what a box
@@ -91,6 +143,12 @@ impl<const D: usize> Grid<D> {
             domain,
             slices: counts,
             scale,
+            #[cfg(any(
+                target_feature = "sse2",
+                target_feature = "simd128",
+                all(target_arch = "aarch64", target_feature = "neon")
+            ))]
+            lanes: CoverLanes::new(&domain.lo, &scale, &counts),
         })
     }
 
@@ -228,7 +286,7 @@ impl<const D: usize> Grid<D> {
     ))]
     #[inline(always)]
     fn cover_in_lanes(&self, b: &Aabb<D>) -> Result<CellRange<D>, Error> {
-        use wide::{f32x4, i32x4, CmpGe, CmpLe};
+        use wide::{f32x4, CmpGe, CmpLe};
         let lanes = |x: &[f32; D]| {
             let mut a = [0f32; 4];
             a.iter_mut().zip(x).for_each(|(a, &x)| *a = x);
@@ -240,13 +298,12 @@ impl<const D: usize> Grid<D> {
             // The padding lanes (0 <= 0) are sound: the fault is on a real axis.
             b.check()?;
         }
-        // `M - 1 < 2^16`: an `i32` lane, exact in `f32`.
-        let mut last = [0i32; 4];
-        last.iter_mut()
-            .zip(&self.slices)
-            .for_each(|(l, &m)| *l = m.saturating_sub(1) as i32);
-        let (origin, scale) = (lanes(&self.domain.lo), lanes(&self.scale));
-        let last = i32x4::from(last).round_float();
+        let CoverLanes {
+            origin,
+            scale,
+            last,
+        } = self.lanes;
+        let (origin, scale, last) = (f32x4::from(origin), f32x4::from(scale), f32x4::from(last));
         // `t & (t >= 0)`: negative and NaN (`0 · ∞`) lanes to 0, on every backend alike;
         // then no lane is NaN, so `fast_min` is exact.
         let slice = |x: f32x4| {

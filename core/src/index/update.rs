@@ -84,40 +84,44 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     }
 
     /// Moves object `id` to box `b`, touching only the masks whose bit changes.
+    // Always inlined, the set-up for a rewrite kept out of line (`move_columns`): in the
+    // caller's loop the grid's and the masks' constants stay in registers across moves
+    // (left to the compiler, a bench's fixed-array moves were not inlined and took 1-5 ns
+    // more than before the inline check). Not on bare metal, where each call site's copy
+    // cost the firmware test's `full` binary 1.5 KB.
+    #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
         let new = self.grid.cover(b)?;
         let slot = self.check_live(id)? as ObjectId;
         self.in_domain &= self.grid.holds(b);
         self.write_slot_box(slot as usize, b);
-        let sweep_axis = self.known_sweep_axis();
-        let moved_on_sweep_axis = self.move_columns(slot, &new, sweep_axis);
         self.sweep_exact = false;
         self.tiling = None;
-        if moved_on_sweep_axis {
+        // The common small step keeps every slice: told here, inline, by at most four bit
+        // reads an axis, so that it never pays `move_columns`' set-up for the rewrite
+        // (at p = 64, M = 7 that set-up alone was 42 of the 210 instructions a step took).
+        let changed: [bool; D] = core::array::from_fn(|axis| {
+            !self.covers_exactly(axis, slot, (new.lo[axis], new.hi[axis]))
+        });
+        if changed.iter().any(|&c| c) && self.move_columns(slot, &new, &changed) {
             self.keep_sweep_order(slot as usize);
         }
         Ok(())
     }
 
-    /// `move_to`'s work on the masks: each axis whose slices changed (at most four bit
-    /// reads tell), by the cheapest way its column allows. The check comes first on small
-    /// columns too: a step that keeps the object's slices then writes nothing (p = 64,
-    /// M = 7: 34 -> 21 ns), and a teleport costs no more than the full rewrite did alone.
-    /// Returns whether the first slice on `sweep_axis` changed.
-    fn move_columns(
-        &mut self,
-        slot: ObjectId,
-        new: &CellRange<D>,
-        sweep_axis: Option<usize>,
-    ) -> bool {
+    /// `move_to`'s work on the masks: each axis whose slices `changed`, by the cheapest way
+    /// its column allows. Returns whether the first slice on the sweep axis changed.
+    #[inline(never)]
+    fn move_columns(&mut self, slot: ObjectId, new: &CellRange<D>, changed: &[bool; D]) -> bool {
         // Only the sweep axis's first slice is kept (no copy of the whole old range: its
         // 4-byte fields read back as wider words stalled store forwarding).
+        let sweep_axis = self.known_sweep_axis();
         let mut moved_on_sweep_axis = false;
         for axis in 0..D {
-            let is = (new.lo[axis], new.hi[axis]);
-            if self.covers_exactly(axis, slot, is) {
-                continue; // the common small move: nothing changes on this axis
+            if !changed[axis] {
+                continue;
             }
+            let is = (new.lo[axis], new.hi[axis]);
             let on_sweep_axis = sweep_axis == Some(axis);
             let was = if self.small_column(axis) {
                 self.rewrite_small_column(axis, slot, is, on_sweep_axis)
