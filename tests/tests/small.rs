@@ -1,6 +1,8 @@
 //! Small indexes (issue 11): the fast path (`W <= 4`, words straight from the slice range)
 //! against brute force for `W = 1..=5`, so the switch-over to the general path at `W = 5`
-//! is covered, and the medium path (`W <= 16`) for `W = 6..=17`, over fixed arrays (`W` a constant) in every layout and option (curve ids and
+//! is covered, the medium path (`W <= 16`) for `W = 6..=17` over fixed arrays (`W` a
+//! constant), and the summarized path (`W <= 256` with summaries) for `W = 17..=257` over a
+//! caller's buffers, in every layout and option (curve ids and
 //! stored boxes included), through random updates; stored boxes equal the boxes given and
 //! give the same exact answers as the caller's; `validate()` catches a corrupted stored
 //! box; and bad boxes are typed errors that change nothing.
@@ -214,11 +216,36 @@ fn ops() -> impl Strategy<Value = Vec<Op>> {
 /// The storage has room for summaries, the id map and boxes whatever the options; the
 /// options decide what is kept.
 fn run<const W: usize>(options: Options, ops: &[Op], queries: &[Aabb<3>]) {
-    let mut bm =
-        BinaryMasks::with_options(grid(), ArrayStorage::<3, 12, W, 1, W, W>::new(), options)
-            .unwrap();
+    let bm = BinaryMasks::with_options(grid(), ArrayStorage::<3, 12, W, 1, W, W>::new(), options)
+        .unwrap();
+    exercise(bm, 64 * (W - 1), 1, ops, queries);
+}
+
+/// [`run`] over a caller's buffers of `w` words a mask (`W` known at run time, room for
+/// every option), the fillers spread over every word: all but every 37th removed again.
+fn run_buffers(options: Options, w: usize, ops: &[Op], queries: &[Aabb<3>]) {
+    let shape = options.shape(&grid(), 64 * w);
+    let mut words = vec![0u64; shape.words()];
+    let mut floats = vec![0f32; box_floats(3, w)];
+    let storage = BufferStorage::with_shape(&mut words, shape)
+        .unwrap()
+        .with_boxes(&mut floats);
+    let bm = BinaryMasks::with_options(grid(), storage, options).unwrap();
+    exercise(bm, 64 * (w - 1), 37, ops, queries);
+}
+
+/// Inserts `fillers` small boxes into `bm` (removing all but every `keep_every`-th again),
+/// runs `ops`, and checks every query against brute force, and that bad boxes change
+/// nothing.
+fn exercise<S: StorageMut>(
+    mut bm: BinaryMasks<3, S>,
+    fillers: usize,
+    keep_every: usize,
+    ops: &[Op],
+    queries: &[Aabb<3>],
+) {
     let mut model: Model = Vec::new();
-    for i in 0..64 * (W - 1) {
+    for i in 0..fillers {
         // Small boxes on a lattice: every cell gets some, few pairs overlap (a thousand
         // boxes in one place would make every pair a candidate).
         let at = [i % 10, i / 10 % 10, i / 100 % 10].map(|k| k as f32 / 10.0 + 0.05);
@@ -226,6 +253,10 @@ fn run<const W: usize>(options: Options, ops: &[Op], queries: &[Aabb<3>]) {
         let id = bm.insert(&filler).unwrap();
         assert_eq!(id as usize, model.len());
         model.push(Some(filler));
+    }
+    for id in (0..fillers).filter(|id| id % keep_every != 0) {
+        bm.remove(id as ObjectId).unwrap();
+        model[id] = None;
     }
     for op in ops {
         match *op {
@@ -305,6 +336,26 @@ proptest! {
         run::<15>(options, &ops, &queries);
         run::<16>(options, &ops, &queries);
         run::<17>(options, &ops, &queries);
+    }
+}
+
+proptest! {
+    // Fewer cases: each fills indexes of up to 16,448 slots (about 10 s a case unoptimised).
+    #![proptest_config(ProptestConfig::with_cases(3))]
+
+    /// The summarized path (`16 < W <= 256` with summaries: the summary words name the
+    /// mask words worth computing) and its switch-over to the plan at `W = 257` (five
+    /// summary words), `W` known at run time; 65 and 256 use two and four summary words.
+    #[test]
+    fn summarized_path_equals_brute_force_for_w_17_to_257(
+        ops in ops(),
+        queries in prop::collection::vec(boxes(), 4),
+        which in 0usize..2 * BASE_OPTIONS.len(),
+    ) {
+        let options = options(which);
+        for w in [17, 64, 65, 256, 257] {
+            run_buffers(options, w, &ops, &queries);
+        }
     }
 }
 

@@ -117,7 +117,12 @@ impl WordCount for usize {
 /// about 600 of its 1,000 instructions). Not on bare metal ([`COMPACT`]).
 pub(crate) const MEDIUM_WORDS: usize = 16;
 
+/// The most summary words a mask that [`BinaryMasks::for_each_summarized`] serves
+/// (`W <= 256`).
+pub(crate) const SUMMARIZED_WORDS: usize = 4;
+
 /// The candidate words of a medium index (`SMALL_WORDS < W <= MEDIUM_WORDS`).
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct MediumWords {
     words: [u64; MEDIUM_WORDS],
     len: usize,
@@ -237,6 +242,12 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return None;
         }
         let masks = self.storage.parts().masks;
+        if w == MEDIUM_WORDS {
+            return Some(MediumWords {
+                words: self.full_medium_words(masks, range),
+                len: w,
+            });
+        }
         // Each mask's row taken once (one bounds check a row, not a word) and combined in
         // loops of fixed length where `W` fills the array, which become vector code.
         let row = |m: usize| {
@@ -279,6 +290,115 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             }
         }
         Some(MediumWords { words, len: w })
+    }
+
+    /// [`Self::medium_words`] when `W = MEDIUM_WORDS`: every row a reference to a full
+    /// array, so the words are indexed by constants only and stay in registers (through
+    /// the general form's copies they were loaded and stored back for every row: 300 of a
+    /// p = 1,024 box query's 700 instructions).
+    #[inline(always)]
+    fn full_medium_words(&self, masks: &[u64], range: &CellRange<D>) -> [u64; MEDIUM_WORDS] {
+        let row = |m: usize| -> Option<&[u64; MEDIUM_WORDS]> {
+            let start = m.wrapping_mul(MEDIUM_WORDS);
+            masks
+                .get(start..start.wrapping_add(MEDIUM_WORDS))?
+                .try_into()
+                .ok()
+        };
+        let mut words = [!0u64; MEDIUM_WORDS];
+        let mut and = |row: Option<&[u64; MEDIUM_WORDS]>| match row {
+            Some(row) => words.iter_mut().zip(row).for_each(|(a, &x)| *a &= x),
+            None => words = [0; MEDIUM_WORDS], // a missing row: only a corrupt index
+        };
+        for axis in 0..D {
+            let (lo, hi) = (range.lo[axis], range.hi[axis]);
+            match self.options.layout {
+                Layout::PrefixSuffix => {
+                    and(row(self.high_mask_index(axis, lo)));
+                    and(row(self.low_mask_index(axis, hi)));
+                }
+                Layout::Slices if lo == hi => and(row(self.low_mask_index(axis, lo))),
+                Layout::Slices => {
+                    let mut any = [0u64; MEDIUM_WORDS];
+                    for m in self.low_mask_index(axis, lo)..=self.low_mask_index(axis, hi) {
+                        if let Some(row) = row(m) {
+                            any.iter_mut().zip(row).for_each(|(a, &x)| *a |= x);
+                        }
+                    }
+                    and(Some(&any));
+                }
+            }
+        }
+        words
+    }
+
+    /// Calls `f` with every non-zero candidate word of `range` from word `first_word` on
+    /// and its index, in order, when the index is past the medium path (`W > MEDIUM_WORDS`) with one level of
+    /// summaries of at most `SUMMARIZED_WORDS` words a mask (`W <= 256`, up to 16,384
+    /// objects): the summary words say which mask words can be non-zero, and each of those
+    /// is computed straight from the masks, with no plan, sink or kernel call (at p =
+    /// 4,096 on the chooser's index those took about 900 of a box query's 1,140
+    /// instructions). `None` (nothing called) otherwise, and on bare metal.
+    #[inline(always)]
+    pub(crate) fn for_each_summarized<B>(
+        &self,
+        range: &CellRange<D>,
+        first_word: usize,
+        mut f: impl FnMut(u64, usize) -> ControlFlow<B>,
+    ) -> Option<ControlFlow<B>> {
+        let (w, sw) = (self.words_per_mask(), self.summary_words_per_mask());
+        if COMPACT || w <= MEDIUM_WORDS || sw == 0 || sw > SUMMARIZED_WORDS {
+            return None;
+        }
+        if self.coarse_words_per_mask() > 0 {
+            return None;
+        }
+        let parts = self.storage.parts();
+        let (masks, summaries) = (parts.masks, parts.summaries);
+        for k in 0..sw {
+            // Bit `j` of summary word `k` stands for mask word `64·k + j`.
+            let mut named = self.level_word(summaries, sw, range, k);
+            while named != 0 {
+                let i = 64 * k + named.trailing_zeros() as usize;
+                named &= named - 1;
+                if i >= w {
+                    break;
+                }
+                if i < first_word {
+                    continue; // before where the caller resumes: not computed
+                }
+                let word = self.level_word(masks, w, range, i);
+                if word != 0 {
+                    if let ControlFlow::Break(b) = f(word, i) {
+                        return Some(ControlFlow::Break(b));
+                    }
+                }
+            }
+        }
+        Some(ControlFlow::Continue(()))
+    }
+
+    /// Word `i` of `range`'s candidates on one level of words (`wl` a mask): the masks'
+    /// words, or their summaries' (an OR of summaries stands for the OR of their masks,
+    /// an AND of them for a superset of the AND's non-zero words).
+    #[inline(always)]
+    fn level_word(&self, level: &[u64], wl: usize, range: &CellRange<D>, i: usize) -> u64 {
+        let word = |m: usize| mask_word(level, wl, m, i);
+        let mut acc = !0u64;
+        for axis in 0..D {
+            let (lo, hi) = (range.lo[axis], range.hi[axis]);
+            acc &= match self.options.layout {
+                Layout::Slices => {
+                    let (first, last) =
+                        (self.low_mask_index(axis, lo), self.low_mask_index(axis, hi));
+                    (first + 1..=last).fold(word(first), |any, m| any | word(m))
+                }
+                Layout::PrefixSuffix => {
+                    word(self.high_mask_index(axis, lo)) & word(self.low_mask_index(axis, hi))
+                }
+            };
+        }
+        acc
     }
 
     /// The first `n` candidate words of `range` (the rest of the `N` zero), read straight
@@ -489,6 +609,23 @@ pub(crate) fn visit_slots<const D: usize, S: Storage, K: Kernel, B>(
     if let Some(medium) = index.medium_words(range) {
         return visit_words(medium.words(), first_slot, visit);
     }
+    let first_word = first_slot / 64;
+    // The words before `first_word` are skipped there; the first one is cut here.
+    let summarized = index.for_each_summarized(range, first_word, |word, i| {
+        let mut word = if i == first_word {
+            word & (!0u64 << (first_slot % 64))
+        } else {
+            word
+        };
+        while word != 0 {
+            visit(64 * i + word.trailing_zeros() as usize)?;
+            word &= word - 1;
+        }
+        ControlFlow::Continue(())
+    });
+    if let Some(flow) = summarized {
+        return flow;
+    }
     visit_plan(index, range, first_slot, &mut visit)
 }
 
@@ -570,10 +707,19 @@ impl<'i, const D: usize, S: Storage, K: Kernel> Candidates<'i, D, S, K> {
         if let Some(small) = &self.small {
             return small.count();
         }
-        match self.index.medium_words(&self.range()) {
+        let range = self.range();
+        if let Some(medium) = self.index.medium_words(&range) {
             // By the kernel: a dispatched one counts with the CPU's popcount instruction.
-            Some(medium) => self.index.kernel.popcount(medium.words()) as usize,
-            None => self.index.count_planned(&self.range()),
+            return self.index.kernel.popcount(medium.words()) as usize;
+        }
+        let mut n = 0;
+        let summarized = self.index.for_each_summarized(&range, 0, |word, _| {
+            n += word.count_ones() as usize;
+            ControlFlow::<()>::Continue(())
+        });
+        match summarized {
+            Some(_) => n,
+            None => self.index.count_planned(&range),
         }
     }
 
@@ -728,11 +874,22 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
             }
             return ControlFlow::Continue(());
         }
+        let (range, query) = (self.candidates.range(), self.query);
+        let summarized = index.for_each_summarized(&range, 0, |word, i| {
+            let mut bits = keep_word(index, &self.boxes, &query, word, i);
+            while bits != 0 {
+                visit(64 * i + bits.trailing_zeros() as usize)?;
+                bits &= bits - 1;
+            }
+            ControlFlow::Continue(())
+        });
+        if let Some(flow) = summarized {
+            return flow;
+        }
         // The closure takes copies of the boxes' handle and the query where it can, not a
         // pointer into `self`: a `self` whose address is taken is kept in memory on the
         // small path too (a growable index's box query at p = 64 spent 23 instructions
         // writing it out).
-        let (range, query) = (self.candidates.range(), self.query);
         if let Some(boxes) = self.boxes.by_id() {
             let mut keep = |w, i| keep_word(index, &boxes, &query, w, i);
             return visit_kept_plan(index, &range, &mut keep, &mut visit);
@@ -773,6 +930,24 @@ impl<'i, const D: usize, S: Storage, K: Kernel, B: BoxSource<D>> ExactCandidates
     pub fn count(&self) -> usize {
         if let Some(words) = self.stored_words() {
             return words.count();
+        }
+        if let Some(small) = self.candidates.small.as_ref() {
+            // The kept words counted where they are made, with no visitor: a counter
+            // behind the visitor's closures stayed in memory (a growable index at p = 64).
+            let (index, query) = (self.candidates.index, self.query);
+            return small.with_words(|words| {
+                let mut n = 0usize;
+                for (i, &word) in words.iter().enumerate() {
+                    // Bit by bit: few are kept, and without a popcount instruction
+                    // `count_ones` is a dozen operations.
+                    let mut bits = keep_word(index, &self.boxes, &query, word, i);
+                    while bits != 0 {
+                        n += 1;
+                        bits &= bits - 1;
+                    }
+                }
+                n
+            });
         }
         let mut n = 0usize;
         let _ = self.for_each(|_| -> ControlFlow<()> {
@@ -846,6 +1021,9 @@ pub struct CandidateIds<'i, const D: usize, S: Storage, K: Kernel> {
     /// them there are (0 for a large index).
     rest: [u64; SMALL_WORDS - 1],
     rest_len: usize,
+    /// A medium index's candidate words (computed when the iterator is made, as the
+    /// visitor computes them) and the next one to look at.
+    medium: Option<(MediumWords, usize)>,
     /// A large index's result words, a batch at a time.
     plan: Option<PlanWords<'i, D, S, K>>,
 }
@@ -888,6 +1066,28 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
                 base: 0,
                 rest,
                 rest_len: small.len.saturating_sub(1),
+                medium: None,
+                plan: None,
+            };
+        }
+        // A medium index over a storage whose `W` is a constant of its type holds its
+        // words, not recomputing them a batch at a time out of line (at p = 1,024 that
+        // made the iterator 1.8x the visitor). Not where `W` is known only at run time:
+        // there the larger state, indexed at run time, kept a small index's iterator in
+        // memory too (cell ids at p = 64: 9 -> 13 ns).
+        let medium = index
+            .storage
+            .fixed_words()
+            .then(|| index.medium_words(&CellRange { lo, hi }))
+            .flatten();
+        if let Some(medium) = medium {
+            return Self {
+                index,
+                word: 0,
+                base: 0,
+                rest: [0; SMALL_WORDS - 1],
+                rest_len: 0,
+                medium: Some((medium, 0)),
                 plan: None,
             };
         }
@@ -903,6 +1103,7 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             base: 0,
             rest: [0; SMALL_WORDS - 1],
             rest_len: 0,
+            medium: None,
             plan: Some(plan),
         }
     }
@@ -921,6 +1122,17 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
                 self.word = next;
                 return true;
             }
+        }
+        if let Some((medium, next)) = &mut self.medium {
+            while let Some(&word) = medium.words().get(*next) {
+                *next += 1;
+                if word != 0 {
+                    self.word = word;
+                    self.base = 64 * (*next - 1);
+                    return true;
+                }
+            }
+            return false;
         }
         let Some(plan) = &mut self.plan else {
             return false;
@@ -959,7 +1171,10 @@ fn next_batch<const D: usize, S: Storage, K: Kernel>(
         let _ = words.try_for_each(|(i, &word)| batch.push(word, i));
         return batch;
     }
-    let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
+    let summarized = index.for_each_summarized(&range, from, |word, i| batch.push(word, i));
+    if summarized.is_none() {
+        let _ = index.run_plan(&index.plan(&range), 64 * from, &mut batch);
+    }
     batch
 }
 
