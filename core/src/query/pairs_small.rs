@@ -55,6 +55,16 @@ impl Group {
 #[inline(always)]
 fn and_into(out: &mut [u64; 64], group: Group, mut objects: u64, value: u64) {
     objects &= group.bits();
+    if group.span == 1 && group.first == 0 && group.k == 0 {
+        // One partner word an object (`W = 1`): object `j`'s is `out[j]`, with no
+        // arithmetic or bounds check (a third of the pass at p = 64).
+        while objects != 0 {
+            let j = objects.trailing_zeros() as usize;
+            objects &= objects - 1;
+            out[j & 63] &= value;
+        }
+        return;
+    }
     while objects != 0 {
         let j = objects.trailing_zeros() as usize;
         objects &= objects - 1;
