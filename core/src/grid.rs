@@ -71,7 +71,8 @@ impl<const D: usize> core::fmt::Debug for Grid<D> {
 }
 
 /// [`Grid::cover`]'s constants, one lane an axis (the lanes past `D` zero): the domain's
-/// low faces, the scales, and the last slice `M - 1` as an `f32` (exact: `M <= 2^16`).
+/// low faces, the scales, the last slice `M - 1` as an `f32` (exact: `M <= 2^16`), and the
+/// domain's high faces (for [`Grid::cover_and_holds`]).
 #[cfg(any(
     target_feature = "sse2",
     target_feature = "simd128",
@@ -83,6 +84,7 @@ struct CoverLanes {
     origin: [f32; 4],
     scale: [f32; 4],
     last: [f32; 4],
+    top: [f32; 4],
 }
 
 #[cfg(any(
@@ -91,10 +93,11 @@ struct CoverLanes {
     all(target_arch = "aarch64", target_feature = "neon")
 ))]
 impl CoverLanes {
-    fn new<const D: usize>(origin: &[f32; D], scale: &[f32; D], slices: &[u32; D]) -> Self {
+    fn new<const D: usize>(domain: &Aabb<D>, scale: &[f32; D], slices: &[u32; D]) -> Self {
         let lane = |x: Option<f32>| x.unwrap_or(0.0);
         Self {
-            origin: core::array::from_fn(|i| lane(origin.get(i).copied())),
+            origin: core::array::from_fn(|i| lane(domain.lo.get(i).copied())),
+            top: core::array::from_fn(|i| lane(domain.hi.get(i).copied())),
             scale: core::array::from_fn(|i| lane(scale.get(i).copied())),
             last: core::array::from_fn(|i| {
                 lane(slices.get(i).map(|&m| m.saturating_sub(1) as f32))
@@ -148,7 +151,7 @@ impl<const D: usize> Grid<D> {
                 target_feature = "simd128",
                 all(target_arch = "aarch64", target_feature = "neon")
             ))]
-            lanes: CoverLanes::new(&domain.lo, &scale, &counts),
+            lanes: CoverLanes::new(&domain, &scale, &counts),
         })
     }
 
@@ -252,6 +255,13 @@ impl<const D: usize> Grid<D> {
     /// outside the domain), or why the box is bad (NaN, infinite, inverted).
     #[inline(always)]
     pub fn cover(&self, b: &Aabb<D>) -> Result<CellRange<D>, Error> {
+        self.cover_and_holds(b).map(|(range, _)| range)
+    }
+
+    /// [`Grid::cover`] and [`Grid::holds`] at once: the updates need both, and in lanes the
+    /// second is two compares on what the first loaded.
+    #[inline(always)]
+    pub(crate) fn cover_and_holds(&self, b: &Aabb<D>) -> Result<(CellRange<D>, bool), Error> {
         #[cfg(any(
             target_feature = "sse2",
             target_feature = "simd128",
@@ -270,7 +280,7 @@ impl<const D: usize> Grid<D> {
             *lo = self.slice_of(axis, b_lo);
             *hi = self.slice_of(axis, b_hi);
         }
-        Ok(range)
+        Ok((range, self.holds(b)))
     }
 
     /// [`Grid::cover`] for up to four axes, each step of the rule on all axes and both
@@ -285,15 +295,18 @@ impl<const D: usize> Grid<D> {
         all(target_arch = "aarch64", target_feature = "neon")
     ))]
     #[inline(always)]
-    fn cover_in_lanes(&self, b: &Aabb<D>) -> Result<CellRange<D>, Error> {
-        use wide::{f32x4, CmpGe, CmpLe};
+    fn cover_in_lanes(&self, b: &Aabb<D>) -> Result<(CellRange<D>, bool), Error> {
+        use wide::{f32x4, CmpGe, CmpGt, CmpLe, CmpLt};
         let lanes = |x: &[f32; D]| {
             let mut a = [0f32; 4];
             a.iter_mut().zip(x).for_each(|(a, &x)| *a = x);
             f32x4::from(a)
         };
         let (lo, hi) = (lanes(&b.lo), lanes(&b.hi));
-        let sound = lo.is_finite() & hi.is_finite() & lo.cmp_le(hi);
+        // Finite and not inverted: `-inf < lo <= hi < inf` (NaN fails every compare).
+        let sound = lo.cmp_gt(f32x4::splat(f32::NEG_INFINITY))
+            & lo.cmp_le(hi)
+            & hi.cmp_lt(f32x4::splat(f32::INFINITY));
         if !sound.all() {
             // The padding lanes (0 <= 0) are sound: the fault is on a real axis.
             b.check()?;
@@ -302,8 +315,11 @@ impl<const D: usize> Grid<D> {
             origin,
             scale,
             last,
+            top,
         } = self.lanes;
         let (origin, scale, last) = (f32x4::from(origin), f32x4::from(scale), f32x4::from(last));
+        // The padding lanes (0 in the box and the domain) are inside.
+        let inside = (lo.cmp_ge(origin) & hi.cmp_le(f32x4::from(top))).all();
         // `t & (t >= 0)`: negative and NaN (`0 · ∞`) lanes to 0, on every backend alike;
         // then no lane is NaN, so `fast_min` is exact.
         let slice = |x: f32x4| {
@@ -317,7 +333,7 @@ impl<const D: usize> Grid<D> {
         };
         range.lo.iter_mut().zip(lo).for_each(|(r, s)| *r = s as u32);
         range.hi.iter_mut().zip(hi).for_each(|(r, s)| *r = s as u32);
-        Ok(range)
+        Ok((range, inside))
     }
 
     /// `Ok` if `cell` names a cell of this grid.
@@ -814,6 +830,9 @@ mod tests {
                 }
             }
             assert_eq!(g.cover(&b), cover_by_axes(&g, &b), "{b:?} in {g:?}");
+            // The lanes' domain test is `holds`, faces included, padding lanes inside.
+            let by_axes = cover_by_axes(&g, &b).map(|range| (range, g.holds(&b)));
+            assert_eq!(g.cover_and_holds(&b), by_axes, "{b:?} in {g:?}");
         }
     }
 

@@ -13,9 +13,9 @@ use crate::{Aabb, CellRange, Error};
 impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     /// Adds an object with box `b` and returns its id: the lowest free one.
     pub fn insert(&mut self, b: &Aabb<D>) -> Result<ObjectId, Error> {
-        let range = self.grid.cover(b)?;
+        let (range, inside) = self.grid.cover_and_holds(b)?;
         let slot = self.first_free()?;
-        self.in_domain &= self.grid.holds(b);
+        self.in_domain &= inside;
         self.sweep_exact = false;
         self.write_slot_box(slot as usize, b);
         self.tiling = None;
@@ -91,19 +91,23 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
     // cost the firmware test's `full` binary 1.5 KB.
     #[cfg_attr(not(target_os = "none"), inline(always))]
     pub fn move_to(&mut self, id: ObjectId, b: &Aabb<D>) -> Result<(), Error> {
-        let new = self.grid.cover(b)?;
+        let (new, inside) = self.grid.cover_and_holds(b)?;
         let slot = self.check_live(id)? as ObjectId;
-        self.in_domain &= self.grid.holds(b);
+        self.in_domain &= inside;
         self.write_slot_box(slot as usize, b);
         self.sweep_exact = false;
         self.tiling = None;
         // The common small step keeps every slice: told here, inline, by at most four bit
         // reads an axis, so that it never pays `move_columns`' set-up for the rewrite
         // (at p = 64, M = 7 that set-up alone was 42 of the 210 instructions a step took).
-        let changed: [bool; D] = core::array::from_fn(|axis| {
-            !self.covers_exactly(axis, slot, (new.lo[axis], new.hi[axis]))
-        });
-        if changed.iter().any(|&c| c) && self.move_columns(slot, &new, &changed) {
+        // A plain loop: `array::from_fn` left its closure out of line (60% of a step).
+        let mut changed = [false; D];
+        let mut any_changed = false;
+        for (axis, changed) in changed.iter_mut().enumerate() {
+            *changed = !self.covers_exactly(axis, slot, (new.lo[axis], new.hi[axis]));
+            any_changed |= *changed;
+        }
+        if any_changed && self.move_columns(slot, &new, &changed) {
             self.keep_sweep_order(slot as usize);
         }
         Ok(())
@@ -273,11 +277,13 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         let (w, word, shift) = (self.words_per_mask(), id as usize / 64, id % 64);
         let masks = self.storage.parts().masks;
         // One bounds check per word read (a mask's block first cost as much again).
+        // Short-circuited: the four bits combined without branches took more instructions.
         let has = |mask: usize| super::mask_word(masks, w, mask, word) >> shift & 1 == 1;
-        let (first, last) = match self.options.layout {
-            Layout::Slices => (self.low_mask_index(axis, 0), self.low_mask_index(axis, 0)),
+        let first = self.low_mask_index(axis, 0);
+        let last = match self.options.layout {
+            Layout::Slices => first,
             // L[s] holds the object iff s >= lo, H[s] iff s <= hi.
-            Layout::PrefixSuffix => (self.low_mask_index(axis, 0), self.high_mask_index(axis, 0)),
+            Layout::PrefixSuffix => first + m as usize,
         };
         let (lo_at, hi_at) = (first + lo as usize, last + hi as usize);
         has(lo_at)
@@ -459,8 +465,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
         }
         let mut in_domain = true;
         for b in boxes {
-            self.grid.cover(b)?;
-            in_domain &= self.grid.holds(b);
+            in_domain &= self.grid.cover_and_holds(b)?.1;
         }
         self.clear();
         self.in_domain = in_domain;
@@ -583,8 +588,7 @@ impl<const D: usize, S: StorageMut, K: Kernel> BinaryMasks<D, S, K> {
                 id,
                 boxes: boxes.len(),
             })?;
-            self.grid.cover(b)?;
-            in_domain &= self.grid.holds(b);
+            in_domain &= self.grid.cover_and_holds(b)?.1;
         }
         let n = self.ids_map_mut().gather_ids();
         self.clear_masks();
