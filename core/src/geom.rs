@@ -62,6 +62,65 @@ impl<const D: usize> Aabb<D> {
         hit
     }
 
+    /// [`Aabb::intersects`] for 2 to 4 axes in two 4-lane compares. This box's `2·D`
+    /// faces `F = lo ++ hi` are read as two windows of four, `F[0..4]` (every `lo` first)
+    /// and `F[2D-4..2D]` (every `hi` last), each one load of consecutive floats; lane by
+    /// lane, a `lo` is compared with `other`'s `hi` and a `hi` with `other`'s `lo`, and the
+    /// lanes holding the other kind of face are compared with an infinity, which holds
+    /// unless that face is NaN (then its own lane fails too). So the answer is the scalar
+    /// test's, NaN included. Without vectors, and for other `D`, the scalar test.
+    ///
+    /// For loops over candidates whose `other` is loaded once from memory nobody just
+    /// wrote (the pair pass's own box): where `other` sits in a struct the caller just
+    /// filled, the 16-byte loads of its faces can span two of those stores and stall
+    /// store forwarding (a box query on the growable index: 10 -> 13.5 ns), so
+    /// [`Aabb::intersects`] stays scalar.
+    #[inline(always)]
+    pub(crate) fn intersects_in_lanes(&self, other: &Self) -> bool {
+        #[cfg(any(
+            target_feature = "sse2",
+            target_feature = "simd128",
+            all(target_arch = "aarch64", target_feature = "neon")
+        ))]
+        if (2..=4).contains(&D) {
+            return self.intersects_by_windows(other);
+        }
+        self.intersects(other)
+    }
+
+    #[cfg(any(
+        target_feature = "sse2",
+        target_feature = "simd128",
+        all(target_arch = "aarch64", target_feature = "neon")
+    ))]
+    #[inline(always)]
+    fn intersects_by_windows(&self, other: &Self) -> bool {
+        use wide::{f32x4, CmpLe};
+        let face = |k: usize| match k.checked_sub(D) {
+            None => self.lo.get(k),
+            Some(k) => self.hi.get(k),
+        };
+        let window = |from: usize| {
+            f32x4::from(core::array::from_fn::<f32, 4, _>(|j| {
+                face(from + j).copied().unwrap_or(0.0)
+            }))
+        };
+        // Window 1 lane `i`: `lo[i] <= other.hi[i]` (i < D), else `hi[i - D] <= inf`.
+        let above = f32x4::from(core::array::from_fn::<f32, 4, _>(|i| {
+            other.hi.get(i).copied().unwrap_or(f32::INFINITY)
+        }));
+        // Window 2 lane `j`: `other.lo[j - pad] <= hi[j - pad]` (j >= pad), else
+        // `-inf <= lo[..]`.
+        let pad = 4 - D;
+        let below = f32x4::from(core::array::from_fn::<f32, 4, _>(|j| {
+            j.checked_sub(pad)
+                .and_then(|axis| other.lo.get(axis))
+                .copied()
+                .unwrap_or(f32::NEG_INFINITY)
+        }));
+        (window(0).cmp_le(above) & below.cmp_le(window(2 * D - 4))).all()
+    }
+
     /// The box's centre.
     pub fn center(&self) -> [f32; D] {
         let mut c = self.lo;
@@ -119,5 +178,45 @@ mod tests {
         let u = Aabb::new([0.0; 2], [1.0; 2]).union(&b);
         assert!(u.lo[1].is_nan() && u.hi[1].is_nan());
         assert_eq!(u.lo[0], 0.0);
+    }
+
+    /// Faces drawn from a few values, so that ties, infinities and NaN meet often.
+    fn faces<const D: usize>(state: &mut u64) -> [f32; D] {
+        const VALUES: [f32; 8] = [
+            -1.0,
+            0.0,
+            -0.0,
+            0.5,
+            1.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        core::array::from_fn(|_| {
+            *state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            VALUES[(*state >> 61) as usize]
+        })
+    }
+
+    fn lanes_match_scalar<const D: usize>(rounds: usize) {
+        let mut state = 0x5eed_0000 + D as u64;
+        for _ in 0..rounds {
+            let a = Aabb::<D>::new(faces(&mut state), faces(&mut state));
+            let b = Aabb::<D>::new(faces(&mut state), faces(&mut state));
+            assert_eq!(a.intersects_in_lanes(&b), a.intersects(&b), "{a:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn the_lane_test_is_the_scalar_test() {
+        // Every axis count (the lanes serve 2 to 4), NaN, infinities and signed zeros.
+        let rounds = if cfg!(miri) { 200 } else { 200_000 };
+        lanes_match_scalar::<1>(rounds);
+        lanes_match_scalar::<2>(rounds);
+        lanes_match_scalar::<3>(rounds);
+        lanes_match_scalar::<4>(rounds);
+        lanes_match_scalar::<5>(rounds);
     }
 }

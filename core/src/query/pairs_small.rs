@@ -90,16 +90,16 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             live.get(chunk).copied().unwrap_or(0),
             live.get(word).copied().unwrap_or(0),
         );
-        for j in group.first..group.first + group.len {
-            let above = if word == chunk {
-                (!1u64).checked_shl(j as u32).unwrap_or(0)
-            } else {
-                !0
-            };
-            let is_live = 0u64.wrapping_sub(live_chunk.checked_shr(j as u32).unwrap_or(0) & 1);
-            if let Some(x) = out.get_mut(group.at(j)) {
+        if group.span == 1 && group.first == 0 && group.k == 0 && group.len == 64 {
+            // One partner word an object (`W = 1`): indexes and shifts the compiler sees in
+            // range (a tenth of the pass at p = 64 in the general loop below).
+            for (j, x) in out.iter_mut().enumerate() {
+                let above = if word == chunk { !1u64 << j } else { !0 };
+                let is_live = 0u64.wrapping_sub(live_chunk >> j & 1);
                 *x = is_live & live_word & above;
             }
+        } else {
+            self.start_partners(chunk, word, group, (live_chunk, live_word), out);
         }
         let masks = self.storage.parts().masks;
         let read = |mask: usize, i: usize| mask_word(masks, w, mask, i);
@@ -139,6 +139,29 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         }
     }
 
+    /// `chunk_partners`' starting words for any group: every live slot of slot word `word`
+    /// above the object (all of them past its own word), 0 for a dead object.
+    fn start_partners(
+        &self,
+        chunk: usize,
+        word: usize,
+        group: Group,
+        (live_chunk, live_word): (u64, u64),
+        out: &mut [u64; 64],
+    ) {
+        for j in group.first..group.first + group.len {
+            let above = if word == chunk {
+                (!1u64).checked_shl(j as u32).unwrap_or(0)
+            } else {
+                !0
+            };
+            let is_live = 0u64.wrapping_sub(live_chunk.checked_shr(j as u32).unwrap_or(0) & 1);
+            if let Some(x) = out.get_mut(group.at(j)) {
+                *x = is_live & live_word & above;
+            }
+        }
+    }
+
     /// `partners` (slot word `word`) of slot `a`, narrowed to the slots whose box overlaps
     /// `a`'s when `boxes` is given; `None` when `boxes` has no box for `a` (it pairs with
     /// nothing).
@@ -159,6 +182,20 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Some(stored.filter_word(partners, word, &stored.slot_box(a)?));
         }
         let own = source.get(self.id_at(a))?;
+        if let Some(by_id) = source.by_id() {
+            // A caller's slice: each candidate tested in two vector compares.
+            let mut out = partners;
+            let mut bits = partners;
+            while bits != 0 {
+                let b = bits.trailing_zeros();
+                bits &= bits - 1;
+                let id = self.id_at(64 * word + b as usize) as usize;
+                if !by_id.get(id).is_some_and(|b| b.intersects_in_lanes(&own)) {
+                    out &= !(1u64 << b);
+                }
+            }
+            return Some(out);
+        }
         let mut out = partners;
         let mut bits = partners;
         while bits != 0 {
