@@ -1124,14 +1124,20 @@ impl<'i, const D: usize, S: Storage, K: Kernel> CandidateIds<'i, D, S, K> {
             }
         }
         if let Some((medium, next)) = &mut self.medium {
-            while let Some(&word) = medium.words().get(*next) {
-                *next += 1;
+            // A local cursor, stored once: the iterator lives in memory, and a store a
+            // word scanned made the scan 7 instructions a word instead of 5.
+            let words = medium.words();
+            let mut i = *next;
+            while let Some(&word) = words.get(i) {
+                i += 1;
                 if word != 0 {
+                    *next = i;
                     self.word = word;
-                    self.base = 64 * (*next - 1);
+                    self.base = 64 * (i - 1);
                     return true;
                 }
             }
+            *next = i;
             return false;
         }
         let Some(plan) = &mut self.plan else {
