@@ -144,9 +144,41 @@ impl<const D: usize> StoredBoxes<'_, D> {
         let block = crate::storage::block(self.floats, index, crate::storage::box_floats(D, 1));
         let mut out = 0u64;
         let mut bits = word;
+        let full = block.len() == 128 * D;
         while bits != 0 {
             let bit = bits.trailing_zeros() & 63;
-            let hit = faces_at(block, bit as usize).is_some_and(|f| faces_meet(f, query));
+            let hit = if full {
+                let (lo, hi) = whole_word_faces(block, bit as usize);
+                faces_meet((&lo, &hi), query)
+            } else {
+                faces_at(block, bit as usize).is_some_and(|f| faces_meet(f, query))
+            };
+            out |= u64::from(hit) << bit;
+            bits &= bits - 1;
+        }
+        out
+    }
+
+    /// [`Self::filter_word`] by [`Aabb::intersects_in_lanes`]: for a `query` read from
+    /// memory nobody just wrote (the pair pass's own box), not a query held in a struct
+    /// the caller just filled (see there).
+    #[inline(always)]
+    pub(crate) fn filter_word_in_lanes(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
+        let block = crate::storage::block(self.floats, index, crate::storage::box_floats(D, 1));
+        let mut out = 0u64;
+        let mut bits = word;
+        // A whole word's boxes (always, but past a short storage): every slot's faces in
+        // range by the length alone, so the loop has no bounds check.
+        let full = block.len() == 128 * D;
+        while bits != 0 {
+            let bit = bits.trailing_zeros() & 63;
+            let hit = if full {
+                let (lo, hi) = whole_word_faces(block, bit as usize);
+                Aabb::new(lo, hi).intersects_in_lanes(query)
+            } else {
+                faces_at(block, bit as usize)
+                    .is_some_and(|(lo, hi)| Aabb::new(*lo, *hi).intersects_in_lanes(query))
+            };
             out |= u64::from(hit) << bit;
             bits &= bits - 1;
         }
@@ -174,6 +206,19 @@ fn faces_at<const D: usize>(floats: &[f32], slot: usize) -> Option<(&[f32; D], &
     let rest = floats.get(crate::storage::box_float_at(D, slot, 0, 0)..)?;
     let (lo, rest) = rest.split_first_chunk::<D>()?;
     Some((lo, rest.first_chunk::<D>()?))
+}
+
+/// Slot `bit`'s faces in `block`, a whole word's stored-box floats (`128·D`, `bit < 64`):
+/// every read in range by the length alone, so the compiler drops the bounds checks
+/// (`faces_at` keeps two a candidate).
+#[inline(always)]
+fn whole_word_faces<const D: usize>(block: &[f32], bit: usize) -> ([f32; D], [f32; D]) {
+    let at = 2 * D * (bit & 63);
+    let face = |k: usize| block.get(at + k).copied().unwrap_or(0.0);
+    (
+        core::array::from_fn(face),
+        core::array::from_fn(|k| face(D + k)),
+    )
 }
 
 /// Whether faces `(lo, hi)` meet `query`: every compare made, no branch.

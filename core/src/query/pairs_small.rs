@@ -179,7 +179,7 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
         };
         if let Some(stored) = stored {
             // The index's own boxes: read by slot, no id lookup.
-            return Some(stored.filter_word(partners, word, &stored.slot_box(a)?));
+            return Some(stored.filter_word_in_lanes(partners, word, &stored.slot_box(a)?));
         }
         let own = source.get(self.id_at(a))?;
         if let Some(by_id) = source.by_id() {
