@@ -75,6 +75,14 @@ impl<const D: usize> Aabb<D> {
     /// filled, the 16-byte loads of its faces can span two of those stores and stall
     /// store forwarding (a box query on the growable index: 10 -> 13.5 ns), so
     /// [`Aabb::intersects`] stays scalar.
+    #[cfg_attr(
+        not(any(
+            target_feature = "sse2",
+            target_feature = "simd128",
+            all(target_arch = "aarch64", target_feature = "neon")
+        )),
+        allow(dead_code) // used only where the lanes are
+    )]
     #[inline(always)]
     pub(crate) fn intersects_in_lanes(&self, other: &Self) -> bool {
         #[cfg(any(

@@ -162,6 +162,11 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// [`Self::filter_word`] by [`Aabb::intersects_in_lanes`]: for a `query` read from
     /// memory nobody just wrote (the pair pass's own box), not a query held in a struct
     /// the caller just filled (see there).
+    #[cfg(any(
+        target_feature = "sse2",
+        target_feature = "simd128",
+        all(target_arch = "aarch64", target_feature = "neon")
+    ))]
     #[inline(always)]
     pub(crate) fn filter_word_in_lanes(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
         let block = crate::storage::block(self.floats, index, crate::storage::box_floats(D, 1));
@@ -183,6 +188,17 @@ impl<const D: usize> StoredBoxes<'_, D> {
             bits &= bits - 1;
         }
         out
+    }
+
+    /// Without vectors the lanes are the scalar test: one copy of the loop.
+    #[cfg(not(any(
+        target_feature = "sse2",
+        target_feature = "simd128",
+        all(target_arch = "aarch64", target_feature = "neon")
+    )))]
+    #[inline(always)]
+    pub(crate) fn filter_word_in_lanes(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
+        self.filter_word(word, index, query)
     }
 
     /// The stored box of slot `slot`.

@@ -182,8 +182,14 @@ impl<const D: usize, S: Storage, K: Kernel> BinaryMasks<D, S, K> {
             return Some(stored.filter_word_in_lanes(partners, word, &stored.slot_box(a)?));
         }
         let own = source.get(self.id_at(a))?;
+        // A caller's slice: each candidate tested in two vector compares (without vectors
+        // the loop below is the same test).
+        #[cfg(any(
+            target_feature = "sse2",
+            target_feature = "simd128",
+            all(target_arch = "aarch64", target_feature = "neon")
+        ))]
         if let Some(by_id) = source.by_id() {
-            // A caller's slice: each candidate tested in two vector compares.
             let mut out = partners;
             let mut bits = partners;
             while bits != 0 {
