@@ -140,23 +140,7 @@ impl<const D: usize> StoredBoxes<'_, D> {
     /// without a branch.
     #[inline(always)]
     pub(crate) fn filter_word(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
-        // Empty past the storage: no face is found there, so no bit is kept.
-        let block = crate::storage::block(self.floats, index, crate::storage::box_floats(D, 1));
-        let mut out = 0u64;
-        let mut bits = word;
-        let full = block.len() == 128 * D;
-        while bits != 0 {
-            let bit = bits.trailing_zeros() & 63;
-            let hit = if full {
-                let (lo, hi) = whole_word_faces(block, bit as usize);
-                faces_meet((&lo, &hi), query)
-            } else {
-                faces_at(block, bit as usize).is_some_and(|f| faces_meet(f, query))
-            };
-            out |= u64::from(hit) << bit;
-            bits &= bits - 1;
-        }
-        out
+        self.filter_word_by(word, index, |lo, hi| faces_meet((lo, hi), query))
     }
 
     /// [`Self::filter_word`] by [`Aabb::intersects_in_lanes`]: for a `query` read from
@@ -169,6 +153,20 @@ impl<const D: usize> StoredBoxes<'_, D> {
     ))]
     #[inline(always)]
     pub(crate) fn filter_word_in_lanes(&self, word: u64, index: usize, query: &Aabb<D>) -> u64 {
+        self.filter_word_by(word, index, |lo, hi| {
+            Aabb::new(*lo, *hi).intersects_in_lanes(query)
+        })
+    }
+
+    /// The bits of `word` whose stored faces pass `meets`.
+    #[inline(always)]
+    fn filter_word_by(
+        &self,
+        word: u64,
+        index: usize,
+        meets: impl Fn(&[f32; D], &[f32; D]) -> bool,
+    ) -> u64 {
+        // Empty past the storage: no face is found there, so no bit is kept.
         let block = crate::storage::block(self.floats, index, crate::storage::box_floats(D, 1));
         let mut out = 0u64;
         let mut bits = word;
@@ -179,10 +177,9 @@ impl<const D: usize> StoredBoxes<'_, D> {
             let bit = bits.trailing_zeros() & 63;
             let hit = if full {
                 let (lo, hi) = whole_word_faces(block, bit as usize);
-                Aabb::new(lo, hi).intersects_in_lanes(query)
+                meets(&lo, &hi)
             } else {
-                faces_at(block, bit as usize)
-                    .is_some_and(|(lo, hi)| Aabb::new(*lo, *hi).intersects_in_lanes(query))
+                faces_at(block, bit as usize).is_some_and(|(lo, hi)| meets(lo, hi))
             };
             out |= u64::from(hit) << bit;
             bits &= bits - 1;
